@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.18)
+project(PointDrape VERSION 0.1.0 LANGUAGES CXX)
+
+# PointDrape: point-based clothing modelling (see docs/ARCHITECTURE.md).
+# POINTDRAPE_GUI=OFF builds only the libtorch training path (core/ + app),
+# e.g. on a machine that has PyTorch's bundled libtorch and no GL packages.
+option(POINTDRAPE_GUI "Build the OpenGL/ImGui viewport (render/, ui/)" ON)
+option(POINTDRAPE_TESTS "Build the test suite" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+find_package(Torch REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+# Where the executable finds assets/ when run from the build tree.
+set(POINTDRAPE_SOURCE_ASSETS "${CMAKE_SOURCE_DIR}/assets")
+set(POINTDRAPE_INSTALL_ASSETS "${CMAKE_INSTALL_PREFIX}/share/pointdrape/assets")
+
+# pd_torch_library(name sources...): a static library that links libtorch and
+# compiles with the shared precompiled torch header.
+function(pd_torch_library name)
+  add_library(${name} STATIC ${ARGN})
+  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)
+  target_compile_options(${name} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  target_precompile_headers(${name} PRIVATE ${CMAKE_SOURCE_DIR}/core/torch_pch.h)
+endfunction()
+
+add_subdirectory(core)
+if(POINTDRAPE_GUI)
+  add_subdirectory(render)
+  add_subdirectory(ui)
+endif()
+add_subdirectory(app)
+
+if(POINTDRAPE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+include(GNUInstallDirs)
+install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pointdrape/assets)
+install(FILES packaging/pointdrape.desktop DESTINATION ${CMAKE_INSTALL_DATADIR}/applications OPTIONAL)
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME pointdrape)
+set(CPACK_PACKAGE_CONTACT "PointDrape maintainers")
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+include(CPack)

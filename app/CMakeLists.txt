@@ -1,0 +1,18 @@
+# app/: the thin `pointdrape` binary. cmd_*.cpp are headless subcommands;
+# gui_*.cpp need the viewport and build only with POINTDRAPE_GUI.
+find_package(CLI11 REQUIRED)
+file(GLOB PD_APP_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(POINTDRAPE_GUI)
+  list(FILTER PD_APP_SRC EXCLUDE REGEX "/nogui_[^/]*\\.cpp$")
+else()
+  list(FILTER PD_APP_SRC EXCLUDE REGEX "/gui_[^/]*\\.cpp$")
+endif()
+add_executable(pointdrape ${PD_APP_SRC})
+target_link_libraries(pointdrape PRIVATE pd_core CLI11::CLI11)
+target_compile_definitions(pointdrape PRIVATE POINTDRAPE_VERSION_STRING="${PROJECT_VERSION}")
+target_precompile_headers(pointdrape PRIVATE ${CMAKE_SOURCE_DIR}/core/torch_pch.h)
+if(POINTDRAPE_GUI)
+  target_link_libraries(pointdrape PRIVATE pd_ui)
+  target_compile_definitions(pointdrape PRIVATE POINTDRAPE_HAVE_GUI=1)
+endif()
+install(TARGETS pointdrape RUNTIME DESTINATION bin)

@@ -1,0 +1,24 @@
+// Subcommand registration for the `pointdrape` binary. Each cmd_*.cpp adds its
+// subcommands; a subcommand's callback does the work by calling core/, render/
+// or ui/ and returns normally or throws pd::Error (main prints it, exits 1).
+#pragma once
+#include <functional>
+
+namespace CLI { class App; }
+
+namespace pd::app {
+
+struct Commands {
+  CLI::App& root;   // `pointdrape ...`
+  CLI::App& bench;  // `pointdrape bench ...`
+};
+
+void add_body_commands(Commands& c);     // make-body, body-info          (cmd_body.cpp)
+void add_garment_commands(Commands& c);  // make-garments, check-data ... (cmd_garment.cpp)
+void add_drape_commands(Commands& c);    // train-drape, eval-drape, bench drape (cmd_drape.cpp)
+void add_fit_commands(Commands& c);      // fit-body, fit, retarget, eval-geometry (cmd_fit.cpp)
+// GUI: options on the root (--screenshot, --frames, --session ...), `render`,
+// `bench viewport`. Returns what runs when no subcommand is given.
+std::function<int()> add_gui_commands(Commands& c);  // gui_main.cpp, or nogui_main.cpp when POINTDRAPE_GUI=OFF
+
+}  // namespace pd::app

@@ -1,0 +1,58 @@
+# core/: the library. No GL, GLFW or ImGui here. One static library per stage,
+# so a stage builds (and its tests run) without the stages after it.
+
+find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs videoio)
+
+# pd_stage(name dir deps...): a torch library from core/<dir>/*.cpp, or an
+# INTERFACE library while the folder has no sources yet.
+function(pd_stage name dir)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  list(FILTER _src EXCLUDE REGEX "/image_[^/]*\\.cpp$")
+  if(_src)
+    pd_torch_library(${name} ${_src})
+    target_link_libraries(${name} PUBLIC ${ARGN})
+  else()
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${CMAKE_SOURCE_DIR})
+    target_link_libraries(${name} INTERFACE ${ARGN} ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)
+  endif()
+endfunction()
+
+# util: plain C++ (logging, jobs, progress, paths, atomic files) - no torch.
+file(GLOB PD_UTIL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/util/*.cpp)
+add_library(pd_util STATIC ${PD_UTIL_SRC})
+target_include_directories(pd_util PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(pd_util PUBLIC Threads::Threads nlohmann_json::nlohmann_json)
+target_compile_options(pd_util PRIVATE -Wall -Wextra)
+target_compile_definitions(pd_util PRIVATE
+  POINTDRAPE_SOURCE_ASSETS="${POINTDRAPE_SOURCE_ASSETS}"
+  POINTDRAPE_INSTALL_ASSETS="${POINTDRAPE_INSTALL_ASSETS}"
+  POINTDRAPE_VERSION="${PROJECT_VERSION}")
+
+pd_stage(pd_io io pd_util ZLIB::ZLIB)
+pd_stage(pd_body body pd_io)
+pd_stage(pd_garment garment pd_body)
+pd_stage(pd_drape drape pd_garment)
+
+# Image I/O (core/io/image_*.cpp) needs OpenCV: not part of the training path.
+file(GLOB PD_IMAGE_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/image_*.cpp)
+if(OpenCV_FOUND AND PD_IMAGE_SRC)
+  pd_torch_library(pd_image ${PD_IMAGE_SRC})
+  target_link_libraries(pd_image PUBLIC pd_io ${OpenCV_LIBS})
+  target_include_directories(pd_image PUBLIC ${OpenCV_INCLUDE_DIRS})
+  set(PD_HAVE_IMAGE ON PARENT_SCOPE)
+  set(PD_HAVE_IMAGE ON)
+  pd_stage(pd_fit fit pd_drape pd_image)
+  pd_stage(pd_appearance appearance pd_fit)
+else()
+  add_library(pd_image INTERFACE)
+  add_library(pd_fit INTERFACE)
+  add_library(pd_appearance INTERFACE)
+endif()
+
+add_library(pd_core INTERFACE)
+target_link_libraries(pd_core INTERFACE pd_util pd_io pd_body pd_garment pd_drape)
+if(PD_HAVE_IMAGE)
+  target_link_libraries(pd_core INTERFACE pd_image pd_fit pd_appearance)
+  target_compile_definitions(pd_core INTERFACE POINTDRAPE_HAVE_IMAGE=1)
+endif()

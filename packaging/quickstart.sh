@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# quickstart.sh demo  - install dependencies, build, open the GUI on the bundled default
+# quickstart.sh test  - install dependencies, build, run the whole test suite (ctest)
+# Both are idempotent: a second run only rebuilds what changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode="${1:-demo}"
+shift || true
+
+./packaging/setup-deps.sh
+BUILD_DIR="${POINTDRAPE_BUILD_DIR:-build}"
+# Two compile jobs: a libtorch translation unit needs ~1.2 GB and the machine has 2 cores.
+JOBS="${POINTDRAPE_JOBS:-2}"
+if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
+fi
+cmake --build "$BUILD_DIR" -j"$JOBS"
+
+case "$mode" in
+  demo)
+    exec "$BUILD_DIR/app/pointdrape" "$@"
+    ;;
+  test)
+    cd "$BUILD_DIR"
+    # The GUI tests need a display: xvfb-run gives them one; render tests use EGL surfaceless.
+    xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j"$JOBS" "$@"
+    ;;
+  *)
+    echo "usage: $0 demo|test" >&2; exit 2;;
+esac

@@ -1,0 +1,10 @@
+# render/: OpenGL 3.3 core renderer. GLFW window or EGL surfaceless; no ImGui.
+find_package(glfw3 REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(glm REQUIRED)
+file(GLOB PD_RENDER_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(pd_render STATIC ${PD_RENDER_SRC})
+target_include_directories(pd_render PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(pd_render PUBLIC pd_core glfw OpenGL::OpenGL OpenGL::EGL glm::glm)
+target_compile_definitions(pd_render PUBLIC GL_GLEXT_PROTOTYPES=1 GLM_FORCE_RADIANS=1)
+target_compile_options(pd_render PRIVATE -Wall -Wextra -Wno-unused-parameter)

@@ -1,0 +1,37 @@
+# tests/ mirrors the source tree: tests/core/<stage>/, tests/render/, tests/ui/.
+# Each folder becomes one gtest executable; every TEST is its own ctest entry.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# pd_test_folder(dir libs...)
+function(pd_test_folder dir)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  if(NOT _src)
+    return()
+  endif()
+  string(REPLACE "/" "_" _name "test_${dir}")
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_include_directories(${_name} PRIVATE ${CMAKE_SOURCE_DIR})
+  target_precompile_headers(${_name} PRIVATE ${CMAKE_SOURCE_DIR}/core/torch_pch.h)
+  target_compile_definitions(${_name} PRIVATE
+    PD_TEST_BINARY="$<TARGET_FILE:pointdrape>"
+    PD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(${_name} pointdrape)
+  gtest_discover_tests(${_name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=2")
+endfunction()
+
+pd_test_folder(core/util pd_util)
+pd_test_folder(core/io pd_io)
+pd_test_folder(core/body pd_body)
+pd_test_folder(core/garment pd_garment)
+pd_test_folder(core/drape pd_drape)
+if(PD_HAVE_IMAGE)
+  pd_test_folder(core/fit pd_fit)
+  pd_test_folder(core/appearance pd_appearance)
+endif()
+if(POINTDRAPE_GUI)
+  pd_test_folder(render pd_render)
+  pd_test_folder(ui pd_ui)
+endif()

@@ -1,0 +1,2 @@
+// Removed once ui/ has real sources.
+namespace pd::ui { int placeholder = 0; }
