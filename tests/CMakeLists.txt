@@ -11,7 +11,7 @@ function(pd_test_folder dir)
   endif()
   string(REPLACE "/" "_" _name "test_${dir}")
   add_executable(${_name} ${_src})
-  target_link_libraries(${_name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${_name} PRIVATE ${ARGN} ${TORCH_LIBRARIES} GTest::gtest GTest::gtest_main)
   target_include_directories(${_name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_precompile_headers(${_name} PRIVATE ${CMAKE_SOURCE_DIR}/core/torch_pch.h)
   target_compile_definitions(${_name} PRIVATE
