@@ -1,0 +1,46 @@
+// Pose prior for body fitting: a Gaussian mixture over the 69 body-pose numbers
+// (axis-angle of joints 1..23, radians), fitted with EM to the project's own pose
+// data (docs/ARCHITECTURE.md, "Pose prior"): the named presets, random blends of
+// pairs of presets, per-joint Gaussian jitter, and the left/right mirror of every
+// sample. Deterministic for a given config (seeded).
+#pragma once
+#include <array>
+#include <string>
+#include <vector>
+
+#include <torch/types.h>
+
+namespace pd {
+
+struct PosePriorConfig {
+  int components = 8;
+  int samples = 4000;        // synthetic training poses (before mirroring)
+  double jitter_rad = 0.12;  // per-joint std of the jitter added to each sample
+  double covariance_reg = 1e-3;  // added to each covariance diagonal (rad^2)
+  int em_iterations = 40;
+  uint64_t seed = 0;
+};
+
+struct PosePrior {
+  torch::Tensor means;      // (K,69) float32
+  torch::Tensor prec_chol;  // (K,69,69) L with precision = L L^T
+  torch::Tensor constants;  // (K) -log w_k + 0.5 log det Sigma_k, shifted so min = 0
+  torch::Tensor weights;    // (K)
+
+  // Max-mixture negative log-likelihood (up to a constant), >= 0:
+  // min_k 0.5 |L_k^T (x - mu_k)|^2 + c_k. body_pose (N,69) -> (N). Differentiable.
+  torch::Tensor operator()(const torch::Tensor& body_pose) const;
+  bool defined() const { return means.defined(); }
+};
+
+// EM with k-means++ initialisation. poses (M,69).
+PosePrior fit_pose_prior(const torch::Tensor& poses, int components, double covariance_reg, int iterations,
+                         uint64_t seed);
+// The training poses described above: (M,69).
+torch::Tensor pose_prior_training_poses(const PosePriorConfig& config);
+// Mirrors body poses left <-> right: (N,69) -> (N,69) (also (N,72) with the global orientation).
+torch::Tensor mirror_pose(const torch::Tensor& pose);
+// Built once per process (thread-safe) from the config.
+const PosePrior& default_pose_prior(const PosePriorConfig& config = {});
+
+}  // namespace pd

@@ -1,0 +1,206 @@
+#include "core/io/image_io.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "core/util/error.h"
+#include "core/util/files.h"
+
+namespace fs = std::filesystem;
+
+namespace pd {
+
+namespace {
+
+std::string lower_ext(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return e;
+}
+
+ImageU8 from_mat_bgr(const cv::Mat& m_in) {
+  cv::Mat m = m_in;
+  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  else if (m.depth() != CV_8U) m.convertTo(m, CV_8U);
+  cv::Mat out;
+  if (m.channels() == 3) cv::cvtColor(m, out, cv::COLOR_BGR2RGB);
+  else if (m.channels() == 4) cv::cvtColor(m, out, cv::COLOR_BGRA2RGBA);
+  else out = m.clone();
+  ImageU8 img;
+  img.width = out.cols;
+  img.height = out.rows;
+  img.channels = out.channels();
+  img.data.resize(size_t(img.width) * img.height * img.channels);
+  for (int y = 0; y < out.rows; ++y)
+    std::memcpy(img.data.data() + size_t(y) * img.width * img.channels, out.ptr(y), size_t(img.width) * img.channels);
+  return img;
+}
+
+cv::Mat to_mat(const ImageU8& img) {
+  int type = CV_8UC(img.channels);
+  cv::Mat m(img.height, img.width, type);
+  for (int y = 0; y < img.height; ++y)
+    std::memcpy(m.ptr(y), img.data.data() + size_t(y) * img.width * img.channels, size_t(img.width) * img.channels);
+  return m;
+}
+
+void check_image(const ImageU8& img, const std::string& where) {
+  if (img.width <= 0 || img.height <= 0 || (img.channels != 1 && img.channels != 3 && img.channels != 4) ||
+      img.data.size() != size_t(img.width) * img.height * img.channels)
+    throw_error(where, "invalid image (expected width, height > 0, 1/3/4 channels and matching data size)");
+}
+
+}  // namespace
+
+ImageU8 load_image(const std::string& path, bool keep_channels) {
+  if (!fs::exists(path)) throw_error(path, "file not found");
+  std::string bytes = read_file(path);
+  std::vector<uchar> buf(bytes.begin(), bytes.end());
+  cv::Mat m;
+  try {
+    m = cv::imdecode(buf, keep_channels ? cv::IMREAD_UNCHANGED : cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {
+    throw_error(path, std::string("cannot decode image: ") + e.what());
+  }
+  if (m.empty()) throw_error(path, "not a readable image (expected PNG, JPEG, BMP, TIFF or WebP)");
+  return from_mat_bgr(m);
+}
+
+void save_image(const std::string& path, const ImageU8& image) {
+  check_image(image, path);
+  cv::Mat m = to_mat(image), bgr;
+  if (image.channels == 3) cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+  else if (image.channels == 4) cv::cvtColor(m, bgr, cv::COLOR_RGBA2BGRA);
+  else bgr = m;
+  std::string ext = lower_ext(path);
+  if (ext.empty()) ext = ".png";
+  std::vector<uchar> buf;
+  if (!cv::imencode(ext, bgr, buf)) throw_error(path, "cannot encode image with extension '" + ext + "'");
+  write_file_atomic(path, std::string(buf.begin(), buf.end()));
+}
+
+torch::Tensor image_to_tensor(const ImageU8& image) {
+  check_image(image, "image_to_tensor");
+  auto t = torch::from_blob(const_cast<uint8_t*>(image.data.data()), {image.height, image.width, image.channels},
+                            torch::kUInt8);
+  return t.permute({2, 0, 1}).to(torch::kFloat32).div(255.0f).contiguous();
+}
+
+ImageU8 tensor_to_image(const torch::Tensor& chw) {
+  if (chw.dim() != 3) throw_error("tensor_to_image", "expected a (C,H,W) tensor");
+  auto t = chw.detach().to(torch::kFloat32).clamp(0, 1).mul(255.0f).round().to(torch::kUInt8).permute({1, 2, 0}).contiguous();
+  ImageU8 img;
+  img.channels = int(t.size(2));
+  img.height = int(t.size(0));
+  img.width = int(t.size(1));
+  img.data.assign(t.data_ptr<uint8_t>(), t.data_ptr<uint8_t>() + t.numel());
+  check_image(img, "tensor_to_image");
+  return img;
+}
+
+CropTransform person_crop(const std::array<double, 4>& box, int size, double margin) {
+  if (size <= 0) throw_error("person_crop", "crop size must be positive");
+  double w = box[2] - box[0], h = box[3] - box[1];
+  if (!(w > 0 || h > 0)) throw_error("person_crop", "empty person box");
+  double side = margin * std::max(w, h);
+  double cx = 0.5 * (box[0] + box[2]), cy = 0.5 * (box[1] + box[3]);
+  CropTransform c;
+  c.size = size;
+  c.scale = size / side;
+  c.dx = -(cx - 0.5 * side) * c.scale;
+  c.dy = -(cy - 0.5 * side) * c.scale;
+  return c;
+}
+
+ImageU8 apply_crop(const ImageU8& image, const CropTransform& crop, bool nearest) {
+  check_image(image, "apply_crop");
+  cv::Mat src = to_mat(image);
+  double s = crop.scale;
+  if (!nearest && s < 0.75) {
+    // Strong downscale: area-average first so the bilinear warp does not alias.
+    int w = std::max(1, int(std::lround(image.width * s))), h = std::max(1, int(std::lround(image.height * s)));
+    cv::Mat small;
+    cv::resize(src, small, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    src = small;
+    s = crop.scale * double(image.width) / w;  // small px -> crop px
+  }
+  cv::Mat A = (cv::Mat_<double>(2, 3) << s, 0, crop.dx, 0, s, crop.dy);
+  cv::Mat out;
+  int interp = nearest ? cv::INTER_NEAREST : cv::INTER_LINEAR;
+  cv::warpAffine(src, out, A, cv::Size(crop.size, crop.size), interp, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  ImageU8 r;
+  r.width = out.cols;
+  r.height = out.rows;
+  r.channels = image.channels;
+  r.data.resize(size_t(r.width) * r.height * r.channels);
+  for (int y = 0; y < out.rows; ++y)
+    std::memcpy(r.data.data() + size_t(y) * r.width * r.channels, out.ptr(y), size_t(r.width) * r.channels);
+  return r;
+}
+
+ImageU8 resize_image(const ImageU8& image, int width, int height, bool nearest) {
+  check_image(image, "resize_image");
+  cv::Mat out;
+  int interp = nearest ? cv::INTER_NEAREST : (width < image.width ? cv::INTER_AREA : cv::INTER_LINEAR);
+  cv::resize(to_mat(image), out, cv::Size(width, height), 0, 0, interp);
+  ImageU8 r;
+  r.width = width;
+  r.height = height;
+  r.channels = image.channels;
+  r.data.resize(size_t(width) * height * r.channels);
+  for (int y = 0; y < height; ++y)
+    std::memcpy(r.data.data() + size_t(y) * width * r.channels, out.ptr(y), size_t(width) * r.channels);
+  return r;
+}
+
+std::vector<std::string> list_image_folder(const std::string& dir) {
+  if (!fs::is_directory(dir)) throw_error(dir, "not a folder");
+  static const char* kExt[] = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"};
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::string ext = lower_ext(e.path().string());
+    if (std::find(std::begin(kExt), std::end(kExt), ext) != std::end(kExt)) files.push_back(e.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+bool is_video_file(const std::string& path) {
+  static const char* kExt[] = {".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v"};
+  std::string ext = lower_ext(path);
+  return std::find(std::begin(kExt), std::end(kExt), ext) != std::end(kExt);
+}
+
+int video_frame_count(const std::string& path) {
+  if (!fs::exists(path)) throw_error(path, "file not found");
+  cv::VideoCapture cap(path);
+  if (!cap.isOpened()) throw_error(path, "not a readable video");
+  int n = int(cap.get(cv::CAP_PROP_FRAME_COUNT));
+  if (n > 0) return n;
+  n = 0;
+  cv::Mat f;
+  while (cap.read(f)) ++n;
+  return n;
+}
+
+ImageU8 read_video_frame(const std::string& path, int index) {
+  if (!fs::exists(path)) throw_error(path, "file not found");
+  cv::VideoCapture cap(path);
+  if (!cap.isOpened()) throw_error(path, "not a readable video");
+  if (index < 0) throw_error(path, "frame index must be >= 0");
+  cv::Mat f;
+  // Seeking is unreliable in some containers: read sequentially.
+  for (int i = 0; i <= index; ++i)
+    if (!cap.read(f)) throw_error(path, "frame " + std::to_string(index) + " out of range (video has " +
+                                            std::to_string(i) + " frames)");
+  return from_mat_bgr(f);
+}
+
+}  // namespace pd

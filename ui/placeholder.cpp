@@ -1,2 +1,0 @@
-// Removed once ui/ has real sources.
-namespace pd::ui { int placeholder = 0; }
