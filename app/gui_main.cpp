@@ -1,16 +1,139 @@
-// The GUI entry point, `render` and `bench viewport`.
+// The GUI entry point (`pointdrape` with no subcommand, --screenshot/--frames),
+// `render` (headless EGL) and `bench viewport`. Parses options and calls ui/ or render/.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <memory>
+#include <sstream>
 
 #include "app/commands.h"
+#include "core/util/error.h"
+#include "render/body_view.h"
+#include "ui/app_state.h"
+#include "ui/gui_app.h"
 
 namespace pd::app {
+namespace {
 
-std::function<int()> add_gui_commands(Commands&) {
-  return [] {
-    std::fprintf(stderr, "pointdrape: GUI not written yet\n");
-    return 2;
+// "800x600" -> (800, 600); pd::Error naming the option otherwise.
+void parse_size(const std::string& option, const std::string& text, int& w, int& h) {
+  char x = 0, extra = 0;
+  std::istringstream in(text);
+  if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || (in >> extra) || w < 16 || h < 16 || w > 8192 || h > 8192)
+    throw_error(option, "expected WIDTHxHEIGHT with sides 16..8192 (e.g. 800x800), got '" + text + "'");
+}
+
+std::vector<float> parse_floats(const std::string& option, const std::string& text) {
+  std::vector<float> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      size_t used = 0;
+      out.push_back(std::stof(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw_error(option, "expected comma-separated numbers (e.g. 1.5,-2,0), got '" + text + "'");
+    }
+  }
+  return out;
+}
+
+struct GuiArgs {
+  std::string screenshot;
+  int frames = 0;
+  std::string size;
+  bool no_state = false;
+};
+
+struct RenderArgs {
+  std::string preset = "t-pose", size = "800x800", out, body, betas;
+  bool points = false, parts = false, skeleton = false, no_body = false;
+  float yaw = 0.0f, pitch = 5.0f;
+  int samples = 4;
+};
+
+struct BenchArgs {
+  std::string size = "1280x720";
+  int frames = 300, warmup = 30;
+  bool json = false;
+};
+
+}  // namespace
+
+std::function<int()> add_gui_commands(Commands& c) {
+  auto gui = std::make_shared<GuiArgs>();
+  c.root.add_option("--screenshot", gui->screenshot, "GUI: write the window to this PNG after --frames frames and exit");
+  c.root.add_option("--frames", gui->frames, "GUI: render this many frames (once the body has loaded), then exit")
+      ->check(CLI::PositiveNumber);
+  c.root.add_option("--window", gui->size, "GUI: window size WIDTHxHEIGHT (default: the last one used)");
+  c.root.add_flag("--no-state", gui->no_state, "GUI: neither load nor save the UI state (ui_state.json)");
+
+  auto ra = std::make_shared<RenderArgs>();
+  CLI::App* render = c.root.add_subcommand("render", "Render the body headless (EGL, no X needed) to a PNG");
+  render->add_option("--preset", ra->preset, "Pose preset (t-pose, a-pose, walk, sit, arms-raised, ...)");
+  render->add_option("--size", ra->size, "Image size WIDTHxHEIGHT");
+  render->add_option("--out", ra->out, "Output PNG")->required();
+  render->add_option("--body", ra->body, "Body model .npz (default: the bundled default body)");
+  render->add_option("--betas", ra->betas, "Shape coefficients b0,b1,... (the rest 0)");
+  render->add_flag("--points", ra->points, "Draw the 8192 drape points (coloured by body part)");
+  render->add_flag("--parts", ra->parts, "Colour the body mesh by part");
+  render->add_flag("--skeleton", ra->skeleton, "Draw joints and bones");
+  render->add_flag("--no-body", ra->no_body, "Hide the mesh (e.g. points only)");
+  render->add_option("--yaw", ra->yaw, "Camera yaw around the body in degrees (0 = front, 90 = body's left)");
+  render->add_option("--pitch", ra->pitch, "Camera pitch in degrees (positive = from above)");
+  render->add_option("--samples", ra->samples, "Multisample anti-aliasing samples")->check(CLI::Range(1, 16));
+  render->callback([ra] {
+    render::RenderBodyRequest req;
+    req.body_path = ra->body;
+    req.preset = ra->preset;
+    req.out_path = ra->out;
+    if (!ra->betas.empty()) req.betas = parse_floats("render: --betas", ra->betas);
+    auto& o = req.options;
+    parse_size("render: --size", ra->size, o.width, o.height);
+    o.show_points = ra->points;
+    o.color_by_part = ra->parts;
+    o.show_skeleton = ra->skeleton;
+    o.show_body = !ra->no_body;
+    o.yaw_deg = ra->yaw;
+    o.pitch_deg = ra->pitch;
+    o.samples = ra->samples;
+    render::render_body_png(req);
+  });
+
+  auto ba = std::make_shared<BenchArgs>();
+  CLI::App* bench = c.bench.add_subcommand(
+      "viewport", "Frames/s of the GUI window with the body and 8192 points (needs a display: xvfb-run)");
+  bench->add_option("--size", ba->size, "Window size WIDTHxHEIGHT");
+  bench->add_option("--frames", ba->frames, "Timed frames")->check(CLI::PositiveNumber);
+  bench->add_option("--warmup", ba->warmup, "Untimed frames first")->check(CLI::NonNegativeNumber);
+  bench->add_flag("--json", ba->json, "Print one JSON object (default: a summary line)");
+  bench->callback([ba] {
+    int w = 0, h = 0;
+    parse_size("bench viewport: --size", ba->size, w, h);
+    const std::string j = ui::bench_viewport_json(w, h, ba->frames, ba->warmup);
+    if (ba->json) {
+      std::printf("%s\n", j.c_str());
+    } else {
+      auto parsed = nlohmann::json::parse(j);
+      std::printf("viewport %dx%d, %d vertices + %d points: median %.2f ms/frame (%.0f fps), p95 %.2f ms [%s]\n",
+                  parsed["width"].get<int>(), parsed["height"].get<int>(), parsed["body_vertices"].get<int>(),
+                  parsed["points"].get<int>(), parsed["median_frame_ms"].get<double>(),
+                  parsed["fps_median"].get<double>(), parsed["p95_frame_ms"].get<double>(),
+                  parsed["renderer"].get<std::string>().c_str());
+    }
+  });
+
+  return [gui] {
+    ui::GuiOptions opt;
+    opt.frames = gui->frames;
+    opt.screenshot_path = gui->screenshot;
+    if (!gui->screenshot.empty() && opt.frames == 0) opt.frames = 5;
+    if (!gui->size.empty()) parse_size("--window", gui->size, opt.width, opt.height);
+    if (!gui->no_state) opt.state_file = ui::default_state_file();
+    ui::run_gui(opt);
+    return 0;
   };
 }
 

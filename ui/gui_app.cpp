@@ -1,0 +1,210 @@
+#include "ui/gui_app.h"
+
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "core/util/error.h"
+#include "render/context.h"
+#include "render/framebuffer.h"
+#include "ui/app_state.h"
+#include "ui/panels.h"
+#include "ui/viewport.h"
+
+namespace pd::ui {
+namespace {
+
+constexpr const char* kFontPath = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+
+// Routes pd::log_* into the log panel while the GUI runs (warnings and errors
+// also go to stderr); restores the default sink on scope exit.
+struct LogSinkGuard {
+  explicit LogSinkGuard(AppState& s) {
+    set_log_sink([&s](LogLevel level, const std::string& text) {
+      s.log.add(level, text);
+      if (level >= LogLevel::Warning)
+        std::fprintf(stderr, "[%s] %s\n", level == LogLevel::Warning ? "warning" : "error", text.c_str());
+    });
+  }
+  ~LogSinkGuard() { set_log_sink(nullptr); }
+};
+
+struct ImGuiGuard {
+  ImGuiGuard(GLFWwindow* w) {
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGuiIO& io = ImGui::GetIO();
+    io.IniFilename = nullptr;  // the layout is fixed; our own state file persists the rest
+    io.ConfigFlags |= ImGuiConfigFlags_NavEnableKeyboard;
+    float xs = 1.0f, ys = 1.0f;
+    glfwGetWindowContentScale(w, &xs, &ys);
+    const float px = 15.0f * std::max(1.0f, xs);
+    if (std::filesystem::exists(kFontPath) && io.Fonts->AddFontFromFileTTF(kFontPath, px)) {
+      log_debug("font: ", kFontPath);
+    } else {
+      io.Fonts->AddFontDefault();
+      log_warning("font ", kFontPath, " not found (install fonts-dejavu-core): using ImGui's built-in font");
+    }
+    ImGui::StyleColorsDark();
+    ImGuiStyle& st = ImGui::GetStyle();
+    st.WindowRounding = 0.0f;
+    st.FrameRounding = 3.0f;
+    st.GrabRounding = 3.0f;
+    st.WindowBorderSize = 0.0f;
+    st.ScaleAllSizes(std::max(1.0f, xs));
+    ImGui_ImplGlfw_InitForOpenGL(w, true);
+    ImGui_ImplOpenGL3_Init("#version 330 core");
+  }
+  ~ImGuiGuard() {
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+  }
+};
+
+// Lays out the fixed panels around the viewport and returns the viewport rectangle.
+Rect draw_layout(AppState& s) {
+  ImGuiIO& io = ImGui::GetIO();
+  const float W = io.DisplaySize.x, H = io.DisplaySize.y;
+  draw_menu_bar(s);
+  const float menu_h = ImGui::GetFrameHeight();
+  const float status_h = ImGui::GetFrameHeight() + 6.0f + (s.log_open ? 180.0f : 0.0f);
+  const float left_w = std::min(220.0f, W * 0.25f), right_w = std::min(380.0f, W * 0.35f);
+  const float body_h = std::max(0.0f, H - menu_h - status_h);
+  const ImGuiWindowFlags fixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus;
+
+  ImGui::SetNextWindowPos(ImVec2(0, menu_h));
+  ImGui::SetNextWindowSize(ImVec2(left_w, body_h));
+  ImGui::Begin("Workflow", nullptr, fixed);
+  draw_step_list(s);
+  ImGui::End();
+
+  const auto& steps = workflow_steps();
+  if (s.current_step < 0 || s.current_step >= static_cast<int>(steps.size()) || !steps[s.current_step].draw)
+    s.current_step = 6;
+  ImGui::SetNextWindowPos(ImVec2(W - right_w, menu_h));
+  ImGui::SetNextWindowSize(ImVec2(right_w, body_h));
+  const std::string title = steps[s.current_step].name + "###controls";
+  ImGui::Begin(title.c_str(), nullptr, fixed);
+  steps[s.current_step].draw(s);
+  ImGui::Spacing();
+  draw_view_panel(s);
+  ImGui::End();
+
+  draw_status_bar(s, 0, H - status_h, W, status_h);
+  draw_dialogs(s);
+  return Rect{left_w, menu_h, std::max(0.0f, W - left_w - right_w), body_h};
+}
+
+}  // namespace
+
+GuiResult run_gui(const GuiOptions& opt) {
+  AppState s;
+  LogSinkGuard sink(s);
+  s.state_file = opt.state_file;
+  load_state(s);
+  if (opt.width > 0 && opt.height > 0) {
+    s.window_width = opt.width;
+    s.window_height = opt.height;
+  }
+  if (opt.configure) opt.configure(s);
+
+  render::Window window(s.window_width, s.window_height, "PointDrape", opt.visible);
+  window.set_vsync(opt.vsync);
+  s.gl_renderer = window.renderer();
+  log_info("PointDrape GUI on ", s.gl_renderer, " (OpenGL ", window.version(), ")");
+  GuiResult result;
+  result.renderer = s.gl_renderer;
+  {
+    ImGuiGuard imgui(window.handle());
+    Viewport viewport;
+    if (!guarded(s, "Loading the body model", [&] { request_body(s, s.body_path); }) && !s.body_path.empty())
+      guarded(s, "Loading the default body", [&] { request_body(s, ""); });
+
+    using clock = std::chrono::steady_clock;
+    const auto t_start = clock::now();
+    auto t_prev = clock::now();
+    int counted = 0;
+    bool counting = false;
+    while (!window.should_close() && !s.quit) {
+      const bool idle_ok = opt.frames == 0 && !s.body_job.running();
+      if (idle_ok)
+        glfwWaitEventsTimeout(0.05);  // nothing animates: redraw on input, at least 20 times a second
+      else
+        glfwPollEvents();
+      if (!counting && opt.frames > 0) {
+        const double waited = std::chrono::duration<double>(clock::now() - t_start).count();
+        counting = !s.body_job.running() || waited > opt.body_timeout_s;
+        if (counting) t_prev = clock::now();
+      }
+
+      guarded(s, "Updating the body", [&] { update_body(s); });
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      Rect vr;
+      guarded(s, "Drawing the interface", [&] {
+        vr = draw_layout(s);
+        handle_shortcuts(s);
+        viewport.handle_input(s, vr);
+      });
+      ImGui::Render();
+
+      int fbw = 0, fbh = 0;
+      window.framebuffer_size(fbw, fbh);
+      glBindFramebuffer(GL_FRAMEBUFFER, 0);
+      glViewport(0, 0, fbw, fbh);
+      glClearColor(0.1f, 0.1f, 0.11f, 1.0f);
+      glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+      const ImVec2 scale = ImGui::GetIO().DisplayFramebufferScale;
+      guarded(s, "Drawing the viewport", [&] {
+        viewport.sync(s, vr);
+        viewport.draw(s, vr, scale.x, scale.y, fbh);
+      });
+      glViewport(0, 0, fbw, fbh);
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+
+      const bool last = counting && counted + 1 >= opt.frames;
+      if (last && (!opt.screenshot_path.empty() || opt.on_screenshot)) {
+        glReadBuffer(GL_BACK);
+        const render::RgbaImage shot = render::read_pixels(0, 0, fbw, fbh);
+        if (opt.on_screenshot) opt.on_screenshot(shot);
+        if (!opt.screenshot_path.empty()) {
+          render::save_png(shot, opt.screenshot_path);
+          log_info("screenshot written to ", opt.screenshot_path);
+        }
+      }
+      window.swap_buffers();
+
+      const auto now = clock::now();
+      const double ms = std::chrono::duration<double, std::milli>(now - t_prev).count();
+      t_prev = now;
+      s.frame_ms = s.frame_ms <= 0 ? static_cast<float>(ms) : 0.9f * s.frame_ms + 0.1f * static_cast<float>(ms);
+      result.framebuffer_width = fbw;
+      result.framebuffer_height = fbh;
+      if (counting) {
+        result.frame_ms.push_back(ms);
+        if (++counted >= opt.frames) break;
+      }
+    }
+    window.window_size(s.window_width, s.window_height);
+    result.body_loaded = static_cast<bool>(s.body);
+    if (s.body) result.body_vertices = s.body->num_vertices();
+    result.points = static_cast<int>(s.drape_points.size() / 3);
+    s.body_job.wait();
+  }
+  try {
+    save_state(s);
+  } catch (const std::exception& e) {
+    log_warning("could not save the UI state: ", e.what());
+  }
+  return result;
+}
+
+}  // namespace pd::ui

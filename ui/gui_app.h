@@ -1,0 +1,43 @@
+// The GUI main loop: a GLFW window with Dear ImGui panels around the 3D viewport.
+// The same loop serves the interactive app, `--screenshot/--frames`, the GUI
+// tests (a few frames, image handed back) and `bench viewport`.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "render/image.h"
+
+namespace pd::ui {
+
+struct AppState;
+
+struct GuiOptions {
+  int frames = 0;               // > 0: render this many frames once the body is ready, then exit
+  std::string screenshot_path;  // with frames: write the window after the last frame (PNG)
+  std::function<void(const render::RgbaImage&)> on_screenshot;  // with frames: the window after the last frame
+  int width = 0, height = 0;    // > 0: window size (else the saved one)
+  bool vsync = true;
+  bool visible = true;
+  std::string state_file;       // UI state JSON loaded at start and saved at exit; "" = none
+  std::function<void(AppState&)> configure;  // applied after the state is loaded (tests, bench)
+  double body_timeout_s = 120;  // frames mode: stop waiting for the body after this
+};
+
+struct GuiResult {
+  std::vector<double> frame_ms;  // wall time of each counted frame (input, UI, viewport, swap)
+  std::string renderer;          // GL_RENDERER
+  int framebuffer_width = 0, framebuffer_height = 0;
+  bool body_loaded = false;
+  int body_vertices = 0, points = 0;
+};
+
+// Runs until the window closes (or `frames` frames). Throws pd::Error when no window can be opened.
+GuiResult run_gui(const GuiOptions& options);
+
+// `pointdrape bench viewport`: the real window at width x height with the body
+// and its 8192 drape points, vsync off, `frames` timed frames after `warmup`.
+// Returns one JSON object (fps, median/mean/p95 frame ms, renderer, sizes).
+std::string bench_viewport_json(int width = 1280, int height = 720, int frames = 300, int warmup = 30);
+
+}  // namespace pd::ui

@@ -1,0 +1,37 @@
+// The panels of the window. One file per panel (ui/panel_*.cpp); each draws
+// ImGui widgets from and into AppState. To add a workflow step's controls,
+// write ui/panel_<step>.cpp and set its `draw` in workflow_steps() (ui/steps.cpp).
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "ui/app_state.h"
+
+namespace pd::ui {
+
+struct WorkflowStep {
+  std::string name;         // "Input", "Mask", ... as in DESIGN.md
+  std::string description;  // tooltip
+  std::function<void(AppState&)> draw;  // right-panel controls; empty: not implemented yet (disabled)
+};
+
+// The numbered workflow (left panel), in order.
+const std::vector<WorkflowStep>& workflow_steps();
+
+void draw_step_list(AppState& s);    // steps.cpp: left panel content
+void draw_body_panel(AppState& s);   // panel_body.cpp: body model file and its facts
+void draw_pose_panel(AppState& s);   // panel_pose.cpp: presets, per-joint rotations
+void draw_shape_panel(AppState& s);  // panel_shape.cpp: betas
+void draw_view_panel(AppState& s);   // panel_view.cpp: layers, colouring, camera, frame time
+void draw_render_panel(AppState& s); // panel_render.cpp: save the view / render a PNG
+void draw_menu_bar(AppState& s);     // menu_bar.cpp
+void draw_status_bar(AppState& s, float x, float y, float w, float h);  // status_bar.cpp: status + log
+void draw_dialogs(AppState& s);      // dialogs.cpp: error modal, about, help, open body
+void handle_shortcuts(AppState& s);  // menu_bar.cpp
+
+// Small helpers shared by panels.
+void tooltip(const char* text);  // tooltip on the last item when hovered
+const char* step_state_name(StepState st);
+
+}  // namespace pd::ui

@@ -1,0 +1,63 @@
+#include <imgui.h>
+
+#include "ui/panels.h"
+
+namespace pd::ui {
+namespace {
+ImVec4 level_colour(LogLevel l) {
+  switch (l) {
+    case LogLevel::Debug: return ImVec4(0.6f, 0.6f, 0.6f, 1);
+    case LogLevel::Info: return ImVec4(0.85f, 0.85f, 0.85f, 1);
+    case LogLevel::Warning: return ImVec4(0.95f, 0.8f, 0.3f, 1);
+    case LogLevel::Error: return ImVec4(0.95f, 0.4f, 0.35f, 1);
+  }
+  return ImVec4(1, 1, 1, 1);
+}
+}  // namespace
+
+void draw_status_bar(AppState& s, float x, float y, float w, float h) {
+  ImGui::SetNextWindowPos(ImVec2(x, y));
+  ImGui::SetNextWindowSize(ImVec2(w, h));
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoMove |
+                                 ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoScrollbar |
+                                 ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoSavedSettings;
+  ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(6, 3));
+  ImGui::Begin("##status", nullptr, flags);
+  ImGui::PopStyleVar();
+  if (ImGui::SmallButton(s.log_open ? "Log v" : "Log ^")) s.log_open = !s.log_open;
+  tooltip("Show or hide the log (shortcut: L)");
+  ImGui::SameLine();
+  if (s.body_job.running()) {
+    const JobProgress p = s.body_job.progress();
+    ImGui::TextUnformatted((s.body_job.name() + "...").c_str());
+    ImGui::SameLine();
+    ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(120, 0));
+    ImGui::SameLine();
+  }
+  const LogLine last = s.log.last();
+  ImGui::TextColored(level_colour(last.level), "%s", last.text.c_str());
+  char right[96];
+  std::snprintf(right, sizeof(right), "%.2f ms  %.0f fps", s.frame_ms, s.frame_ms > 0 ? 1000.0f / s.frame_ms : 0.0f);
+  ImGui::SameLine(std::max(ImGui::GetCursorPosX() + 10, w - ImGui::CalcTextSize(right).x - 12));
+  ImGui::TextUnformatted(right);
+  tooltip("CPU time per frame (smoothed) and the resulting frame rate");
+  if (s.log_open) {
+    ImGui::Separator();
+    ImGui::BeginChild("##log", ImVec2(0, 0), false, ImGuiWindowFlags_HorizontalScrollbar);
+    const auto lines = s.log.lines();
+    ImGuiListClipper clipper;
+    clipper.Begin(static_cast<int>(lines.size()));
+    while (clipper.Step())
+      for (int i = clipper.DisplayStart; i < clipper.DisplayEnd; ++i)
+        ImGui::TextColored(level_colour(lines[i].level), "%s", lines[i].text.c_str());
+    static size_t seen = 0;
+    if (s.log.count() != seen) {
+      seen = s.log.count();
+      ImGui::SetScrollHereY(1.0f);
+    }
+    ImGui::EndChild();
+  }
+  ImGui::End();
+}
+
+}  // namespace pd::ui

@@ -1,0 +1,72 @@
+#include <imgui.h>
+
+#include "ui/panels.h"
+
+namespace pd::ui {
+
+const std::vector<WorkflowStep>& workflow_steps() {
+  static const std::vector<WorkflowStep> steps = {
+      {"Input", "Open an image, a video or an image folder of a dressed person", {}},
+      {"Mask", "Import or draw the clothing segmentation mask", {}},
+      {"Keypoints", "Import (OpenPose JSON) or place 2D body keypoints", {}},
+      {"Body", "The body model: the bundled default body or your own SMPL-format .npz", draw_body_panel},
+      {"Outfit", "Fit the outfit code to the photo; the point cloud updates live", {}},
+      {"Appearance", "Capture the outfit's appearance (neural point descriptors)", {}},
+      {"Pose & Shape", "Pose the body (joint rotations, presets) and change its shape (betas)",
+       [](AppState& s) {
+         draw_pose_panel(s);
+         draw_shape_panel(s);
+       }},
+      {"Render", "Render the view to an image file", draw_render_panel},
+      {"Export", "Export the point cloud (PLY), the scene (glTF) or renders", {}},
+  };
+  return steps;
+}
+
+const char* step_state_name(StepState st) {
+  switch (st) {
+    case StepState::NotStarted: return "not started";
+    case StepState::Running: return "running";
+    case StepState::Done: return "done";
+    case StepState::Stale: return "stale";
+  }
+  return "";
+}
+
+void tooltip(const char* text) {
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
+    ImGui::BeginTooltip();
+    ImGui::PushTextWrapPos(ImGui::GetFontSize() * 28.0f);
+    ImGui::TextUnformatted(text);
+    ImGui::PopTextWrapPos();
+    ImGui::EndTooltip();
+  }
+}
+
+void draw_step_list(AppState& s) {
+  const auto& steps = workflow_steps();
+  for (int i = 0; i < static_cast<int>(steps.size()); ++i) {
+    const WorkflowStep& st = steps[i];
+    const bool available = static_cast<bool>(st.draw);
+    auto it = s.steps.find(st.name);
+    const StepState state = it == s.steps.end() ? StepState::NotStarted : it->second;
+    ImGui::PushID(i);
+    if (!available) ImGui::BeginDisabled();
+    const std::string label = std::to_string(i + 1) + ". " + st.name;
+    if (ImGui::Selectable(label.c_str(), s.current_step == i, 0, ImVec2(0, 0))) s.current_step = i;
+    if (!available) ImGui::EndDisabled();
+    if (available)
+      tooltip(st.description.c_str());
+    else
+      tooltip((st.description + "\n(not implemented yet: arrives with a later stage)").c_str());
+    ImGui::SameLine(ImGui::GetContentRegionMax().x - ImGui::CalcTextSize("not started").x);
+    ImVec4 colour = state == StepState::Done      ? ImVec4(0.45f, 0.85f, 0.45f, 1)
+                    : state == StepState::Running ? ImVec4(0.95f, 0.80f, 0.30f, 1)
+                    : state == StepState::Stale   ? ImVec4(0.95f, 0.55f, 0.25f, 1)
+                                                  : ImVec4(0.55f, 0.55f, 0.55f, 1);
+    ImGui::TextColored(colour, "%s", step_state_name(state));
+    ImGui::PopID();
+  }
+}
+
+}  // namespace pd::ui

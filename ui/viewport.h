@@ -1,0 +1,34 @@
+// The centre viewport: turns AppState into a render::Scene, handles orbit/pan/
+// zoom input and draws the scene into its rectangle of the window.
+#pragma once
+#include "render/image.h"
+#include "render/scene.h"
+#include "ui/app_state.h"
+
+namespace pd::ui {
+
+struct Rect {
+  float x = 0, y = 0, w = 0, h = 0;  // window coordinates (ImGui's), y down
+  bool contains(float px, float py) const { return px >= x && py >= y && px < x + w && py < y + h; }
+};
+
+class Viewport {
+ public:
+  // Brings the scene up to date with the state (uploads happen at draw time, only what changed).
+  void sync(AppState& s, const Rect& r);
+  // Mouse: left drag orbit, right/middle (or Shift+left) drag pan, wheel zoom. Only when ImGui does not want the mouse.
+  void handle_input(AppState& s, const Rect& r);
+  // Draws into the default framebuffer; `scale` = framebuffer pixels per window unit, fb_height in pixels.
+  void draw(AppState& s, const Rect& r, float scale_x, float scale_y, int fb_height);
+  // Renders the current view offscreen at width x height (MSAA) - the Render step's "Render PNG".
+  render::RgbaImage render_offscreen(AppState& s, int width, int height, int samples = 4);
+  render::Scene& scene() { return scene_; }
+
+ private:
+  render::Scene scene_;
+  const Body* body_ = nullptr;
+  unsigned long pose_version_ = ~0ul;
+  bool dragging_ = false;
+};
+
+}  // namespace pd::ui
