@@ -56,12 +56,15 @@ class EglContext : public GlContext {
     if (!eglInitialize(display_, &major, &minor))
       throw_error("EGL", "eglInitialize failed: " + egl_error_name(eglGetError()));
     if (!eglBindAPI(EGL_OPENGL_API)) throw_error("EGL", "desktop OpenGL API not available");
-    const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8,
-                                     EGL_BLUE_SIZE, 8, EGL_NONE};
+    // EGL_SURFACE_TYPE defaults to EGL_WINDOW_BIT, which a surfaceless display has none of.
     EGLConfig config = nullptr;
     EGLint n = 0;
-    if (!eglChooseConfig(display_, config_attribs, &config, 1, &n) || n < 1)
-      throw_error("EGL", "no OpenGL-capable config: " + egl_error_name(eglGetError()));
+    for (EGLint surface_type : {EGLint(EGL_PBUFFER_BIT), EGLint(0)}) {
+      const EGLint config_attribs[] = {EGL_SURFACE_TYPE, surface_type, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
+                                       EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_NONE};
+      if (eglChooseConfig(display_, config_attribs, &config, 1, &n) && n > 0) break;
+    }
+    if (n < 1) throw_error("EGL", "no OpenGL-capable config: " + egl_error_name(eglGetError()));
     const EGLint ctx_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
                                   EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
     context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, ctx_attribs);
