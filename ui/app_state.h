@@ -79,6 +79,7 @@ struct AppState {
   std::map<std::string, StepState> steps;
   std::string modal_title, modal_message;  // shown in the error modal when non-empty
   LogBuffer log;
+  float turntable_deg_per_s = 0.0f;  // > 0: the camera orbits continuously (View panel, bench)
   float frame_ms = 0.0f;  // smoothed CPU time per frame
   std::string gl_renderer;
   bool quit = false;

@@ -21,6 +21,8 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
     s.view.show_points = true;
     s.view.point_size_px = 3.0f;
     s.current_step = 6;
+    // The camera turns every frame so the whole scene is re-rendered (no cached frame).
+    s.turntable_deg_per_s = 90.0f;
   };
   const GuiResult r = run_gui(opt);
   if (!r.body_loaded) throw_error("bench viewport", "the body model did not load (see the log above)");

@@ -6,6 +6,7 @@
 #include <imgui.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -133,7 +134,7 @@ GuiResult run_gui(const GuiOptions& opt) {
     int counted = 0;
     bool counting = false;
     while (!window.should_close() && !s.quit) {
-      const bool idle_ok = opt.frames == 0 && !s.body_job.running();
+      const bool idle_ok = opt.frames == 0 && !s.body_job.running() && s.turntable_deg_per_s <= 0.0f;
       if (idle_ok)
         glfwWaitEventsTimeout(0.05);  // nothing animates: redraw on input, at least 20 times a second
       else
@@ -145,6 +146,8 @@ GuiResult run_gui(const GuiOptions& opt) {
       }
 
       guarded(s, "Updating the body", [&] { update_body(s); });
+      if (s.turntable_deg_per_s > 0.0f)
+        s.camera.yaw_deg = std::fmod(s.camera.yaw_deg + s.turntable_deg_per_s * std::min(s.frame_ms, 100.0f) * 1e-3f, 360.0f);
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
       ImGui::NewFrame();
@@ -160,7 +163,10 @@ GuiResult run_gui(const GuiOptions& opt) {
       window.framebuffer_size(fbw, fbh);
       glBindFramebuffer(GL_FRAMEBUFFER, 0);
       glViewport(0, 0, fbw, fbh);
-      glClearColor(0.1f, 0.1f, 0.11f, 1.0f);
+      // One clear for the whole window in the viewport's colour (the panels cover the rest).
+      glClearColor(s.view.background[0], s.view.background[1], s.view.background[2], 1.0f);
+      glClearDepth(1.0);
+      glDepthMask(GL_TRUE);
       glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
       const ImVec2 scale = ImGui::GetIO().DisplayFramebufferScale;
       guarded(s, "Drawing the viewport", [&] {

@@ -43,6 +43,10 @@ void draw_view_panel(AppState& s) {
   view_button("Top", 0, 89, "Look from above (shortcut: 7)");
   if (ImGui::Button("Frame body")) s.frame_camera = true;
   tooltip("Fit the body into the view (shortcut: F)");
+  ImGui::SameLine();
+  bool spin = s.turntable_deg_per_s > 0.0f;
+  if (ImGui::Checkbox("Turntable", &spin)) s.turntable_deg_per_s = spin ? 30.0f : 0.0f;
+  tooltip("Orbit the camera around the body continuously (30 degrees per second)");
   ImGui::SliderFloat("Field of view", &s.camera.fov_y_deg, 10.0f, 90.0f, "%.0f\xc2\xb0");
   tooltip("Vertical field of view of the viewport camera");
   ImGui::TextDisabled("Drag: orbit   right/middle drag: pan   wheel: zoom");
