@@ -1,0 +1,32 @@
+// Point-cloud losses with hand-written CPU kernels and custom autograd.
+// Clouds are (B,N,3) float32 in metres.
+#pragma once
+#include <torch/types.h>
+
+namespace pd {
+
+// Squared Chamfer, both directions, per batch item (B):
+//   mean_i min_j |a_i - b_j|^2  +  mean_j min_i |a_i - b_j|^2     (m^2, SUMMED over the two directions)
+// Brute-force nearest neighbours; differentiable in a and b.
+torch::Tensor chamfer_squared(const torch::Tensor& a, const torch::Tensor& b);
+
+// Nearest-neighbour squared distances a -> b: (B,N) values and (B,N) int64 indices (no autograd).
+std::pair<torch::Tensor, torch::Tensor> nearest_squared(const torch::Tensor& a, const torch::Tensor& b);
+
+struct AuctionOptions {
+  float eps = 0.005f;  // bid increment on top of (best - second best), m^2
+  int iterations = 50; // bidding rounds; leftovers are then force-assigned greedily
+};
+
+// Approximate EMD assignment by the (Jacobi, parallel) auction algorithm on
+// squared distances: benefit(i,j) = -|pred_i - gt_j|^2 - price_j. Requires N == M.
+// Returns per-point squared distances to the assigned point (B,N), with the
+// gradient 2 (pred_i - gt_assigned) flowing to pred only.
+torch::Tensor emd_assigned_squared(const torch::Tensor& pred, const torch::Tensor& gt, const AuctionOptions& opt = {});
+// The assignment itself (B,N) int64: pred i -> gt index.
+torch::Tensor emd_assignment(const torch::Tensor& pred, const torch::Tensor& gt, const AuctionOptions& opt = {});
+
+// EMD loss per batch item (B): mean_i sqrt(assigned squared distance), in metres.
+torch::Tensor emd_loss(const torch::Tensor& pred, const torch::Tensor& gt, const AuctionOptions& opt = {});
+
+}  // namespace pd

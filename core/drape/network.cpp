@@ -1,0 +1,242 @@
+// Draping network (see network.h). Point features are point-major (B,N,C);
+// grids are channels-last, so splat/slice (core/drape/ops.h) touch contiguous
+// channel vectors and the grid convolution runs on channels-last tensors.
+#include "core/drape/network.h"
+
+#include <torch/torch.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/drape/ops.h"
+#include "core/util/error.h"
+#include "core/util/files.h"
+
+namespace pd {
+namespace {
+
+using nlohmann::json;
+
+torch::Tensor uniform_param(std::initializer_list<int64_t> shape, double bound) {
+  return torch::empty(shape).uniform_(-bound, bound);
+}
+
+// Rodrigues (B,3) -> (B,3,3), safe at zero.
+torch::Tensor rotation_from_axis_angle(const torch::Tensor& aa) {
+  torch::Tensor theta = aa.norm(2, -1, true).clamp_min(1e-8);  // (B,1)
+  torch::Tensor k = aa / theta;
+  torch::Tensor kx = k.select(-1, 0), ky = k.select(-1, 1), kz = k.select(-1, 2);
+  torch::Tensor zero = torch::zeros_like(kx);
+  torch::Tensor K = torch::stack({zero, -kz, ky, kz, zero, -kx, -ky, kx, zero}, -1).view({-1, 3, 3});
+  torch::Tensor s = torch::sin(theta).unsqueeze(-1), c = torch::cos(theta).unsqueeze(-1);
+  torch::Tensor I = torch::eye(3, aa.options()).expand_as(K);
+  return I + s * K + (1 - c) * torch::bmm(K, K);
+}
+
+}  // namespace
+
+DrapeConfig parse_drape_config(const std::string& text, const std::string& where) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const std::exception& e) {
+    throw_error(where, std::string("not valid JSON: ") + e.what());
+  }
+  DrapeConfig c;
+  c.json = text;
+  auto get_int = [&](const json& o, const char* key, int def, int lo) {
+    if (!o.contains(key)) return def;
+    if (!o[key].is_number_integer()) throw_error(where + ": field '" + key + "'", "expected an integer");
+    int v = o[key].get<int>();
+    if (v < lo) throw_error(where + ": field '" + key + "'", "expected >= " + std::to_string(lo) + ", got " + std::to_string(v));
+    return v;
+  };
+  c.name = j.value("name", std::string("drape"));
+  c.code_dim = get_int(j, "code_dim", 8, 1);
+  c.width = get_int(j, "width", 64, 1);
+  c.output_hidden = get_int(j, "output_hidden", c.width, 1);
+  c.output_residual = j.value("output_residual", true);
+  c.key_scale = j.value("key_scale", 1.0f);
+  if (j.contains("style_mlp")) {
+    if (!j["style_mlp"].is_array() || j["style_mlp"].empty())
+      throw_error(where + ": field 'style_mlp'", "expected a non-empty array of layer widths");
+    c.style_mlp = j["style_mlp"].get<std::vector<int>>();
+  }
+  if (!j.contains("blocks") || !j["blocks"].is_array())
+    throw_error(where + ": field 'blocks'", "expected an array of block type names");
+  const json types = j.value("block_types", json::object());
+  for (const auto& name : j["blocks"]) {
+    if (!name.is_string()) throw_error(where + ": field 'blocks'", "expected block type names (strings)");
+    const std::string n = name.get<std::string>();
+    if (!types.contains(n)) throw_error(where + ": field 'blocks'", "block type '" + n + "' is not in 'block_types'");
+    std::vector<DrapeHeadSpec> heads;
+    for (const auto& h : types[n]) {
+      DrapeHeadSpec s;
+      s.dim = get_int(h, "dim", 2, 2);
+      s.grid = get_int(h, "grid", 64, 2);
+      s.features = get_int(h, "features", 16, 1);
+      if (s.dim > 3) throw_error(where + ": block type '" + n + "'", "head dim must be 2 or 3");
+      heads.push_back(s);
+    }
+    if (heads.empty()) throw_error(where + ": block type '" + n + "'", "has no heads");
+    c.blocks.push_back(heads);
+  }
+  return c;
+}
+
+DrapeConfig load_drape_config(const std::string& path) { return parse_drape_config(read_file(path), path); }
+
+torch::Tensor project_to_unit_ball(const torch::Tensor& codes) {
+  return codes / codes.norm(2, -1, true).clamp_min(1.0);
+}
+
+int DrapeNetImpl::add_adain(int channels) {
+  const int off = adain_total_;
+  adain_channels_.push_back(channels);
+  adain_total_ += channels;
+  return off;
+}
+
+DrapeNetImpl::DrapeNetImpl(const DrapeConfig& config) : config_(config) {
+  const int C = config.width;
+  int prev = config.code_dim;
+  for (size_t i = 0; i < config.style_mlp.size(); ++i) {
+    const int w = config.style_mlp[i];
+    mlp_w_.push_back(register_parameter("mlp" + std::to_string(i) + "_w", uniform_param({w, prev}, std::sqrt(6.0 / prev))));
+    mlp_b_.push_back(register_parameter("mlp" + std::to_string(i) + "_b", torch::zeros({w})));
+    prev = w;
+  }
+  const int style_dim = prev;
+  const double bc = 1.0 / std::sqrt(static_cast<double>(C));
+  stem_w_ = register_parameter("stem_w", uniform_param({C, 3}, 1.0));
+  adain_stem_ = add_adain(C);
+  for (size_t bi = 0; bi < config.blocks.size(); ++bi) {
+    Block b;
+    int sum_f = 0, kv_rows = 0;
+    for (size_t hi = 0; hi < config.blocks[bi].size(); ++hi) {
+      const DrapeHeadSpec& s = config.blocks[bi][hi];
+      const std::string p = "b" + std::to_string(bi) + "h" + std::to_string(hi) + "_";
+      Head h;
+      h.spec = s;
+      const int f = s.features;
+      h.kv_offset = kv_rows;
+      kv_rows += 3 + f;
+      h.delta_b = register_parameter(p + "delta_b", torch::zeros({3}));
+      h.offset_scale = register_parameter(p + "offset_scale", torch::zeros({1}));
+      h.key_w = register_parameter(p + "key_w", torch::eye(3) * config.key_scale);
+      h.key_b = register_parameter(p + "key_b", torch::zeros({3}));
+      const int64_t taps = s.dim == 2 ? 9 : 27;
+      const double bk = std::sqrt(3.0 / (f * taps));
+      if (s.dim == 2)
+        h.conv_w = register_parameter(p + "conv_w", uniform_param({f, f, 3, 3}, bk));
+      else
+        h.conv_w = register_parameter(p + "conv_w", uniform_param({f, f, 3, 3, 3}, bk));
+      h.adain_values = add_adain(f);
+      h.adain_out = add_adain(f);
+      sum_f += f;
+      b.heads.push_back(h);
+    }
+    const std::string p = "b" + std::to_string(bi) + "_";
+    b.kv_w = register_parameter(p + "kv_w", uniform_param({kv_rows, C}, std::sqrt(3.0) * bc));
+    b.union_w = register_parameter(p + "union_w", uniform_param({C, sum_f}, std::sqrt(3.0 / sum_f)));
+    b.adain_union = add_adain(C);
+    blocks_.push_back(b);
+  }
+  const int H = config.output_hidden;
+  out1_w_ = register_parameter("out1_w", uniform_param({H, C}, std::sqrt(3.0) * bc));
+  adain_out_ = add_adain(H);
+  const double scale_out = config.output_residual ? 0.01 : 1.0;
+  out2_w_ = register_parameter("out2_w", uniform_param({3, H}, scale_out / std::sqrt(static_cast<double>(H))));
+  out2_b_ = register_parameter("out2_b", torch::zeros({3}));
+  // One linear map style -> all AdaIN (gamma, beta) pairs; small init so that
+  // the untrained network starts near plain instance norm.
+  adain_w_ = register_parameter("adain_w", uniform_param({2 * adain_total_, style_dim}, 0.1 / std::sqrt(style_dim)));
+  adain_b_ = register_parameter("adain_b", torch::zeros({2 * adain_total_}));
+}
+
+int64_t DrapeNetImpl::num_parameters() const {
+  int64_t n = 0;
+  for (const auto& p : parameters()) n += p.numel();
+  return n;
+}
+
+torch::Tensor DrapeNetImpl::head_forward(Head& h, const torch::Tensor& kv, const torch::Tensor& p,
+                                         const torch::Tensor& ab) {
+  const int f = h.spec.features, G = h.spec.grid, D = h.spec.dim;
+  const int64_t B = kv.size(0);
+  const int T = adain_total_;
+  torch::Tensor delta = kv.narrow(2, h.kv_offset, 3) + h.delta_b;
+  torch::Tensor v = kv.narrow(2, h.kv_offset + 3, f);
+  torch::Tensor g = drape_ops::grid_keys(p, delta, h.offset_scale, h.key_w, h.key_b, D, G);  // (B,N,D)
+  v = drape_ops::adain(v, ab.narrow(1, h.adain_values, f), ab.narrow(1, T + h.adain_values, f), false);
+  const bool grad = torch::GradMode::is_enabled() && g.requires_grad();
+  drape_ops::Taps taps = drape_ops::grid_taps(g, D, G, grad);
+  torch::Tensor grid = drape_ops::splat(v, g, taps);  // (B,cells,f)
+  torch::Tensor conv;
+  if (D == 2) {
+    torch::Tensor img = grid.view({B, G, G, f}).permute({0, 3, 1, 2});  // channels-last NCHW
+    conv = torch::conv2d(img, h.conv_w.contiguous(at::MemoryFormat::ChannelsLast), {}, 1, 1);
+    conv = conv.permute({0, 2, 3, 1}).reshape({B, G * G, f});
+  } else {
+    conv = drape_ops::conv3x3x3_channels_last(grid, h.conv_w, {}, B, G, f);
+  }
+  // Slicing reuses the splat's taps (a gather); no bias: the AdaIN after it cancels one.
+  torch::Tensor y = drape_ops::slice(conv, g, taps);
+  return drape_ops::adain(y, ab.narrow(1, h.adain_out, f), ab.narrow(1, T + h.adain_out, f), true);
+}
+
+torch::Tensor DrapeNetImpl::forward(const torch::Tensor& points, const torch::Tensor& codes) {
+  if (points.dim() != 3 || points.size(2) != 3)
+    throw_error("DrapeNet::forward", "points must be (B,N,3), got " + std::to_string(points.dim()) + "-D");
+  if (codes.dim() != 2 || codes.size(1) != config_.code_dim || codes.size(0) != points.size(0))
+    throw_error("DrapeNet::forward", "codes must be (B," + std::to_string(config_.code_dim) + ") with B = " +
+                                         std::to_string(points.size(0)));
+  const int C = config_.width, T = adain_total_;
+  torch::Tensor p = points.to(torch::kFloat32).contiguous();
+  torch::Tensor s = project_to_unit_ball(codes.to(torch::kFloat32));
+  for (size_t i = 0; i < mlp_w_.size(); ++i) s = torch::relu(torch::nn::functional::linear(s, mlp_w_[i], mlp_b_[i]));
+  torch::Tensor ab = torch::nn::functional::linear(s, adain_w_, adain_b_);  // (B, 2T): gammas then betas
+  torch::Tensor x = drape_ops::adain(torch::matmul(p, stem_w_.t()), ab.narrow(1, adain_stem_, C),
+                                     ab.narrow(1, T + adain_stem_, C), true);
+  for (Block& b : blocks_) {
+    torch::Tensor kv = torch::matmul(x, b.kv_w.t());  // (B,N,sum(3+f))
+    std::vector<torch::Tensor> hs;
+    for (Head& h : b.heads) hs.push_back(head_forward(h, kv, p, ab));
+    torch::Tensor u = hs.size() == 1 ? hs[0] : torch::cat(hs, 2);
+    u = drape_ops::adain(torch::matmul(u, b.union_w.t()), ab.narrow(1, b.adain_union, C),
+                         ab.narrow(1, T + b.adain_union, C), true);
+    x = x + u;
+  }
+  const int H = config_.output_hidden;
+  torch::Tensor o = drape_ops::adain(torch::matmul(x, out1_w_.t()), ab.narrow(1, adain_out_, H),
+                                     ab.narrow(1, T + adain_out_, H), true);
+  o = torch::nn::functional::linear(o, out2_w_, out2_b_);
+  return config_.output_residual ? p + o : o;
+}
+
+torch::Tensor CanonicalFrame::to_canonical(const torch::Tensor& world) const {
+  return torch::bmm(world - t, R);  // rows: (p - t) R = (R^T (p - t))^T
+}
+
+torch::Tensor CanonicalFrame::to_world(const torch::Tensor& canonical) const {
+  return torch::bmm(canonical, R.transpose(1, 2)) + t;
+}
+
+CanonicalFrame canonical_frame(const torch::Tensor& body_points, const torch::Tensor& global_orient) {
+  if (body_points.dim() != 3 || body_points.size(2) != 3)
+    throw_error("canonical_frame", "body points must be (B,N,3)");
+  if (global_orient.dim() != 2 || global_orient.size(1) != 3 || global_orient.size(0) != body_points.size(0))
+    throw_error("canonical_frame", "global orientation must be (B,3) axis-angle");
+  CanonicalFrame f;
+  f.R = rotation_from_axis_angle(global_orient.to(torch::kFloat32));
+  f.t = body_points.to(torch::kFloat32).mean(1, true);
+  return f;
+}
+
+torch::Tensor drape_world(DrapeNet& net, const torch::Tensor& body_points, const torch::Tensor& global_orient,
+                          const torch::Tensor& codes) {
+  CanonicalFrame f = canonical_frame(body_points, global_orient);
+  return f.to_world(net->forward(f.to_canonical(body_points.to(torch::kFloat32)), codes));
+}
+
+}  // namespace pd

@@ -1,0 +1,525 @@
+// Fused CPU operators (see ops.h). Kernels work on raw float pointers and are
+// parallelised with at::parallel_for (this file is compiled with OpenMP).
+#include "core/drape/ops.h"
+
+#include <ATen/Parallel.h>
+#include <ATen/record_function.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <vector>
+
+#include "core/util/error.h"
+
+namespace pd::drape_ops {
+namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::tensor_list;
+
+void check_float3(const torch::Tensor& t, const char* name, int64_t last) {
+  if (!t.defined() || t.dim() != 3 || t.scalar_type() != torch::kFloat32 || (last > 0 && t.size(2) != last))
+    throw_error(std::string("drape op argument '") + name + "'",
+                "expected a float32 (B,N," + (last > 0 ? std::to_string(last) : std::string("C")) + ") tensor, got " +
+                    (t.defined() ? std::string(t.toString()) + " " + std::to_string(t.dim()) + "-D" : "undefined"));
+}
+
+// ---------------------------------------------------------------- taps
+void taps_kernel(const float* g, int64_t count, int dim, int G, int32_t* idx, float* w, float* dw) {
+  const int T = 1 << dim;
+  at::parallel_for(0, count, 2048, [&](int64_t b, int64_t e) {
+    for (int64_t n = b; n < e; ++n) {
+      int i0[3];
+      float t[3];
+      for (int d = 0; d < dim; ++d) {
+        float x = g[n * dim + d];
+        x = std::min(std::max(x, 0.0f), static_cast<float>(G - 1));
+        int i = static_cast<int>(x);
+        if (i > G - 2) i = G - 2;
+        i0[d] = i;
+        t[d] = x - static_cast<float>(i);
+      }
+      for (int k = 0; k < T; ++k) {
+        int cell = 0;
+        float wk = 1.0f;
+        for (int d = 0; d < dim; ++d) {
+          const int bit = (k >> d) & 1;
+          cell = cell * G + i0[d] + bit;
+          wk *= bit ? t[d] : 1.0f - t[d];
+        }
+        idx[n * T + k] = cell;
+        w[n * T + k] = wk;
+        if (dw) {
+          for (int d = 0; d < dim; ++d) {
+            float p = 1.0f;
+            for (int e2 = 0; e2 < dim; ++e2) {
+              if (e2 == d) continue;
+              p *= ((k >> e2) & 1) ? t[e2] : 1.0f - t[e2];
+            }
+            dw[(n * T + k) * dim + d] = ((k >> d) & 1) ? p : -p;
+          }
+        }
+      }
+    }
+  });
+}
+
+// ---------------------------------------------------------------- splat / slice kernels
+// out (cells,f) += sum_n sum_t w[n,t] v[n,:] at idx[n,t], for one batch item.
+void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, int64_t cells,
+                  float* out) {
+  const int nt = at::get_num_threads();
+  const int64_t gsz = cells * f;
+  if (nt <= 1 || N < 4096) {
+    for (int64_t n = 0; n < N; ++n) {
+      const float* vn = v + n * f;
+      for (int k = 0; k < T; ++k) {
+        float* dst = out + static_cast<int64_t>(idx[n * T + k]) * f;
+        const float wk = w[n * T + k];
+#pragma omp simd
+        for (int64_t c = 0; c < f; ++c) dst[c] += wk * vn[c];
+      }
+    }
+    return;
+  }
+  std::vector<float> partial(static_cast<size_t>(nt - 1) * gsz, 0.0f);
+  at::parallel_for(0, N, (N + nt - 1) / nt, [&](int64_t b, int64_t e) {
+    const int tid = at::get_thread_num();
+    float* base = tid == 0 ? out : partial.data() + static_cast<size_t>(tid - 1) * gsz;
+    for (int64_t n = b; n < e; ++n) {
+      const float* vn = v + n * f;
+      for (int k = 0; k < T; ++k) {
+        float* dst = base + static_cast<int64_t>(idx[n * T + k]) * f;
+        const float wk = w[n * T + k];
+#pragma omp simd
+        for (int64_t c = 0; c < f; ++c) dst[c] += wk * vn[c];
+      }
+    }
+  });
+  at::parallel_for(0, gsz, 16384, [&](int64_t b, int64_t e) {
+    for (int t = 0; t < nt - 1; ++t) {
+      const float* src = partial.data() + static_cast<size_t>(t) * gsz;
+#pragma omp simd
+      for (int64_t i = b; i < e; ++i) out[i] += src[i];
+    }
+  });
+}
+
+// out (N,f) = sum_t w[n,t] grid[idx[n,t],:].
+void slice_kernel(const float* grid, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, float* out) {
+  at::parallel_for(0, N, 512, [&](int64_t b, int64_t e) {
+    for (int64_t n = b; n < e; ++n) {
+      float* o = out + n * f;
+      for (int64_t c = 0; c < f; ++c) o[c] = 0.0f;
+      for (int k = 0; k < T; ++k) {
+        const float* src = grid + static_cast<int64_t>(idx[n * T + k]) * f;
+        const float wk = w[n * T + k];
+#pragma omp simd
+        for (int64_t c = 0; c < f; ++c) o[c] += wk * src[c];
+      }
+    }
+  });
+}
+
+// grad_g (N,D) = sum_t dw[n,t,:] * <grid[idx[n,t]], pv[n]>.
+void key_grad_kernel(const float* grid, const float* pv, const int32_t* idx, const float* dw, int64_t N, int T,
+                     int dim, int64_t f, float* grad_g) {
+  at::parallel_for(0, N, 512, [&](int64_t b, int64_t e) {
+    for (int64_t n = b; n < e; ++n) {
+      float acc[3] = {0, 0, 0};
+      const float* p = pv + n * f;
+      for (int k = 0; k < T; ++k) {
+        const float* src = grid + static_cast<int64_t>(idx[n * T + k]) * f;
+        float dot = 0.0f;
+#pragma omp simd reduction(+ : dot)
+        for (int64_t c = 0; c < f; ++c) dot += src[c] * p[c];
+        for (int d = 0; d < dim; ++d) acc[d] += dw[(n * T + k) * dim + d] * dot;
+      }
+      for (int d = 0; d < dim; ++d) grad_g[n * dim + d] = acc[d];
+    }
+  });
+}
+
+torch::Tensor run_splat(const torch::Tensor& v, const torch::Tensor& idx, const torch::Tensor& w, int64_t cells) {
+  const int64_t B = v.size(0), N = v.size(1), f = v.size(2);
+  const int T = static_cast<int>(idx.size(2));
+  torch::Tensor out = torch::zeros({B, cells, f}, v.options());
+  for (int64_t b = 0; b < B; ++b)
+    splat_kernel(v[b].data_ptr<float>(), idx[b].data_ptr<int32_t>(), w[b].data_ptr<float>(), N, T, f, cells,
+                 out[b].data_ptr<float>());
+  return out;
+}
+
+torch::Tensor run_slice(const torch::Tensor& grid, const torch::Tensor& idx, const torch::Tensor& w) {
+  const int64_t B = grid.size(0), f = grid.size(2), N = idx.size(1);
+  const int T = static_cast<int>(idx.size(2));
+  torch::Tensor out = torch::empty({B, N, f}, grid.options());
+  for (int64_t b = 0; b < B; ++b)
+    slice_kernel(grid[b].data_ptr<float>(), idx[b].data_ptr<int32_t>(), w[b].data_ptr<float>(), N, T, f,
+                 out[b].data_ptr<float>());
+  return out;
+}
+
+torch::Tensor run_key_grad(const torch::Tensor& grid, const torch::Tensor& pv, const torch::Tensor& idx,
+                           const torch::Tensor& dw) {
+  const int64_t B = pv.size(0), N = pv.size(1), f = pv.size(2);
+  const int T = static_cast<int>(idx.size(2));
+  const int dim = static_cast<int>(dw.size(3));
+  torch::Tensor out = torch::empty({B, N, dim}, pv.options());
+  for (int64_t b = 0; b < B; ++b)
+    key_grad_kernel(grid[b].data_ptr<float>(), pv[b].data_ptr<float>(), idx[b].data_ptr<int32_t>(),
+                    dw[b].data_ptr<float>(), N, T, dim, f, out[b].data_ptr<float>());
+  return out;
+}
+
+// Autograd wrappers. Inputs: the differentiable tensor, g, then the taps as
+// plain (non-differentiable) tensors.
+struct SplatFn : public torch::autograd::Function<SplatFn> {
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& v, const torch::Tensor& g,
+                               const torch::Tensor& idx, const torch::Tensor& w, const torch::Tensor& dw,
+                               int64_t cells) {
+    ctx->save_for_backward({v, idx, w, dw});
+    return run_splat(v, idx, w, cells);
+  }
+  static tensor_list backward(AutogradContext* ctx, tensor_list grads) {
+    auto s = ctx->get_saved_variables();
+    torch::Tensor gg = grads[0].contiguous();
+    torch::Tensor grad_v = run_slice(gg, s[1], s[2]);
+    torch::Tensor grad_g;
+    if (s[3].defined() && s[3].numel() > 0) grad_g = run_key_grad(gg, s[0], s[1], s[3]);
+    return {grad_v, grad_g, torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
+
+struct SliceFn : public torch::autograd::Function<SliceFn> {
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& grid, const torch::Tensor& g,
+                               const torch::Tensor& idx, const torch::Tensor& w, const torch::Tensor& dw) {
+    ctx->save_for_backward({grid, idx, w, dw});
+    return run_slice(grid, idx, w);
+  }
+  static tensor_list backward(AutogradContext* ctx, tensor_list grads) {
+    auto s = ctx->get_saved_variables();
+    torch::Tensor go = grads[0].contiguous();
+    torch::Tensor grad_grid = run_splat(go, s[1], s[2], s[0].size(1));
+    torch::Tensor grad_g;
+    if (s[3].defined() && s[3].numel() > 0) grad_g = run_key_grad(s[0], go, s[1], s[3]);
+    return {grad_grid, grad_g, torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
+
+// ---------------------------------------------------------------- keys
+struct KeysFn : public torch::autograd::Function<KeysFn> {
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& p_in, const torch::Tensor& delta_in,
+                               const torch::Tensor& s_in, const torch::Tensor& A_in, const torch::Tensor& b_in,
+                               int64_t dim, int64_t G) {
+    torch::Tensor p = p_in.contiguous(), delta = delta_in.contiguous();
+    torch::Tensor A = A_in.contiguous(), bb = b_in.contiguous();
+    const int64_t B = p.size(0), N = p.size(1);
+    torch::Tensor g = torch::empty({B, N, dim}, p.options());
+    torch::Tensor th = torch::empty({B, N, dim}, p.options());  // tanh(k) for the backward
+    const float s = s_in.item<float>();
+    const float* a = A.data_ptr<float>();
+    const float* bp = bb.data_ptr<float>();
+    const float* pp = p.data_ptr<float>();
+    const float* dp = delta.data_ptr<float>();
+    float* gp = g.data_ptr<float>();
+    float* tp = th.data_ptr<float>();
+    const float half = 0.5f * static_cast<float>(G - 1);
+    at::parallel_for(0, B * N, 2048, [&](int64_t b0, int64_t e0) {
+      for (int64_t n = b0; n < e0; ++n) {
+        const float q0 = pp[3 * n] + s * dp[3 * n], q1 = pp[3 * n + 1] + s * dp[3 * n + 1],
+                    q2 = pp[3 * n + 2] + s * dp[3 * n + 2];
+        for (int64_t d = 0; d < dim; ++d) {
+          const float k = a[3 * d] * q0 + a[3 * d + 1] * q1 + a[3 * d + 2] * q2 + bp[d];
+          const float t = std::tanh(k);
+          tp[n * dim + d] = t;
+          gp[n * dim + d] = (t + 1.0f) * half;
+        }
+      }
+    });
+    ctx->saved_data["dim"] = dim;
+    ctx->saved_data["G"] = G;
+    ctx->save_for_backward({p, delta, s_in, A, th});
+    return g;
+  }
+  static tensor_list backward(AutogradContext* ctx, tensor_list grads) {
+    auto sv = ctx->get_saved_variables();
+    torch::Tensor p = sv[0], delta = sv[1], s_t = sv[2], A = sv[3], th = sv[4];
+    const int64_t dim = ctx->saved_data["dim"].toInt(), G = ctx->saved_data["G"].toInt();
+    // grad_k (B,N,3): zero on axes the head drops.
+    torch::Tensor gk = torch::zeros({p.size(0), p.size(1), 3}, p.options());
+    gk.narrow(2, 0, dim).copy_(grads[0] * (1 - th * th) * (0.5 * static_cast<double>(G - 1)));
+    torch::Tensor q = p + s_t * delta;
+    torch::Tensor gA = torch::einsum("bni,bnj->ij", {gk, q});
+    torch::Tensor gb = gk.sum(at::IntArrayRef{0, 1});
+    torch::Tensor gq = torch::matmul(gk, A);  // A^T grad_k per point
+    torch::Tensor gs = (gq * delta).sum().view({1});
+    return {gq, gq * s_t, gs, gA, gb, torch::Tensor(), torch::Tensor()};
+  }
+};
+
+// ---------------------------------------------------------------- AdaIN
+constexpr float kNormEps = 1e-5f;
+
+// Column mean and biased variance of x (N,C) in one pass: float sums of
+// (x - x[0]) over 256-row chunks (the shift by the first row keeps the
+// one-pass variance accurate), combined in double across chunks and threads.
+void column_moments(const float* x, int64_t N, int64_t C, double* mean, double* var) {
+  const int nt = at::get_num_threads();
+  std::vector<double> part(static_cast<size_t>(nt) * 2 * C, 0.0);
+  const float* k = x;  // shift
+  at::parallel_for(0, N, std::max<int64_t>(256, (N + nt - 1) / nt), [&](int64_t b, int64_t e) {
+    std::vector<float> s1(C), s2(C);
+    double* dst = part.data() + static_cast<size_t>(at::get_thread_num()) * 2 * C;
+    for (int64_t n0 = b; n0 < e; n0 += 256) {
+      const int64_t n1 = std::min(e, n0 + 256);
+      std::fill(s1.begin(), s1.end(), 0.0f);
+      std::fill(s2.begin(), s2.end(), 0.0f);
+      for (int64_t n = n0; n < n1; ++n) {
+        const float* r = x + n * C;
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) {
+          const float d = r[c] - k[c];
+          s1[c] += d;
+          s2[c] += d * d;
+        }
+      }
+      for (int64_t c = 0; c < C; ++c) {
+        dst[c] += s1[c];
+        dst[C + c] += s2[c];
+      }
+    }
+  });
+  for (int64_t c = 0; c < C; ++c) {
+    double a = 0, q = 0;
+    for (int t = 0; t < nt; ++t) {
+      a += part[static_cast<size_t>(t) * 2 * C + c];
+      q += part[static_cast<size_t>(t) * 2 * C + C + c];
+    }
+    const double m = a / static_cast<double>(N);
+    mean[c] = k[c] + m;
+    var[c] = std::max(0.0, q / static_cast<double>(N) - m * m);
+  }
+}
+
+// Sums over rows of g and g*xhat, xhat = (x - mean) * rstd; g = grad (masked by y > 0 when relu).
+void adain_grad_sums(const float* x, const float* y, const float* gy, int64_t N, int64_t C, const float* mean,
+                     const float* rstd, bool relu, double* sum_g, double* sum_gx) {
+  const int nt = at::get_num_threads();
+  std::vector<double> part(static_cast<size_t>(nt) * 2 * C, 0.0);
+  at::parallel_for(0, N, std::max<int64_t>(256, (N + nt - 1) / nt), [&](int64_t b, int64_t e) {
+    std::vector<float> ag(C), ax(C);
+    double* dst = part.data() + static_cast<size_t>(at::get_thread_num()) * 2 * C;
+    for (int64_t n0 = b; n0 < e; n0 += 256) {
+      const int64_t n1 = std::min(e, n0 + 256);
+      std::fill(ag.begin(), ag.end(), 0.0f);
+      std::fill(ax.begin(), ax.end(), 0.0f);
+      for (int64_t n = n0; n < n1; ++n) {
+        const float* xr = x + n * C;
+        const float* yr = y + n * C;
+        const float* gr = gy + n * C;
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) {
+          const float g = (!relu || yr[c] > 0.0f) ? gr[c] : 0.0f;
+          ag[c] += g;
+          ax[c] += g * (xr[c] - mean[c]) * rstd[c];
+        }
+      }
+      for (int64_t c = 0; c < C; ++c) {
+        dst[c] += ag[c];
+        dst[C + c] += ax[c];
+      }
+    }
+  });
+  for (int64_t c = 0; c < C; ++c) {
+    double a = 0, bsum = 0;
+    for (int t = 0; t < nt; ++t) {
+      a += part[static_cast<size_t>(t) * 2 * C + c];
+      bsum += part[static_cast<size_t>(t) * 2 * C + C + c];
+    }
+    sum_g[c] = a;
+    sum_gx[c] = bsum;
+  }
+}
+
+struct AdaInFn : public torch::autograd::Function<AdaInFn> {
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& x_in, const torch::Tensor& gamma_in,
+                               const torch::Tensor& beta_in, bool relu) {
+    torch::Tensor x = x_in.contiguous();
+    torch::Tensor gamma = gamma_in.contiguous(), beta = beta_in.contiguous();
+    const int64_t B = x.size(0), N = x.size(1), C = x.size(2);
+    torch::Tensor y = torch::empty_like(x);
+    torch::Tensor stats = torch::empty({B, 2, C}, x.options());  // mean, rstd
+    std::vector<double> tmp(C), var(C);
+    std::vector<float> meanf(C), scale(C), shift(C);
+    for (int64_t b = 0; b < B; ++b) {
+      const float* xp = x[b].data_ptr<float>();
+      float* yp = y[b].data_ptr<float>();
+      float* st = stats[b].data_ptr<float>();
+      const float* gp = gamma[b].data_ptr<float>();
+      const float* bp = beta[b].data_ptr<float>();
+      column_moments(xp, N, C, tmp.data(), var.data());
+      for (int64_t c = 0; c < C; ++c) meanf[c] = static_cast<float>(tmp[c]);
+      for (int64_t c = 0; c < C; ++c) {
+        const float rstd = static_cast<float>(1.0 / std::sqrt(var[c] + kNormEps));
+        st[c] = meanf[c];
+        st[C + c] = rstd;
+        scale[c] = rstd * (1.0f + gp[c]);
+        shift[c] = bp[c] - meanf[c] * scale[c];
+      }
+      const float* sc = scale.data();
+      const float* sh = shift.data();
+      at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
+        for (int64_t n = n0; n < n1; ++n) {
+          const float* xr = xp + n * C;
+          float* yr = yp + n * C;
+          if (relu) {
+#pragma omp simd
+            for (int64_t c = 0; c < C; ++c) yr[c] = std::max(xr[c] * sc[c] + sh[c], 0.0f);
+          } else {
+#pragma omp simd
+            for (int64_t c = 0; c < C; ++c) yr[c] = xr[c] * sc[c] + sh[c];
+          }
+        }
+      });
+    }
+    ctx->saved_data["relu"] = relu;
+    ctx->save_for_backward({x, gamma, stats, y});
+    return y;
+  }
+
+  static tensor_list backward(AutogradContext* ctx, tensor_list grads) {
+    auto s = ctx->get_saved_variables();
+    const bool relu = ctx->saved_data["relu"].toBool();
+    torch::Tensor x = s[0], gamma = s[1], stats = s[2], y = s[3];
+    torch::Tensor gy = grads[0].contiguous();
+    const int64_t B = x.size(0), N = x.size(1), C = x.size(2);
+    torch::Tensor gx = torch::empty_like(x);
+    torch::Tensor ggamma = torch::empty({B, C}, x.options());
+    torch::Tensor gbeta = torch::empty({B, C}, x.options());
+    std::vector<double> sg(C), sgx(C);
+    std::vector<float> k1(C), k2(C), k3(C);
+    for (int64_t b = 0; b < B; ++b) {
+      const float* xp = x[b].data_ptr<float>();
+      const float* yp = y[b].data_ptr<float>();
+      const float* gp = gy[b].data_ptr<float>();
+      const float* st = stats[b].data_ptr<float>();
+      const float* gam = gamma[b].data_ptr<float>();
+      float* gxp = gx[b].data_ptr<float>();
+      adain_grad_sums(xp, yp, gp, N, C, st, st + C, relu, sg.data(), sgx.data());
+      float* ggp = ggamma[b].data_ptr<float>();
+      float* gbp = gbeta[b].data_ptr<float>();
+      for (int64_t c = 0; c < C; ++c) {
+        ggp[c] = static_cast<float>(sgx[c]);
+        gbp[c] = static_cast<float>(sg[c]);
+        // gx = a * (g - sg/N - xhat * sgx/N), a = rstd (1 + gamma), xhat = (x - mean) rstd
+        k1[c] = st[C + c] * (1.0f + gam[c]);
+        k2[c] = static_cast<float>(sg[c] / N);
+        k3[c] = static_cast<float>(sgx[c] / N) * st[C + c];
+      }
+      const float* mean = st;
+      at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
+        for (int64_t n = n0; n < n1; ++n) {
+          const float* xr = xp + n * C;
+          const float* yr = yp + n * C;
+          const float* gr = gp + n * C;
+          float* o = gxp + n * C;
+#pragma omp simd
+          for (int64_t c = 0; c < C; ++c) {
+            const float g = (!relu || yr[c] > 0.0f) ? gr[c] : 0.0f;
+            o[c] = k1[c] * (g - k2[c] - (xr[c] - mean[c]) * k3[c]);
+          }
+        }
+      });
+    }
+    return {gx, ggamma, gbeta, torch::Tensor()};
+  }
+};
+
+}  // namespace
+
+int64_t Taps::cells() const {
+  int64_t c = 1;
+  for (int d = 0; d < dim; ++d) c *= grid;
+  return c;
+}
+
+torch::Tensor grid_keys(const torch::Tensor& p, const torch::Tensor& delta, const torch::Tensor& s,
+                        const torch::Tensor& A, const torch::Tensor& b, int dim, int grid) {
+  RECORD_FUNCTION("pd::keys", std::vector<c10::IValue>());
+  check_float3(p, "points", 3);
+  check_float3(delta, "key offsets", 3);
+  return KeysFn::apply(p, delta, s, A, b, static_cast<int64_t>(dim), static_cast<int64_t>(grid));
+}
+
+Taps grid_taps(const torch::Tensor& g_in, int dim, int grid, bool with_derivs) {
+  RECORD_FUNCTION("pd::taps", std::vector<c10::IValue>());
+  check_float3(g_in, "keys", dim);
+  if (dim != 2 && dim != 3) throw_error("grid_taps", "dim must be 2 or 3, got " + std::to_string(dim));
+  if (grid < 2) throw_error("grid_taps", "grid size must be >= 2, got " + std::to_string(grid));
+  torch::Tensor g = g_in.detach().contiguous();
+  const int64_t B = g.size(0), N = g.size(1);
+  const int T = 1 << dim;
+  Taps t;
+  t.dim = dim;
+  t.grid = grid;
+  t.idx = torch::empty({B, N, T}, g.options().dtype(torch::kInt32));
+  t.w = torch::empty({B, N, T}, g.options());
+  if (with_derivs) t.dw = torch::empty({B, N, T, dim}, g.options());
+  taps_kernel(g.data_ptr<float>(), B * N, dim, grid, t.idx.data_ptr<int32_t>(), t.w.data_ptr<float>(),
+              with_derivs ? t.dw.data_ptr<float>() : nullptr);
+  return t;
+}
+
+torch::Tensor splat(const torch::Tensor& values, const torch::Tensor& g, const Taps& taps) {
+  RECORD_FUNCTION("pd::splat", std::vector<c10::IValue>());
+  check_float3(values, "values", -1);
+  torch::Tensor v = values.contiguous();
+  if (!torch::GradMode::is_enabled() || (!v.requires_grad() && !g.requires_grad()))
+    return run_splat(v, taps.idx, taps.w, taps.cells());
+  torch::Tensor dw = (g.requires_grad() && taps.dw.defined()) ? taps.dw : torch::empty({0}, v.options());
+  return SplatFn::apply(v, g, taps.idx, taps.w, dw, taps.cells());
+}
+
+torch::Tensor slice(const torch::Tensor& grid, const torch::Tensor& g, const Taps& taps) {
+  RECORD_FUNCTION("pd::slice", std::vector<c10::IValue>());
+  check_float3(grid, "grid", -1);
+  if (grid.size(1) != taps.cells())
+    throw_error("drape op slice", "grid has " + std::to_string(grid.size(1)) + " cells, taps expect " +
+                                      std::to_string(taps.cells()));
+  torch::Tensor gr = grid.contiguous();
+  if (!torch::GradMode::is_enabled() || (!gr.requires_grad() && !g.requires_grad()))
+    return run_slice(gr, taps.idx, taps.w);
+  torch::Tensor dw = (g.requires_grad() && taps.dw.defined()) ? taps.dw : torch::empty({0}, gr.options());
+  return SliceFn::apply(gr, g, taps.idx, taps.w, dw);
+}
+
+// 3x3x3 convolution (zero padding 1) of a channels-last grid (B, G^3, f) as
+// one batched 3x3 conv2d over the depth slices with the three depth taps
+// stacked as output channels, then a shifted sum over depth. Batch-1 conv3d
+// falls back to a slow im2col path in libtorch 1.13 (12 ms at 16^3 x 16 vs
+// ~1 ms here); conv2d on channels-last input runs through oneDNN.
+torch::Tensor conv3x3x3_channels_last(const torch::Tensor& grid, const torch::Tensor& w, const torch::Tensor& bias,
+                                      int64_t B, int64_t G, int64_t f) {
+  RECORD_FUNCTION("pd::conv3d", std::vector<c10::IValue>());
+  torch::Tensor slices = grid.view({B * G, G, G, f}).permute({0, 3, 1, 2});  // (B*D, f, H, W) channels-last
+  torch::Tensor w2 = w.permute({2, 0, 1, 3, 4}).reshape({3 * f, f, 3, 3}).contiguous(at::MemoryFormat::ChannelsLast);
+  torch::Tensor y = torch::conv2d(slices, w2, {}, 1, 1);                       // (B*D, 3f, H, W)
+  y = y.permute({0, 2, 3, 1}).reshape({B, G, G * G, 3, f});                    // depth tap k at [..., k, :]
+  torch::Tensor out = y.select(3, 1).clone(at::MemoryFormat::Contiguous);  // (B, D, H*W, f)
+  out.narrow(1, 1, G - 1).add_(y.select(3, 0).narrow(1, 0, G - 1));
+  out.narrow(1, 0, G - 1).add_(y.select(3, 2).narrow(1, 1, G - 1));
+  if (bias.defined()) out = out + bias;
+  return out.view({B, G * G * G, f});
+}
+
+torch::Tensor adain(const torch::Tensor& x, const torch::Tensor& gamma, const torch::Tensor& beta, bool relu) {
+  RECORD_FUNCTION("pd::adain", std::vector<c10::IValue>());
+  check_float3(x, "x", -1);
+  if (gamma.dim() != 2 || beta.dim() != 2 || gamma.size(0) != x.size(0) || gamma.size(1) != x.size(2) ||
+      beta.sizes() != gamma.sizes())
+    throw_error("drape op adain", "gamma/beta must be (B,C) matching x (B,N,C)");
+  return AdaInFn::apply(x, gamma, beta, relu);
+}
+
+}  // namespace pd::drape_ops

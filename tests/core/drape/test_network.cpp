@@ -1,0 +1,108 @@
+// Draping network: shapes, canonical frame, equivariance, code projection.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "core/drape/network.h"
+#include "core/util/files.h"
+
+namespace {
+
+pd::DrapeConfig tiny_config() {
+  return pd::parse_drape_config(R"({
+    "name": "tiny", "code_dim": 8, "style_mlp": [32, 32], "width": 16, "output_hidden": 16,
+    "block_types": {"A": [{"dim": 2, "grid": 16, "features": 8}, {"dim": 3, "grid": 8, "features": 8}]},
+    "blocks": ["A", "A"]})",
+                                "tiny config");
+}
+
+torch::Tensor body_like_cloud(int64_t B, int64_t N) {
+  // A rough standing body: points in a box 0.5 x 1.7 x 0.3 m.
+  return (torch::rand({B, N, 3}) - 0.5) * torch::tensor({0.5f, 1.7f, 0.3f}) + torch::tensor({0.0f, 0.9f, 0.0f});
+}
+
+TEST(DrapeNetwork, ShapesAtAnyPointCount) {
+  torch::manual_seed(1);
+  pd::DrapeNet net(tiny_config());
+  for (int64_t N : {1, 100, 8192}) {
+    torch::Tensor p = body_like_cloud(2, N);
+    torch::Tensor out = net->forward(p, torch::randn({2, 8}));
+    EXPECT_EQ(out.sizes(), p.sizes());
+    EXPECT_TRUE(torch::isfinite(out).all().item<bool>());
+  }
+  EXPECT_THROW(net->forward(body_like_cloud(2, 10), torch::randn({2, 7})), std::exception);
+  EXPECT_THROW(net->forward(torch::rand({2, 10, 2}), torch::randn({2, 8})), std::exception);
+}
+
+TEST(DrapeNetwork, CanonicalFrameRoundTrip) {
+  torch::manual_seed(2);
+  torch::Tensor p = body_like_cloud(3, 500);
+  torch::Tensor orient = torch::randn({3, 3});
+  orient[0].zero_();
+  pd::CanonicalFrame f = pd::canonical_frame(p, orient);
+  torch::Tensor c = f.to_canonical(p);
+  EXPECT_LT((f.to_world(c) - p).abs().max().item<float>(), 1e-5);
+  // Canonical points are centred and rotation only (distances preserved).
+  EXPECT_LT(c.mean(1).abs().max().item<float>(), 1e-5);
+  EXPECT_NEAR((c[1][0] - c[1][7]).norm().item<float>(), (p[1][0] - p[1][7]).norm().item<float>(), 1e-5);
+  // Identity orientation: a pure translation.
+  EXPECT_LT((c[0] - (p[0] - p[0].mean(0))).abs().max().item<float>(), 1e-5);
+  // A body rotated by its global orientation maps to the same canonical cloud.
+  torch::Tensor R = f.R;  // rotations of bodies 1, 2
+  torch::Tensor rotated = torch::bmm(p, R.transpose(1, 2));
+  torch::Tensor c2 = pd::canonical_frame(rotated, orient).to_canonical(rotated);
+  EXPECT_LT((c2 - (p - p.mean(1, true))).abs().max().item<float>(), 1e-4);
+}
+
+TEST(DrapeNetwork, EquivariantToBodyTranslationAndRotation) {
+  torch::manual_seed(3);
+  pd::DrapeNet net(tiny_config());
+  torch::NoGradGuard ng;
+  torch::Tensor p = body_like_cloud(1, 2000);
+  torch::Tensor z = torch::randn({1, 8});
+  torch::Tensor orient = torch::zeros({1, 3});
+  torch::Tensor out = pd::drape_world(net, p, orient, z);
+  torch::Tensor shift = torch::tensor({0.7f, -0.2f, 3.0f}).view({1, 1, 3});
+  torch::Tensor out2 = pd::drape_world(net, p + shift, orient, z);
+  EXPECT_LT((out2 - (out + shift)).abs().max().item<float>(), 1e-4);
+  // Rotating the body by its global orientation rotates the outfit.
+  torch::Tensor aa = torch::tensor({{0.3f, 1.1f, -0.4f}});
+  pd::CanonicalFrame f = pd::canonical_frame(p, aa);
+  torch::Tensor pr = torch::bmm(p, f.R.transpose(1, 2));
+  torch::Tensor out3 = pd::drape_world(net, pr, aa, z);
+  torch::Tensor expect = torch::bmm(out - p.mean(1, true), f.R.transpose(1, 2)) + pr.mean(1, true);
+  EXPECT_LT((out3 - expect).abs().max().item<float>(), 1e-3);
+}
+
+TEST(DrapeNetwork, CodesOutsideTheBallAreClipped) {
+  torch::manual_seed(4);
+  torch::Tensor z = torch::zeros({2, 8});
+  z[0][0] = 3.0f;
+  z[0][3] = 4.0f;
+  z[1][0] = 0.1f;
+  z[1][1] = 0.2f;
+  torch::Tensor pz = pd::project_to_unit_ball(z);
+  EXPECT_NEAR(pz[0].norm().item<float>(), 1.0f, 1e-6);
+  EXPECT_LT((pz[1] - z[1]).abs().max().item<float>(), 1e-7);  // inside: unchanged
+  pd::DrapeNet net(tiny_config());
+  torch::NoGradGuard ng;
+  torch::Tensor p = body_like_cloud(1, 300);
+  torch::Tensor a = net->forward(p, z.narrow(0, 0, 1));
+  torch::Tensor b = net->forward(p, z.narrow(0, 0, 1) * 10);
+  torch::Tensor c = net->forward(p, pz.narrow(0, 0, 1));
+  EXPECT_LT((a - b).abs().max().item<float>(), 1e-5);
+  EXPECT_LT((a - c).abs().max().item<float>(), 1e-5);
+  // ... while different codes inside the ball give different outfits.
+  torch::Tensor d = net->forward(p, z.narrow(0, 1, 1));
+  EXPECT_GT((a - d).abs().max().item<float>(), 1e-5);
+}
+
+TEST(DrapeNetwork, ShippedConfigsParse) {
+  for (const char* name : {"configs/drape_fast.json", "configs/drape_paper.json"}) {
+    pd::DrapeConfig c = pd::load_drape_config(pd::asset_path(name));
+    EXPECT_FALSE(c.blocks.empty()) << name;
+  }
+  EXPECT_THROW(pd::parse_drape_config("{\"blocks\": [\"X\"]}", "bad"), std::exception);
+  EXPECT_THROW(pd::parse_drape_config("{nope", "bad"), std::exception);
+}
+
+}  // namespace
