@@ -99,7 +99,7 @@ TEST(RenderEgl, TPoseSilhouetteCoversTheMeshAndIsSymmetric) {
   const pd::Body body(pd::asset_path("body/default.npz"));
   const pd::PosedBody posed = body.pose(pd::pose_preset("t-pose"));
   Scene scene;
-  scene.background = {1, 1, 1};
+  scene.background = {0, 0, 0};  // the shaded body is never black (ambient term), but can be near white
   scene.body.set_geometry(posed.vertices, posed.normals);
   scene.body.set_faces(body.faces());
   glm::vec3 lo, hi;

@@ -48,7 +48,7 @@ TEST(Gui, WindowShowsPanelsAndTheBody) {
   opt.width = 1000;
   opt.height = 700;
   opt.configure = [](AppState& s) {
-    s.view.background = {0.0f, 0.0f, 0.0f};  // pure black viewport: body pixels stand out
+    s.view.background = {0.0f, 0.4f, 0.0f};  // green viewport: neither the dark panels nor the light body
     s.view.show_points = false;
   };
   opt.on_screenshot = [&](const pd::render::RgbaImage& img) { shot = img; };
@@ -58,21 +58,21 @@ TEST(Gui, WindowShowsPanelsAndTheBody) {
   ASSERT_EQ(shot.height, 700);
   EXPECT_EQ(r.frame_ms.size(), 4u);
 
-  const uint8_t black[3] = {0, 0, 0};
-  // Left panel (workflow, x < 220) and right panel (controls, x > 1000 - 350): ImGui's dark-grey
-  // window background with text, not the black viewport.
-  const RegionStats left = stats(shot, 5, 60, 200, 600, black);
-  const RegionStats right = stats(shot, 680, 60, 995, 600, black);
+  const uint8_t green[3] = {0, 102, 0};
+  // Left panel (workflow, x < 220) and right panel (controls, x > 1000 - 350): ImGui's dark
+  // window background with text, not the green viewport.
+  const RegionStats left = stats(shot, 5, 60, 200, 600, green);
+  const RegionStats right = stats(shot, 680, 60, 995, 600, green);
   EXPECT_GT(left.distinct_fraction, 0.9);
   EXPECT_GT(right.distinct_fraction, 0.9);
   // Text makes the panels non-uniform: some bright pixels.
   const uint8_t panel_bg[3] = {uint8_t(left.mean[0]), uint8_t(left.mean[1]), uint8_t(left.mean[2])};
   EXPECT_GT(stats(shot, 5, 30, 215, 400, panel_bg).distinct_fraction, 0.005);
-  // Centre viewport: black background with the light body in the middle.
-  const RegionStats centre = stats(shot, 230, 40, 640, 660, black);
+  // Centre viewport: green background with the light body in the middle.
+  const RegionStats centre = stats(shot, 230, 40, 640, 660, green);
   EXPECT_GT(centre.distinct_fraction, 0.04) << "no body in the viewport";
   EXPECT_LT(centre.distinct_fraction, 0.6) << "viewport not showing the background";
-  const RegionStats middle = stats(shot, 415, 230, 455, 320, black);  // the torso
+  const RegionStats middle = stats(shot, 415, 230, 455, 320, green);  // the torso
   EXPECT_GT(middle.distinct_fraction, 0.8);
   EXPECT_GT(middle.mean[0], 80.0);
 }

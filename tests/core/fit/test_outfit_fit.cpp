@@ -1,0 +1,135 @@
+// Visibility and outfit-code fitting on a synthetic scene: an analytic "skirt"
+// draping function of the code stands in for the network (frozen, differentiable),
+// a cylinder stands in for the body.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "core/fit/outfit_fit.h"
+#include "core/fit/visibility.h"
+
+using namespace pd;
+
+namespace {
+
+// Cylinder around the Y axis, radius r, y in [y0, y1], closed caps omitted.
+void cylinder(double r, double y0, double y1, int seg, int rings, std::vector<float>& v, std::vector<unsigned>& f) {
+  for (int j = 0; j <= rings; ++j)
+    for (int i = 0; i < seg; ++i) {
+      double a = 2 * M_PI * i / seg, y = y0 + (y1 - y0) * j / rings;
+      v.insert(v.end(), {float(r * std::cos(a)), float(y), float(r * std::sin(a))});
+    }
+  for (int j = 0; j < rings; ++j)
+    for (int i = 0; i < seg; ++i) {
+      unsigned a = j * seg + i, b = j * seg + (i + 1) % seg, c = a + seg, d = b + seg;
+      f.insert(f.end(), {a, b, d, a, d, c});
+    }
+}
+
+// A skirt from the waist: length, top radius, flare and sideways shift come from the
+// (ball-projected) code; the remaining code dimensions are unused.
+torch::Tensor skirt(const torch::Tensor& codes_in, int rings = 32, int seg = 64) {
+  auto codes = codes_in / codes_in.norm(2, 1, true).clamp_min(1.0);
+  auto L = 0.45 + 0.15 * torch::tanh(2 * codes.select(1, 0));
+  auto r0 = 0.17 + 0.04 * torch::tanh(2 * codes.select(1, 1));
+  auto fl = 0.15 + 0.12 * torch::tanh(2 * codes.select(1, 2));
+  auto sh = 0.06 * torch::tanh(2 * codes.select(1, 3));
+  auto s = torch::linspace(0, 1, rings).view({1, rings, 1});
+  auto th = torch::linspace(0, 2 * M_PI * (seg - 1) / seg, seg).view({1, 1, seg});
+  auto r = r0.view({-1, 1, 1}) + fl.view({-1, 1, 1}) * s;
+  auto x = r * torch::cos(th) + sh.view({-1, 1, 1});
+  auto y = -L.view({-1, 1, 1}) * s + 0 * th;
+  auto z = r * torch::sin(th);
+  return torch::stack({x, y, z}, -1).reshape({codes.size(0), -1, 3});
+}
+
+Camera test_camera(int size) {
+  Camera c = Camera::front_view(size, size, 600.0, 6.0);
+  c.t[1] = -0.25;  // look slightly below the waist
+  return c;
+}
+
+std::vector<float> flat(const torch::Tensor& t) {
+  auto c = t.contiguous();
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+}  // namespace
+
+TEST(Visibility, PointsBehindTheBodyAreDropped) {
+  std::vector<float> v;
+  std::vector<unsigned> f;
+  cylinder(0.15, -0.6, 0.3, 48, 8, v, f);
+  Camera cam = test_camera(128);
+  DepthMap dm = rasterize_depth(v, f, cam);
+  ASSERT_GT(dm.covered(), 500u);
+  // Depth at the image of the cylinder axis = camera depth of the front surface.
+  auto c = cam.project({0, -0.2, 0});
+  float d = dm.at(int(std::lround(c[0])), int(std::lround(c[1])));
+  EXPECT_NEAR(d, 6.0 - 0.15, 0.01);  // front surface faces the camera (world +Z)
+  std::vector<float> pts = {
+      0.0f, -0.2f, 0.20f,   // in front of the body
+      0.0f, -0.2f, -0.20f,  // behind it
+      0.0f, -0.2f, 0.1505f, // on the surface (within tolerance)
+      1.5f, -0.2f, -0.5f,   // beside it (no body at that pixel)
+      0.0f, -0.2f, 7.0f,    // behind the camera
+  };
+  auto vis = visible_points(pts, dm, cam, 2.5e-3);
+  EXPECT_EQ(vis, (std::vector<uint8_t>{1, 0, 1, 1, 0}));
+}
+
+TEST(OutfitFit, SlerpAverageAndChamferBasics) {
+  auto codes = torch::tensor({1.0f, 0.0f, 0.0f, 2.0f}).view({2, 2});
+  auto avg = average_codes_slerp(codes);
+  EXPECT_NEAR(avg[0].item<float>(), 1.5f * std::cos(M_PI / 4), 1e-5);
+  EXPECT_NEAR(avg[1].item<float>(), 1.5f * std::sin(M_PI / 4), 1e-5);
+  Mask m;
+  m.width = m.height = 20;
+  m.data.assign(400, 0);
+  m.at(10, 10) = 1;
+  MaskChamfer ch(m);
+  auto uv = torch::tensor({10.0f, 10.0f, 12.0f, 10.0f}).view({2, 2}).set_requires_grad(true);
+  auto l = ch(uv, {1, 1});
+  // Point->mask: (0 + 2^2)/2 scaled by (20/10)^2; mask->point: 0.
+  EXPECT_NEAR(l.item<float>(), 0.5 * 4 / 4.0, 1e-5);
+  l.backward();
+  EXPECT_GT(uv.grad()[1][0].item<float>(), 0);  // pulls the far point back towards x = 10
+  // Invisible points do not count.
+  EXPECT_NEAR(ch(uv, {1, 0}).item<float>(), 0.0, 1e-6);
+}
+
+TEST(OutfitFit, RecoversAKnownCodeOnASyntheticRender) {
+  const int S = 128;
+  std::vector<float> v;
+  std::vector<unsigned> f;
+  cylinder(0.14, -0.9, 0.3, 48, 12, v, f);
+  Camera cam = test_camera(S);
+  DepthMap dm = rasterize_depth(v, f, cam);
+  auto truth_code = torch::tensor({0.5f, -0.3f, 0.6f, 0.25f, 0.1f, 0.0f, -0.1f, 0.0f}).view({1, 8});
+  auto truth_pts = flat(skirt(truth_code)[0]);
+  auto vis = visible_points(truth_pts, dm, cam, 2.5e-3);
+  int nvis = 0;
+  for (auto x : vis) nvis += x;
+  EXPECT_GT(nvis, 500);
+  EXPECT_LT(nvis, int(vis.size()) - 300);  // the back of the skirt is hidden
+  Mask mask = splat_points_mask(truth_pts, vis, cam, 1.5 * S / 256.0 + 0.5);
+  ASSERT_GT(mask.count(), 300u);
+
+  OutfitFitOptions opt;
+  opt.coarse_iterations = 60;
+  opt.refine_iterations = 60;
+  opt.splat_radius_px = 1.5 + 0.5 * 256.0 / S;
+  opt.seed = 3;
+  Snapshot<OutfitFitState> snap;
+  auto res = fit_outfit_code([](const torch::Tensor& z) { return skirt(z); }, 8, cam, mask, dm, opt, nullptr, &snap);
+  EXPECT_EQ(res.iterations, 120);
+  EXPECT_EQ(res.code.size(), 8u);
+  EXPECT_GE(snap.generation(), 120u);
+  EXPECT_LT(res.loss, res.loss_curve.front());
+  EXPECT_GE(res.mask_iou, 0.9) << "loss " << res.loss;
+  // The code dimensions that shape the skirt are recovered.
+  auto got = skirt(torch::tensor(res.code).view({1, 8}))[0];
+  auto want = skirt(truth_code)[0];
+  EXPECT_LT((got - want).norm(2, 1).mean().item<float>(), 0.03);
+}

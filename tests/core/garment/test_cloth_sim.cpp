@@ -1,0 +1,122 @@
+// XPBD cloth: pinned square, energy, collisions against analytic meshes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/garment/cloth_sim.h"
+#include "core/garment/mesh_collider.h"
+
+using namespace pd;
+
+namespace {
+
+// n x n grid of side `size` in the XY plane at z = 0, top edge at y = 0.
+TriMesh square_cloth(int n, float size) {
+  TriMesh m;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) m.vertices.insert(m.vertices.end(), {size * i / (n - 1) - size / 2, -size * j / (n - 1), 0.f});
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      int a = j * n + i, b = a + 1, c = a + n, d = c + 1;
+      m.faces.insert(m.faces.end(), {a, c, b, b, c, d});
+    }
+  return m;
+}
+
+// UV sphere (closed, outward faces).
+TriMesh sphere(float r, int rings, int segs, float cy) {
+  TriMesh m;
+  m.vertices.insert(m.vertices.end(), {0, cy + r, 0});
+  for (int i = 1; i < rings; ++i) {
+    float th = static_cast<float>(M_PI) * i / rings;
+    for (int j = 0; j < segs; ++j) {
+      float ph = 2 * static_cast<float>(M_PI) * j / segs;
+      m.vertices.insert(m.vertices.end(), {r * std::sin(th) * std::cos(ph), cy + r * std::cos(th), r * std::sin(th) * std::sin(ph)});
+    }
+  }
+  m.vertices.insert(m.vertices.end(), {0, cy - r, 0});
+  const int last = m.num_vertices() - 1;
+  for (int j = 0; j < segs; ++j) m.faces.insert(m.faces.end(), {0, 1 + (j + 1) % segs, 1 + j});
+  for (int i = 0; i + 2 < rings; ++i)
+    for (int j = 0; j < segs; ++j) {
+      int a = 1 + i * segs + j, b = 1 + i * segs + (j + 1) % segs, c = a + segs, d = b + segs;
+      m.faces.insert(m.faces.end(), {a, b, c, b, d, c});
+    }
+  for (int j = 0; j < segs; ++j) {
+    int base = 1 + (rings - 2) * segs;
+    m.faces.insert(m.faces.end(), {last, base + j, base + (j + 1) % segs});
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(ClothSim, PinnedSquareSettlesWithoutOverStretch) {
+  TriMesh cloth = square_cloth(31, 0.6f);
+  ClothParams p;
+  ClothSim sim(cloth, p);
+  sim.pin(0);
+  sim.pin(30);
+  for (int f = 0; f < 180; ++f) sim.step();
+  // Hanging from its two top corners: the middle of the top edge sagged,
+  // edges stay near their rest length, the cloth came to rest.
+  const auto& x = sim.positions();
+  EXPECT_LT(x[3 * 15 + 1], -0.02f);
+  EXPECT_LT(x[3 * (31 * 31 - 1) + 1], -0.55f);
+  EXPECT_LT(sim.max_stretch(), 0.10f);
+  EXPECT_LT(sim.kinetic_energy(), 1e-3);
+  EXPECT_FLOAT_EQ(x[0], -0.3f);  // pinned corner did not move
+  for (float v : x) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST(ClothSim, EnergyDoesNotBlowUp) {
+  TriMesh cloth = square_cloth(25, 0.5f);
+  ClothParams p;
+  ClothSim sim(cloth, p);
+  sim.pin(0);
+  double e0 = sim.potential_energy() + sim.kinetic_energy();
+  double max_total = -1e30;
+  for (int f = 0; f < 240; ++f) {
+    sim.step();
+    max_total = std::max(max_total, sim.potential_energy() + sim.kinetic_energy());
+  }
+  // A damped system released from rest never gains energy beyond its start.
+  EXPECT_LE(max_total, e0 + 1e-6);
+  EXPECT_LT(sim.kinetic_energy(), 0.05);
+}
+
+TEST(MeshCollider, SignedDistanceToSphere) {
+  TriMesh s = sphere(0.2f, 24, 48, 0.f);
+  MeshCollider col;
+  col.build(s.vertices.data(), s.num_vertices(), s.faces, 0.05f);
+  SurfaceHit hit;
+  float out[3] = {0.22f, 0.f, 0.f}, in[3] = {0.f, 0.17f, 0.f}, far[3] = {0.5f, 0, 0};
+  ASSERT_TRUE(col.closest(out, hit));
+  EXPECT_NEAR(hit.signed_dist, 0.02f, 0.003f);
+  EXPECT_GT(hit.normal[0], 0.9f);
+  ASSERT_TRUE(col.closest(in, hit));
+  EXPECT_NEAR(hit.signed_dist, -0.03f, 0.003f);
+  EXPECT_GT(hit.normal[1], 0.9f);  // pushes out along +Y
+  EXPECT_FALSE(col.closest(far, hit));
+}
+
+TEST(ClothSim, ClothDropsOntoSphereAndStaysOutside) {
+  TriMesh cloth = square_cloth(31, 0.8f);
+  for (int i = 0; i < cloth.num_vertices(); ++i) {
+    float y = cloth.vertices[3 * i + 1];
+    cloth.vertices[3 * i + 1] = 0.25f;  // horizontal sheet above the sphere
+    cloth.vertices[3 * i + 2] = -y - 0.4f;
+  }
+  TriMesh s = sphere(0.2f, 24, 48, 0.f);
+  ClothParams p;
+  ClothSim sim(cloth, p);
+  sim.set_body(s.vertices, s.faces);
+  for (int f = 0; f < 120; ++f) sim.step();
+  const auto& x = sim.positions();
+  float min_r = 1e9f;
+  for (int i = 0; i < cloth.num_vertices(); ++i)
+    min_r = std::min(min_r, std::sqrt(x[3 * i] * x[3 * i] + x[3 * i + 1] * x[3 * i + 1] + x[3 * i + 2] * x[3 * i + 2]));
+  EXPECT_GT(min_r, 0.2f);                  // nothing inside the sphere
+  EXPECT_GT(x[3 * (15 * 31 + 15) + 1], 0.19f);  // the centre rests on top
+  EXPECT_LT(sim.max_stretch(), 0.10f);
+}
