@@ -20,6 +20,16 @@ extern const char* const kSmplJointNames[kNumJoints];
 // Part labels stored per vertex in `parts`.
 enum class BodyPart : int { Torso = 0, Head = 1, LeftHand = 2, RightHand = 3, LeftFoot = 4, RightFoot = 5,
                             LeftArm = 6, RightArm = 7, LeftLeg = 8, RightLeg = 9 };
+constexpr int kNumBodyParts = 10;
+// Part of the body a joint's skinning region belongs to (used for SMPL files
+// without `parts`: each vertex gets the part of its dominant-weight joint).
+BodyPart part_of_joint(int joint);
+
+// Landmark names stored as keys `landmark_<name>` (a scalar vertex index each):
+// nose, left_eye, right_eye, left_ear, right_ear, left_big_toe, left_small_toe,
+// left_heel, right_big_toe, right_small_toe, right_heel.
+extern const char* const kLandmarkNames[];
+extern const int kNumLandmarkNames;
 
 struct BodyModel {
   torch::Tensor v_template;   // (V,3) float32
@@ -56,11 +66,15 @@ std::string default_body_path();
 struct LbsOutput {
   torch::Tensor vertices;  // (N,V,3)
   torch::Tensor joints;    // (N,J,3) posed joint positions
-  torch::Tensor transforms;  // (N,J,4,4) world transforms of the joints (rest -> posed)
+  // (N,J,4,4) skinning transforms (rest -> posed, translation included): a point
+  // rigidly attached to joint j at rest position x goes to transforms[j] * [x;1].
+  torch::Tensor transforms;
 };
 
 // Differentiable, batched linear blend skinning.
-// betas (N,B') with B' <= B, pose (N,J,3) or (N,72) axis-angle, trans (N,3).
+// betas (N,B') with B' <= B (undefined or B' = 0: mean shape), pose (N,J,3) or
+// (N,72) axis-angle, trans (N,3) (undefined: zero). Computes in the promoted
+// dtype of the inputs and the model (pass float64 inputs for float64 results).
 LbsOutput lbs(const BodyModel& model, const torch::Tensor& betas, const torch::Tensor& pose,
               const torch::Tensor& trans);
 
