@@ -32,6 +32,18 @@ target_compile_definitions(pd_util PRIVATE
 pd_stage(pd_io io pd_util ZLIB::ZLIB)
 pd_stage(pd_body body pd_io)
 pd_stage(pd_garment garment pd_body)
+# CLOTH3D info.mat reading (libmatio, optional).
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(MATIO QUIET IMPORTED_TARGET matio)
+endif()
+if(MATIO_FOUND AND TARGET pd_garment)
+  get_target_property(_pd_garment_type pd_garment TYPE)
+  if(NOT _pd_garment_type STREQUAL "INTERFACE_LIBRARY")
+    target_link_libraries(pd_garment PUBLIC PkgConfig::MATIO)
+    target_compile_definitions(pd_garment PRIVATE POINTDRAPE_HAVE_MATIO=1)
+  endif()
+endif()
 pd_stage(pd_drape drape pd_garment)
 
 # Image I/O (core/io/image_*.cpp) needs OpenCV: not part of the training path.

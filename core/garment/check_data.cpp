@@ -1,0 +1,149 @@
+#include "core/garment/check_data.h"
+
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
+
+#include "core/body/body.h"
+#include "core/body/body_model.h"
+#include "core/garment/dataset_io.h"
+#include "core/garment/mesh_collider.h"
+#include "core/util/error.h"
+
+namespace pd {
+
+nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOptions& opt) {
+  DatasetInfo info = read_dataset_info(dir);
+  size_t n_out = info.outfit_ids.size();
+  if (opt.max_outfits > 0) n_out = std::min(n_out, static_cast<size_t>(opt.max_outfits));
+  std::map<std::string, std::unique_ptr<Body>> bodies;
+  std::mutex mu;
+  auto get_body = [&](const std::string& name) -> const Body& {
+    std::lock_guard<std::mutex> lock(mu);
+    std::string path = !opt.body_path.empty() ? opt.body_path : (name.empty() || name == "default") ? default_body_path() : name;
+    auto it = bodies.find(path);
+    if (it == bodies.end()) it = bodies.emplace(path, std::make_unique<Body>(path)).first;
+    return *it->second;
+  };
+
+  struct Acc {
+    long samples = 0, vertices = 0, penetrating = 0, nan = 0, hem_checked = 0, hem_ok = 0, points = 0;
+    double max_stretch = 0, hem_margin_min = 1e9;
+    std::vector<float> stretch_hist;  // per-sample max stretch
+    std::map<std::string, long> classes, class_pen, class_verts;
+  };
+  std::vector<Acc> per(n_out);
+  std::vector<std::string> errors(n_out);
+  at::parallel_for(0, static_cast<int64_t>(n_out), 1, [&](int64_t b, int64_t e) {
+    for (int64_t i = b; i < e; ++i) {
+      Acc& a = per[i];
+      try {
+        OutfitData o = read_outfit(dir, info.outfit_ids[i], true, true);
+        a.classes[o.garment_class] += 1;
+        const Body* body = nullptr;
+        if (o.body_path != "cloth3d" && o.body_path != "none") body = &get_body(o.body_path);
+        std::vector<int32_t> edges = mesh_edges(o.rest.faces);
+        std::vector<float> rest_len(edges.size() / 2);
+        for (size_t k = 0; k < rest_len.size(); ++k) {
+          const float* p = &o.rest.vertices[3 * edges[2 * k]];
+          const float* q = &o.rest.vertices[3 * edges[2 * k + 1]];
+          rest_len[k] = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+        }
+        std::vector<int32_t> faces;
+        if (body) faces.assign(body->faces().begin(), body->faces().end());
+        MeshCollider col;
+        const bool skirtlike = o.garment_class.find("skirt") != std::string::npos || o.garment_class.find("dress") != std::string::npos;
+        for (const auto& s : o.samples) {
+          ++a.samples;
+          for (float v : s.vertices) a.nan += !std::isfinite(v);
+          for (float v : s.points) a.nan += !std::isfinite(v);
+          a.points += static_cast<long>(s.points.size() / 3);
+          const int nv = static_cast<int>(s.vertices.size() / 3);
+          a.vertices += nv;
+          a.class_verts[o.garment_class] += nv;
+          float ms = 0;
+          for (size_t k = 0; k < rest_len.size(); ++k) {
+            const float* p = &s.vertices[3 * edges[2 * k]];
+            const float* q = &s.vertices[3 * edges[2 * k + 1]];
+            float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+            if (rest_len[k] > 1e-9f) ms = std::max(ms, len / rest_len[k] - 1.0f);
+          }
+          a.max_stretch = std::max(a.max_stretch, static_cast<double>(ms));
+          a.stretch_hist.push_back(ms);
+          if (!body) continue;
+          BodyParams bp;
+          bp.pose = s.pose;
+          bp.betas = s.betas;
+          bp.trans = s.trans;
+          PosedBody pb = body->pose(bp);
+          col.build(pb.vertices.data(), static_cast<int>(pb.vertices.size() / 3), faces, 0.05f);
+          long pen = 0;
+          for (int v = 0; v < nv; ++v) {
+            SurfaceHit hit;
+            if (col.closest(&s.vertices[3 * v], hit) && hit.signed_dist < -opt.depth) ++pen;
+          }
+          a.penetrating += pen;
+          a.class_pen[o.garment_class] += pen;
+          if (skirtlike && s.standing && !o.hem_vertices.empty()) {
+            double hy = 0;
+            for (int32_t h : o.hem_vertices) hy += s.vertices[3 * h + 1];
+            hy /= o.hem_vertices.size();
+            const double hip = 0.5 * (pb.joints[3 * 1 + 1] + pb.joints[3 * 2 + 1]);
+            ++a.hem_checked;
+            a.hem_ok += hy < hip;
+            a.hem_margin_min = std::min(a.hem_margin_min, hip - hy);
+          }
+        }
+      } catch (const std::exception& ex) {
+        errors[i] = ex.what();
+      }
+    }
+  });
+  for (const auto& e : errors)
+    if (!e.empty()) throw Error(e);
+  Acc t;
+  for (auto& a : per) {
+    t.samples += a.samples;
+    t.vertices += a.vertices;
+    t.penetrating += a.penetrating;
+    t.nan += a.nan;
+    t.points += a.points;
+    t.hem_checked += a.hem_checked;
+    t.hem_ok += a.hem_ok;
+    t.max_stretch = std::max(t.max_stretch, a.max_stretch);
+    t.hem_margin_min = std::min(t.hem_margin_min, a.hem_margin_min);
+    t.stretch_hist.insert(t.stretch_hist.end(), a.stretch_hist.begin(), a.stretch_hist.end());
+    for (auto& [k, v] : a.classes) t.classes[k] += v;
+    for (auto& [k, v] : a.class_pen) t.class_pen[k] += v;
+    for (auto& [k, v] : a.class_verts) t.class_verts[k] += v;
+  }
+  nlohmann::json j;
+  j["dataset"] = dir;
+  j["split"] = info.split;
+  j["outfits"] = n_out;
+  j["samples"] = t.samples;
+  j["classes"] = t.classes;
+  j["points_per_sample"] = t.samples ? t.points / t.samples : 0;
+  j["penetration_depth_m"] = opt.depth;
+  j["penetration_frac"] = t.vertices ? static_cast<double>(t.penetrating) / t.vertices : 0.0;
+  nlohmann::json pc = nlohmann::json::object();
+  for (auto& [k, v] : t.class_verts) pc[k] = v ? static_cast<double>(t.class_pen[k]) / v : 0.0;
+  j["penetration_frac_by_class"] = pc;
+  j["max_stretch"] = t.max_stretch;
+  std::sort(t.stretch_hist.begin(), t.stretch_hist.end());
+  j["sample_max_stretch_median"] = t.stretch_hist.empty() ? 0.0 : t.stretch_hist[t.stretch_hist.size() / 2];
+  j["nan_count"] = t.nan;
+  j["hem_checked_samples"] = t.hem_checked;
+  j["hem_below_hips_frac"] = t.hem_checked ? static_cast<double>(t.hem_ok) / t.hem_checked : 1.0;
+  j["hem_min_margin_m"] = t.hem_checked ? t.hem_margin_min : 0.0;
+  const bool ok = j["penetration_frac"].get<double>() <= 0.01 && t.max_stretch <= 0.10 && t.nan == 0 &&
+                  (t.hem_checked == 0 || t.hem_ok == t.hem_checked);
+  j["targets"] = {{"penetration_frac", 0.01}, {"max_stretch", 0.10}, {"nan_count", 0}, {"hem_below_hips_frac", 1.0}};
+  j["pass"] = ok;
+  return j;
+}
+
+}  // namespace pd

@@ -1,0 +1,85 @@
+// XPBD cloth (Macklin et al. 2016, small steps): per frame a fixed number of
+// substeps, one Gauss-Seidel pass over stretch (edge) and bending (edge across
+// each interior edge) distance constraints, collision against a moving body
+// mesh with a thickness, Coulomb-like friction, velocity damping and clamp.
+// Plain C++ (the collision query uses at::parallel_for). Units: metres, s, kg.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/garment/garment_mesh.h"
+#include "core/garment/mesh_collider.h"
+
+namespace pd {
+
+struct ClothParams {
+  float fps = 60;
+  int substeps = 12;
+  float stretch_compliance = 0.0f;  // m/N (0 = inextensible)
+  float bend_compliance = 1.0f;     // m/N on the cross-edge distance constraints
+  float density = 0.2f;             // kg/m^2
+  float damping = 1.0f;             // 1/s, velocity damping
+  float thickness = 0.004f;         // m, collision offset from the body surface
+  float friction = 0.5f;
+  float max_velocity = 2.0f;        // m/s, velocity clamp
+  float gravity = 9.81f;
+  float search_radius = 0.02f;      // m, contact search around each vertex per frame
+};
+
+class ClothSim {
+ public:
+  ClothSim(const TriMesh& rest, const ClothParams& params);
+
+  // Body collider: faces fixed, positions given per frame. No body = no collision.
+  void set_body(const std::vector<float>& positions, const std::vector<int32_t>& faces);
+  // Advances one frame (1/fps). `body_next` (same layout as set_body) is where the
+  // body is at the end of the frame (linearly interpolated per substep);
+  // nullptr keeps it still.
+  void step(const std::vector<float>* body_next = nullptr);
+  // Extra constraint + collision iterations without dynamics (ends a settle).
+  void relax(int iterations);
+
+  void pin(int vertex, bool pinned = true);
+  // Binds vertices to the nearest body triangle (barycentric + normal offset):
+  // they then follow the body kinematically (waistbands). Call after set_body.
+  void attach_to_body(const std::vector<int32_t>& vertices);
+  void set_extra_thickness(const std::vector<float>& per_vertex);  // added to params.thickness
+  void set_damping(float d) { params_.damping = d; }
+  void set_positions(const std::vector<float>& p);
+  void zero_velocities();
+
+  const std::vector<float>& positions() const { return x_; }
+  const std::vector<float>& velocities() const { return v_; }
+  const std::vector<int32_t>& edges() const { return edges_; }
+  const std::vector<float>& rest_lengths() const { return rest_len_; }
+  const ClothParams& params() const { return params_; }
+  double kinetic_energy() const;    // J
+  double potential_energy() const;  // J, gravity relative to y = 0
+  float max_stretch() const;        // max over edges of len/rest - 1 (>= 0 part)
+  int num_constraints() const { return static_cast<int>(rest_len_.size() + bend_rest_.size()); }
+
+ private:
+  void find_contacts();
+  void solve_distance(const std::vector<int32_t>& pairs, const std::vector<float>& rest, float compliance, float dt);
+  void solve_contacts(float alpha, float alpha_prev, bool friction);
+
+  ClothParams params_;
+  std::vector<int32_t> faces_;
+  std::vector<float> x_, v_, p_, w_, mass_;
+  std::vector<float> extra_thick_;
+  std::vector<int32_t> edges_, bends_;
+  std::vector<float> rest_len_, bend_rest_;
+  // Body: faces, positions at the frame start and end.
+  std::vector<int32_t> body_faces_;
+  std::vector<float> body0_, body1_;
+  MeshCollider collider_;
+  // Contacts of the current frame (per vertex): triangle, barycentrics, normal.
+  std::vector<int32_t> att_v_, att_tri_;
+  std::vector<float> att_bary_, att_off_;
+  void place_attached(float alpha);
+  std::vector<int32_t> contact_tri_;
+  std::vector<float> contact_bary_, contact_n_;
+};
+
+}  // namespace pd

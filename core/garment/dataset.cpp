@@ -1,0 +1,44 @@
+#include "core/garment/dataset.h"
+
+#include "core/garment/dataset_io.h"
+
+namespace pd {
+
+size_t GarmentDataset::num_samples() const {
+  size_t n = 0;
+  for (const auto& o : outfits) n += o.samples.size();
+  return n;
+}
+
+static torch::Tensor to_tensor(const std::vector<float>& v, int64_t rows) {
+  return torch::from_blob(const_cast<float*>(v.data()), {rows, 3}, torch::kFloat32).clone();
+}
+
+GarmentDataset load_garment_dataset(const std::string& dir, bool with_vertices) {
+  GarmentDataset ds;
+  ds.root = dir;
+  DatasetInfo info = read_dataset_info(dir);
+  ds.outfits.reserve(info.outfit_ids.size());
+  for (const auto& id : info.outfit_ids) {
+    OutfitData o = read_outfit(dir, id, true, with_vertices);
+    OutfitRecord r;
+    r.id = o.id;
+    r.garment_class = o.garment_class;
+    r.params_json = o.params_json;
+    r.body_path = o.body_path;
+    r.samples.reserve(o.samples.size());
+    for (auto& s : o.samples) {
+      GarmentSample g;
+      g.pose = s.pose;
+      g.betas = s.betas;
+      g.trans = s.trans;
+      g.points = to_tensor(s.points, kDatasetPoints);
+      if (with_vertices) g.vertices = to_tensor(s.vertices, static_cast<int64_t>(s.vertices.size() / 3));
+      r.samples.push_back(std::move(g));
+    }
+    ds.outfits.push_back(std::move(r));
+  }
+  return ds;
+}
+
+}  // namespace pd

@@ -1,0 +1,152 @@
+#include "core/garment/garment_mesh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+
+#include "core/util/error.h"
+#include "core/util/files.h"
+
+namespace pd {
+
+std::vector<int32_t> mesh_edges(const std::vector<int32_t>& faces) {
+  std::vector<int64_t> keys;
+  keys.reserve(faces.size());
+  for (size_t f = 0; f + 2 < faces.size(); f += 3) {
+    for (int k = 0; k < 3; ++k) {
+      int64_t a = faces[f + k], b = faces[f + (k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      keys.push_back((a << 32) | b);
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<int32_t> edges;
+  edges.reserve(keys.size() * 2);
+  for (int64_t k : keys) {
+    edges.push_back(static_cast<int32_t>(k >> 32));
+    edges.push_back(static_cast<int32_t>(k & 0xffffffff));
+  }
+  return edges;
+}
+
+std::string mesh_to_obj(const TriMesh& mesh, const std::string& comment) {
+  std::string out;
+  out.reserve(mesh.vertices.size() * 12 + mesh.faces.size() * 8 + 64);
+  if (!comment.empty()) out += "# " + comment + "\n";
+  char buf[96];
+  for (size_t i = 0; i + 2 < mesh.vertices.size(); i += 3) {
+    std::snprintf(buf, sizeof buf, "v %.6f %.6f %.6f\n", mesh.vertices[i], mesh.vertices[i + 1], mesh.vertices[i + 2]);
+    out += buf;
+  }
+  for (size_t f = 0; f + 2 < mesh.faces.size(); f += 3) {
+    std::snprintf(buf, sizeof buf, "f %d %d %d\n", mesh.faces[f] + 1, mesh.faces[f + 1] + 1, mesh.faces[f + 2] + 1);
+    out += buf;
+  }
+  return out;
+}
+
+TriMesh mesh_from_obj(const std::string& text, const std::string& where) {
+  TriMesh mesh;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  std::vector<int32_t> poly;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.size() < 2) continue;
+    if (line[0] == 'v' && line[1] == ' ') {
+      float x, y, z;
+      if (std::sscanf(line.c_str() + 2, "%f %f %f", &x, &y, &z) != 3 || !std::isfinite(x) || !std::isfinite(y) ||
+          !std::isfinite(z))
+        throw_error(where + ":" + std::to_string(line_no), "expected 'v x y z' with three finite numbers");
+      mesh.vertices.insert(mesh.vertices.end(), {x, y, z});
+    } else if (line[0] == 'f' && line[1] == ' ') {
+      poly.clear();
+      std::istringstream fs(line.substr(2));
+      std::string tok;
+      while (fs >> tok) {
+        long idx = 0;
+        try {
+          idx = std::stol(tok.substr(0, tok.find('/')));
+        } catch (...) {
+          throw_error(where + ":" + std::to_string(line_no), "bad face index '" + tok + "'");
+        }
+        long nv = mesh.num_vertices();
+        if (idx < 0) idx = nv + idx + 1;
+        if (idx < 1 || idx > nv)
+          throw_error(where + ":" + std::to_string(line_no),
+                      "face index " + tok + " out of range 1.." + std::to_string(nv));
+        poly.push_back(static_cast<int32_t>(idx - 1));
+      }
+      if (poly.size() < 3) throw_error(where + ":" + std::to_string(line_no), "face with fewer than 3 vertices");
+      for (size_t k = 1; k + 1 < poly.size(); ++k) mesh.faces.insert(mesh.faces.end(), {poly[0], poly[k], poly[k + 1]});
+    }
+  }
+  if (mesh.num_vertices() == 0) throw_error(where, "no vertices ('v' lines) found");
+  return mesh;
+}
+
+TriMesh read_obj(const std::string& path) { return mesh_from_obj(read_file(path), path); }
+
+void write_obj(const std::string& path, const TriMesh& mesh, const std::string& comment) {
+  write_file_atomic(path, mesh_to_obj(mesh, comment));
+}
+
+static double tri_area(const float* p, const int32_t* f) {
+  const float* a = p + 3 * f[0];
+  const float* b = p + 3 * f[1];
+  const float* c = p + 3 * f[2];
+  double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+  double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  return 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+}
+
+double mesh_area(const std::vector<float>& positions, const std::vector<int32_t>& faces) {
+  double s = 0;
+  for (size_t f = 0; f + 2 < faces.size(); f += 3) s += tri_area(positions.data(), faces.data() + f);
+  return s;
+}
+
+std::vector<float> sample_surface(const std::vector<float>& positions, const std::vector<int32_t>& faces, int n,
+                                  uint64_t seed) {
+  std::vector<float> out(static_cast<size_t>(n) * 3, 0.f);
+  const size_t nf = faces.size() / 3;
+  std::vector<double> cdf(nf);
+  double total = 0;
+  for (size_t f = 0; f < nf; ++f) {
+    total += tri_area(positions.data(), faces.data() + 3 * f);
+    cdf[f] = total;
+  }
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  if (!(total > 0)) {
+    double c[3] = {0, 0, 0};
+    size_t nv = positions.size() / 3;
+    for (size_t i = 0; i < nv; ++i)
+      for (int k = 0; k < 3; ++k) c[k] += positions[3 * i + k] / std::max<size_t>(nv, 1);
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) out[3 * i + k] = static_cast<float>(c[k]);
+    return out;
+  }
+  for (int i = 0; i < n; ++i) {
+    double r = U(rng) * total;
+    size_t f = std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin();
+    if (f >= nf) f = nf - 1;
+    double s = U(rng), t = U(rng);
+    if (s + t > 1) {
+      s = 1 - s;
+      t = 1 - t;
+    }
+    const float* a = positions.data() + 3 * faces[3 * f];
+    const float* b = positions.data() + 3 * faces[3 * f + 1];
+    const float* c = positions.data() + 3 * faces[3 * f + 2];
+    for (int k = 0; k < 3; ++k) out[3 * i + k] = static_cast<float>(a[k] + s * (b[k] - a[k]) + t * (c[k] - a[k]));
+  }
+  return out;
+}
+
+}  // namespace pd

@@ -1,0 +1,120 @@
+// Garment templates: parameter ranges, rest meshes around the T-posed body.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/body/body.h"
+#include "core/body/body_model.h"
+#include "core/garment/mesh_collider.h"
+#include "core/garment/templates.h"
+#include "core/util/error.h"
+#include "tests/core/garment/garment_test_body.h"
+
+using namespace pd;
+using nlohmann::json;
+
+TEST(Templates, SampledParametersStayWithinDocumentedRanges) {
+  const json cfg = load_garment_config();
+  std::mt19937_64 rng(11);
+  for (const auto& cls : outfit_classes()) {
+    for (int k = 0; k < 200; ++k) {
+      json p = sample_outfit_params(cls, cfg, rng);
+      ASSERT_TRUE(p["pieces"].is_array());
+      for (const auto& piece : p["pieces"]) {
+        const std::string type = piece["type"];
+        const json& r = cfg["pieces"][type];
+        for (auto it = piece.begin(); it != piece.end(); ++it) {
+          if (it.key() == "type") continue;
+          ASSERT_TRUE(r.contains(it.key())) << type << "." << it.key();
+          const json& range = r[it.key()];
+          if (it.value().is_string()) {
+            bool found = false;
+            for (const auto& s : range) found |= s == it.value();
+            EXPECT_TRUE(found) << type << "." << it.key() << " = " << it.value();
+            continue;
+          }
+          // Numeric: a plain [min, max] or one keyed by a categorical field.
+          json mm = range;
+          if (range.is_object())
+            for (auto c = piece.begin(); c != piece.end(); ++c)
+              if (c.value().is_string() && range.contains(c.value().get<std::string>())) mm = range[c.value().get<std::string>()];
+          ASSERT_TRUE(mm.is_array()) << type << "." << it.key();
+          const double v = it.value().get<double>();
+          EXPECT_GE(v, mm[0].get<double>()) << type << "." << it.key();
+          EXPECT_LE(v, mm[1].get<double>()) << type << "." << it.key();
+        }
+      }
+      const double tv = p["target_vertices"];
+      EXPECT_GE(tv, cfg["target_vertices"][0].get<double>());
+      EXPECT_LE(tv, cfg["target_vertices"][1].get<double>());
+    }
+  }
+  EXPECT_THROW(sample_outfit_params("cape", cfg, rng), Error);
+}
+
+TEST(Templates, RestMeshesFitAroundTheTPosedBody) {
+  Body body(test::garment_test_body());
+  BodyParams bp;
+  PosedBody rest = body.pose(bp);
+  TemplateBody tb;
+  tb.vertices = rest.vertices;
+  tb.faces.assign(body.faces().begin(), body.faces().end());
+  tb.parts = body.parts();
+  tb.joints = rest.joints;
+  MeshCollider col;
+  col.build(tb.vertices.data(), static_cast<int>(tb.vertices.size() / 3), tb.faces, 0.05f);
+  const json cfg = load_garment_config();
+  std::mt19937_64 rng(5);
+  const double hip_y = 0.5 * (rest.joints[3 * 1 + 1] + rest.joints[3 * 2 + 1]);
+  for (const auto& cls : outfit_classes()) {
+    json p = sample_outfit_params(cls, cfg, rng);
+    GarmentBuild g = build_outfit(p, tb);
+    const int nv = g.mesh.num_vertices();
+    EXPECT_GE(nv, 3000) << cls;
+    EXPECT_LE(nv, 10000) << cls;
+    int inside = 0;
+    for (int v = 0; v < nv; ++v) {
+      for (int k = 0; k < 3; ++k) ASSERT_TRUE(std::isfinite(g.mesh.vertices[3 * v + k]));
+      SurfaceHit hit;
+      if (col.closest(&g.mesh.vertices[3 * v], hit) && hit.signed_dist < -0.002f) ++inside;
+    }
+    EXPECT_LT(inside, 0.03 * nv) << cls << ": rest mesh vertices inside the body";
+    for (int32_t f : g.mesh.faces) ASSERT_TRUE(f >= 0 && f < nv);
+    int pieces_total = 0;
+    for (const auto& pc : g.pieces) pieces_total += pc.num_vertices;
+    EXPECT_EQ(pieces_total, nv);
+    const bool skirtlike = cls.find("skirt") != std::string::npos || cls.find("dress") != std::string::npos;
+    EXPECT_EQ(!g.hem.empty(), skirtlike) << cls;
+    if (skirtlike) {
+      double hy = 0;
+      for (int32_t h : g.hem) hy += g.mesh.vertices[3 * h + 1] / g.hem.size();
+      EXPECT_LT(hy, hip_y) << cls;
+      // A tube of cloth: the hem is one ring around both legs, no hem vertex between them.
+      int between = 0;
+      for (int32_t h : g.hem) between += std::abs(g.mesh.vertices[3 * h] - rest.joints[0]) < 0.03f &&
+                                         std::abs(g.mesh.vertices[3 * h + 2] - rest.joints[2]) < 0.05f;
+      EXPECT_EQ(between, 0) << cls;
+    }
+  }
+}
+
+TEST(Templates, FlareWidensTheHem) {
+  Body body(test::garment_test_body());
+  PosedBody rest = body.pose(BodyParams{});
+  TemplateBody tb{rest.vertices, std::vector<int32_t>(body.faces().begin(), body.faces().end()), body.parts(), rest.joints};
+  auto hem_radius = [&](double flare) {
+    json p = {{"pieces", json::array({{{"type", "skirt"}, {"style", "a-line"}, {"length", 0.6}, {"flare_deg", flare},
+                                       {"waist_pos", 0.5}, {"ease", 0.01}}})},
+              {"target_vertices", 4000}};
+    GarmentBuild g = build_outfit(p, tb);
+    double r = 0;
+    for (int32_t h : g.hem)
+      r += std::hypot(g.mesh.vertices[3 * h] - rest.joints[0], g.mesh.vertices[3 * h + 2] - rest.joints[2]) / g.hem.size();
+    return r;
+  };
+  const double r5 = hem_radius(5), r20 = hem_radius(20), r45 = hem_radius(45);
+  EXPECT_GT(r20, r5 + 0.05);
+  EXPECT_GT(r45, r20 + 0.1);
+  EXPECT_THROW(build_outfit(json{{"pieces", json::array({{{"type", "cape"}}})}}, tb), Error);
+}
