@@ -1,10 +1,143 @@
-// Subcommands: train-drape,eval-drape.
+// Subcommands: train-drape, eval-drape, bench drape.
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
 #include "app/commands.h"
+#include "core/body/body_model.h"
+#include "core/drape/bench.h"
+#include "core/drape/drape_data.h"
+#include "core/drape/model_file.h"
+#include "core/drape/train.h"
+#include "core/util/files.h"
+#include "core/util/job.h"
+#include "core/util/log.h"
 
 namespace pd::app {
 
-void add_drape_commands(Commands& c) { (void)c; }
+namespace {
+std::string command_line(const std::vector<std::string>& parts) {
+  std::ostringstream s;
+  s << "pointdrape";
+  for (const auto& p : parts) s << ' ' << p;
+  return s.str();
+}
+}  // namespace
+
+void add_drape_commands(Commands& c) {
+  {
+    struct Opts {
+      std::string data, val, config = "assets/configs/drape_fast.json", out, body;
+      long long seed = -1;
+      int epochs = 0, max_outfits = 0;
+      double max_minutes = 0;
+      bool resume = false;
+    };
+    auto o = std::make_shared<Opts>();
+    CLI::App* s = c.root.add_subcommand("train-drape", "Train the draping network (GLO: network + one code per outfit)");
+    s->add_option("--data", o->data, "Training dataset folder (make-garments output)")->required();
+    s->add_option("--val", o->val, "Validation dataset folder (codes fitted on the first pose each epoch)");
+    s->add_option("--config", o->config, "Network + training config JSON")->capture_default_str();
+    s->add_option("--out", o->out, "Output model file (.pt)")->required();
+    s->add_option("--body", o->body, "Body model the data were made with (default: the bundled body)");
+    s->add_option("--seed", o->seed, "Seed (overrides train.seed)");
+    s->add_option("--epochs", o->epochs, "Epochs (overrides train.epochs)");
+    s->add_option("--max-minutes", o->max_minutes, "Stop after this wall time (saves what it has)");
+    s->add_option("--max-outfits", o->max_outfits, "Use only the first N training outfits");
+    s->add_flag("--resume", o->resume, "Resume from the checkpoint <out>.ckpt when it exists");
+    s->callback([o, s] {
+      std::vector<std::string> args;
+      for (const auto* opt : s->get_options())
+        if (opt->count() > 0 && opt->get_name() != "--help") {
+          args.push_back(opt->get_name());
+          if (opt->get_type_size() != 0)
+            for (const auto& r : opt->results()) args.push_back(r);
+        }
+      const std::string cfg_path = o->config;
+      DrapeConfig cfg = load_drape_config(cfg_path);
+      DrapeTrainOptions topt = parse_train_options(cfg.json, cfg_path);
+      if (o->seed >= 0) topt.seed = static_cast<uint64_t>(o->seed);
+      if (o->epochs > 0) topt.epochs = o->epochs;
+      if (o->max_minutes > 0) topt.max_minutes = o->max_minutes;
+      topt.checkpoint = o->out + ".ckpt";
+      topt.resume = o->resume;
+      topt.command = "train-drape " + [&] {
+        std::string r;
+        for (auto& a : args) r += (r.empty() ? "" : " ") + a;
+        return r;
+      }();
+      const std::string body_path = o->body.empty() ? default_body_path() : o->body;
+      BodyModel body = load_body_model(body_path);
+      DrapeData train = load_drape_data(o->data, body, o->max_outfits);
+      DrapeData val;
+      if (!o->val.empty()) val = load_drape_data(o->val, body, topt.val_outfits);
+      DrapeModel model = make_drape_model(cfg, static_cast<int>(train.num_outfits()), topt.code_init_std, topt.seed);
+      model.outfit_ids = train.outfit_ids;
+      model.outfit_classes = train.outfit_classes;
+      model.body_fingerprint = body_fingerprint(body_path);
+      model.body_name = std::filesystem::path(body_path).filename().string();
+      DrapeTrainLog log;
+      run_with_progress_bar("train-drape", [&](JobContext& ctx) {
+        log = train_drape(model, train, val.num_samples() ? &val : nullptr, topt, &ctx);
+      });
+      save_drape_model(model, o->out);
+      log_info("train-drape: wrote ", o->out, " (", model.net->num_parameters(), " parameters, ", log.steps,
+               " steps, ", static_cast<int>(log.seconds), " s)");
+      std::printf("%s\n", model.training_json.c_str());
+    });
+  }
+  {
+    struct Opts {
+      std::string model, data, body;
+      bool json = false, no_emd = false;
+      int fit_poses = 2, fit_steps = 100, max_outfits = 0;
+    };
+    auto o = std::make_shared<Opts>();
+    CLI::App* s = c.root.add_subcommand("eval-drape", "Held-out evaluation: fit codes on the first poses, measure the others");
+    s->add_option("--model", o->model, "Model file (default: the shipped model)");
+    s->add_option("--data", o->data, "Held-out dataset folder")->required();
+    s->add_option("--body", o->body, "Body model (default: the bundled body)");
+    s->add_option("--fit-poses", o->fit_poses, "Poses per outfit used to fit its code")->capture_default_str();
+    s->add_option("--fit-steps", o->fit_steps, "Adam steps of the 3D code fit")->capture_default_str();
+    s->add_option("--max-outfits", o->max_outfits, "Evaluate at most N outfits (0 = all)");
+    s->add_flag("--no-emd", o->no_emd, "Skip the EMD metric");
+    s->add_flag("--json", o->json, "Print one JSON object");
+    s->callback([o] {
+      const std::string body_path = o->body.empty() ? default_body_path() : o->body;
+      DrapeModel model = load_drape_model(o->model.empty() ? default_drape_model_path() : o->model, body_path);
+      BodyModel body = load_body_model(body_path);
+      DrapeData data = load_drape_data(o->data, body, o->max_outfits);
+      DrapeEvalOptions eo;
+      eo.fit_poses = o->fit_poses;
+      eo.fit.steps = o->fit_steps;
+      eo.emd = !o->no_emd;
+      eo.max_outfits = o->max_outfits;
+      std::string result;
+      run_with_progress_bar("eval-drape", [&](JobContext& ctx) { result = eval_drape(model, data, eo, &ctx); });
+      if (o->json) result = nlohmann::json::parse(result).dump();
+      std::printf("%s\n", result.c_str());
+    });
+  }
+  {
+    auto o = std::make_shared<DrapeBenchOptions>();
+    auto json = std::make_shared<bool>(false);
+    CLI::App* s = c.bench.add_subcommand("drape", "Draping-network forward time at 8192 points: shipped vs paper size");
+    s->add_option("--model", o->model, "Model file (default: the shipped model)");
+    s->add_option("--paper-config", o->paper_config, "Paper-size config (default assets/configs/drape_paper.json)");
+    s->add_option("--repeats", o->repeats, "Timed forwards of the shipped model")->capture_default_str();
+    s->add_option("--paper-repeats", o->paper_repeats, "Timed forwards of the paper-size model")->capture_default_str();
+    s->add_option("--points", o->points, "Points per forward")->capture_default_str();
+    s->add_flag("--backward", o->backward, "Also time forward+backward");
+    s->add_flag("--json", *json, "Print one JSON object");
+    s->callback([o, json] {
+      nlohmann::json j = bench_drape(*o);
+      std::printf("%s\n", *json ? j.dump().c_str() : j.dump(2).c_str());
+    });
+  }
+}
 
 }  // namespace pd::app

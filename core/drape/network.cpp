@@ -196,6 +196,7 @@ torch::Tensor DrapeNetImpl::forward(const torch::Tensor& points, const torch::Te
   torch::Tensor s = project_to_unit_ball(codes.to(torch::kFloat32));
   for (size_t i = 0; i < mlp_w_.size(); ++i) s = torch::relu(torch::nn::functional::linear(s, mlp_w_[i], mlp_b_[i]));
   torch::Tensor ab = torch::nn::functional::linear(s, adain_w_, adain_b_);  // (B, 2T): gammas then betas
+  if (!torch::GradMode::is_enabled() && !force_autograd_path_) return forward_infer(p, ab);
   torch::Tensor x = drape_ops::adain(torch::matmul(p, stem_w_.t()), ab.narrow(1, adain_stem_, C),
                                      ab.narrow(1, T + adain_stem_, C), true);
   for (Block& b : blocks_) {
@@ -210,6 +211,45 @@ torch::Tensor DrapeNetImpl::forward(const torch::Tensor& points, const torch::Te
   const int H = config_.output_hidden;
   torch::Tensor o = drape_ops::adain(torch::matmul(x, out1_w_.t()), ab.narrow(1, adain_out_, H),
                                      ab.narrow(1, T + adain_out_, H), true);
+  o = torch::nn::functional::linear(o, out2_w_, out2_b_);
+  return config_.output_residual ? p + o : o;
+}
+
+torch::Tensor DrapeNetImpl::forward_infer(const torch::Tensor& p, const torch::Tensor& ab_in) {
+  const int C = config_.width, T = adain_total_;
+  torch::Tensor ab = ab_in.contiguous();
+  auto gam = [&](int off, int n) { return ab.narrow(1, off, n); };
+  auto bet = [&](int off, int n) { return ab.narrow(1, T + off, n); };
+  torch::Tensor x = drape_ops::adain(torch::matmul(p, stem_w_.t()), gam(adain_stem_, C), bet(adain_stem_, C), true);
+  const int64_t B = p.size(0), N = p.size(1);
+  for (Block& b : blocks_) {
+    torch::Tensor kv = torch::matmul(x, b.kv_w.t());  // (B,N,sum(3+f))
+    int64_t F = 0;
+    for (Head& h : b.heads) F += h.spec.features;
+    torch::Tensor U = torch::empty({B, N, F}, p.options());
+    int64_t col = 0;
+    for (Head& h : b.heads) {
+      const int f = h.spec.features, G = h.spec.grid;
+      drape_ops::Taps taps;
+      torch::Tensor grid = drape_ops::head_splat_infer(kv, h.kv_offset, f, p, h.delta_b, h.offset_scale, h.key_w,
+                                                       h.key_b, h.spec.dim, G, gam(h.adain_values, f),
+                                                       bet(h.adain_values, f), taps);
+      torch::Tensor conv;
+      if (h.spec.dim == 2) {
+        torch::Tensor img = grid.view({B, G, G, f}).permute({0, 3, 1, 2});
+        conv = torch::conv2d(img, h.conv_w.contiguous(at::MemoryFormat::ChannelsLast), {}, 1, 1);
+        conv = conv.permute({0, 2, 3, 1}).reshape({B, G * G, f});
+      } else {
+        conv = drape_ops::conv3x3x3_channels_last(grid, h.conv_w, {}, B, G, f);
+      }
+      drape_ops::head_slice_infer(conv, taps, gam(h.adain_out, f), bet(h.adain_out, f), U, col);
+      col += f;
+    }
+    torch::Tensor u = torch::matmul(U, b.union_w.t());
+    drape_ops::adain_relu_residual_infer(u, gam(b.adain_union, C), bet(b.adain_union, C), x);
+  }
+  const int H = config_.output_hidden;
+  torch::Tensor o = drape_ops::adain(torch::matmul(x, out1_w_.t()), gam(adain_out_, H), bet(adain_out_, H), true);
   o = torch::nn::functional::linear(o, out2_w_, out2_b_);
   return config_.output_residual ? p + o : o;
 }

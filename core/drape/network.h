@@ -47,11 +47,14 @@ class DrapeNetImpl : public torch::nn::Module {
   explicit DrapeNetImpl(const DrapeConfig& config);
 
   // points (B,N,3) canonical-frame body points, codes (B,d) (projected into the
-  // unit ball here) -> (B,N,3) canonical-frame outfit points.
+  // unit ball here) -> (B,N,3) canonical-frame outfit points. With grad mode off
+  // it runs the fused inference kernels (same result, fewer passes over memory).
   torch::Tensor forward(const torch::Tensor& points, const torch::Tensor& codes);
 
   const DrapeConfig& config() const { return config_; }
   int64_t num_parameters() const;
+  // Tests: run the differentiable path even with grad mode off.
+  void set_force_autograd_path(bool on) { force_autograd_path_ = on; }
 
  private:
   // Biases that an instance norm follows are omitted (it cancels them).
@@ -71,9 +74,11 @@ class DrapeNetImpl : public torch::nn::Module {
     int adain_union = 0;
   };
   torch::Tensor head_forward(Head& h, const torch::Tensor& kv, const torch::Tensor& p, const torch::Tensor& ab);
+  torch::Tensor forward_infer(const torch::Tensor& p, const torch::Tensor& ab);  // fused, no autograd
   int add_adain(int channels);
 
   DrapeConfig config_;
+  bool force_autograd_path_ = false;
   std::vector<torch::Tensor> mlp_w_, mlp_b_;
   torch::Tensor adain_w_, adain_b_;  // style -> [gamma|beta] for every AdaIN layer
   std::vector<int> adain_channels_;

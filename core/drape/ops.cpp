@@ -436,7 +436,208 @@ struct AdaInFn : public torch::autograd::Function<AdaInFn> {
   }
 };
 
+// Shifted one-pass column moments of a strided (N rows, stride ld) block of C columns.
+void strided_moments(const float* x, int64_t ld, int64_t N, int64_t C, double* mean, double* var) {
+  const int nt = at::get_num_threads();
+  std::vector<double> part(static_cast<size_t>(nt) * 2 * C, 0.0);
+  std::vector<float> k(x, x + C);
+  at::parallel_for(0, N, std::max<int64_t>(256, (N + nt - 1) / nt), [&](int64_t b, int64_t e) {
+    std::vector<float> s1(C), s2(C);
+    double* dst = part.data() + static_cast<size_t>(at::get_thread_num()) * 2 * C;
+    const float* kk = k.data();
+    for (int64_t n0 = b; n0 < e; n0 += 256) {
+      const int64_t n1 = std::min(e, n0 + 256);
+      std::fill(s1.begin(), s1.end(), 0.0f);
+      std::fill(s2.begin(), s2.end(), 0.0f);
+      for (int64_t n = n0; n < n1; ++n) {
+        const float* r = x + n * ld;
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) {
+          const float d = r[c] - kk[c];
+          s1[c] += d;
+          s2[c] += d * d;
+        }
+      }
+      for (int64_t c = 0; c < C; ++c) {
+        dst[c] += s1[c];
+        dst[C + c] += s2[c];
+      }
+    }
+  });
+  for (int64_t c = 0; c < C; ++c) {
+    double a = 0, q = 0;
+    for (int t = 0; t < nt; ++t) {
+      a += part[static_cast<size_t>(t) * 2 * C + c];
+      q += part[static_cast<size_t>(t) * 2 * C + C + c];
+    }
+    const double m = a / static_cast<double>(N);
+    mean[c] = k[c] + m;
+    var[c] = std::max(0.0, q / static_cast<double>(N) - m * m);
+  }
+}
+
+// scale/shift of AdaIN from moments: y = x * scale + shift.
+void adain_affine(const double* mean, const double* var, const float* gamma, const float* beta, int64_t C, float* scale,
+                  float* shift) {
+  for (int64_t c = 0; c < C; ++c) {
+    const float rstd = static_cast<float>(1.0 / std::sqrt(var[c] + kNormEps));
+    scale[c] = rstd * (1.0f + gamma[c]);
+    shift[c] = beta[c] - static_cast<float>(mean[c]) * scale[c];
+  }
+}
+
 }  // namespace
+
+torch::Tensor head_splat_infer(const torch::Tensor& kv_in, int64_t off, int64_t f, const torch::Tensor& p_in,
+                               const torch::Tensor& delta_b, const torch::Tensor& s_t, const torch::Tensor& A_in,
+                               const torch::Tensor& kb_in, int dim, int G, const torch::Tensor& gamma_in,
+                               const torch::Tensor& beta_in, Taps& taps) {
+  RECORD_FUNCTION("pd::head_splat_infer", std::vector<c10::IValue>());
+  torch::Tensor kv = kv_in.contiguous(), p = p_in.contiguous();
+  torch::Tensor A = A_in.contiguous(), kb = kb_in.contiguous(), db = delta_b.contiguous();
+  torch::Tensor gamma = gamma_in.contiguous(), beta = beta_in.contiguous();
+  const int64_t B = kv.size(0), N = kv.size(1), K = kv.size(2);
+  const int T = 1 << dim;
+  taps.dim = dim;
+  taps.grid = G;
+  taps.idx = torch::empty({B, N, T}, kv.options().dtype(torch::kInt32));
+  taps.w = torch::empty({B, N, T}, kv.options());
+  taps.dw = torch::Tensor();
+  const int64_t cells = taps.cells();
+  torch::Tensor grid = torch::zeros({B, cells, f}, kv.options());
+  const float s = s_t.item<float>();
+  const float* a = A.data_ptr<float>();
+  const float* kbp = kb.data_ptr<float>();
+  const float* dbp = db.data_ptr<float>();
+  const float half = 0.5f * static_cast<float>(G - 1);
+  std::vector<double> mean(f), var(f);
+  std::vector<float> scale(f), shift(f);
+  for (int64_t b = 0; b < B; ++b) {
+    const float* kvp = kv[b].data_ptr<float>();
+    const float* pp = p[b].data_ptr<float>();
+    int32_t* idx = taps.idx[b].data_ptr<int32_t>();
+    float* w = taps.w[b].data_ptr<float>();
+    // Pass 1: keys + taps (values statistics run over the same rows next).
+    at::parallel_for(0, N, 1024, [&](int64_t n0, int64_t n1) {
+      for (int64_t n = n0; n < n1; ++n) {
+        const float* r = kvp + n * K + off;
+        float q[3], g[3];
+        for (int d = 0; d < 3; ++d) q[d] = pp[3 * n + d] + s * (r[d] + dbp[d]);
+        for (int d = 0; d < dim; ++d) {
+          const float k = a[3 * d] * q[0] + a[3 * d + 1] * q[1] + a[3 * d + 2] * q[2] + kbp[d];
+          g[d] = (std::tanh(k) + 1.0f) * half;
+        }
+        int i0[3];
+        float t[3];
+        for (int d = 0; d < dim; ++d) {
+          float x = std::min(std::max(g[d], 0.0f), static_cast<float>(G - 1));
+          int i = static_cast<int>(x);
+          if (i > G - 2) i = G - 2;
+          i0[d] = i;
+          t[d] = x - static_cast<float>(i);
+        }
+        for (int kk = 0; kk < T; ++kk) {
+          int cell = 0;
+          float wk = 1.0f;
+          for (int d = 0; d < dim; ++d) {
+            const int bit = (kk >> d) & 1;
+            cell = cell * G + i0[d] + bit;
+            wk *= bit ? t[d] : 1.0f - t[d];
+          }
+          idx[n * T + kk] = cell;
+          w[n * T + kk] = wk;
+        }
+      }
+    });
+    strided_moments(kvp + off + 3, K, N, f, mean.data(), var.data());
+    adain_affine(mean.data(), var.data(), gamma[b].data_ptr<float>(), beta[b].data_ptr<float>(), f, scale.data(),
+                 shift.data());
+    // Pass 2: splat the normalised values; the weights of a point sum to 1, so
+    // splat(v * scale + shift) = splat(v) * scale + shift * (splatted weight).
+    torch::Tensor vals = torch::empty({N, f}, kv.options());
+    float* vp = vals.data_ptr<float>();
+    const float* sc = scale.data();
+    const float* sh = shift.data();
+    at::parallel_for(0, N, 1024, [&](int64_t n0, int64_t n1) {
+      for (int64_t n = n0; n < n1; ++n) {
+        const float* r = kvp + n * K + off + 3;
+        float* o = vp + n * f;
+#pragma omp simd
+        for (int64_t c = 0; c < f; ++c) o[c] = r[c] * sc[c] + sh[c];
+      }
+    });
+    splat_kernel(vp, idx, w, N, T, f, cells, grid[b].data_ptr<float>());
+  }
+  return grid;
+}
+
+void head_slice_infer(const torch::Tensor& grid_in, const Taps& taps, const torch::Tensor& gamma_in,
+                      const torch::Tensor& beta_in, torch::Tensor& out, int64_t col) {
+  RECORD_FUNCTION("pd::head_slice_infer", std::vector<c10::IValue>());
+  torch::Tensor grid = grid_in.contiguous();
+  torch::Tensor gamma = gamma_in.contiguous(), beta = beta_in.contiguous();
+  const int64_t B = grid.size(0), f = grid.size(2), N = taps.idx.size(1), F = out.size(2);
+  const int T = static_cast<int>(taps.idx.size(2));
+  std::vector<double> mean(f), var(f);
+  std::vector<float> scale(f), shift(f);
+  for (int64_t b = 0; b < B; ++b) {
+    const float* gp = grid[b].data_ptr<float>();
+    const int32_t* idx = taps.idx[b].data_ptr<int32_t>();
+    const float* w = taps.w[b].data_ptr<float>();
+    float* op = out[b].data_ptr<float>() + col;
+    at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
+      for (int64_t n = n0; n < n1; ++n) {
+        float* o = op + n * F;
+        for (int64_t c = 0; c < f; ++c) o[c] = 0.0f;
+        for (int k = 0; k < T; ++k) {
+          const float* src = gp + static_cast<int64_t>(idx[n * T + k]) * f;
+          const float wk = w[n * T + k];
+#pragma omp simd
+          for (int64_t c = 0; c < f; ++c) o[c] += wk * src[c];
+        }
+      }
+    });
+    strided_moments(op, F, N, f, mean.data(), var.data());
+    adain_affine(mean.data(), var.data(), gamma[b].data_ptr<float>(), beta[b].data_ptr<float>(), f, scale.data(),
+                 shift.data());
+    const float* sc = scale.data();
+    const float* sh = shift.data();
+    at::parallel_for(0, N, 1024, [&](int64_t n0, int64_t n1) {
+      for (int64_t n = n0; n < n1; ++n) {
+        float* o = op + n * F;
+#pragma omp simd
+        for (int64_t c = 0; c < f; ++c) o[c] = std::max(o[c] * sc[c] + sh[c], 0.0f);
+      }
+    });
+  }
+}
+
+void adain_relu_residual_infer(const torch::Tensor& u_in, const torch::Tensor& gamma_in, const torch::Tensor& beta_in,
+                               torch::Tensor& x) {
+  RECORD_FUNCTION("pd::adain_residual_infer", std::vector<c10::IValue>());
+  torch::Tensor u = u_in.contiguous();
+  torch::Tensor gamma = gamma_in.contiguous(), beta = beta_in.contiguous();
+  const int64_t B = u.size(0), N = u.size(1), C = u.size(2);
+  std::vector<double> mean(C), var(C);
+  std::vector<float> scale(C), shift(C);
+  for (int64_t b = 0; b < B; ++b) {
+    const float* up = u[b].data_ptr<float>();
+    float* xp = x[b].data_ptr<float>();
+    strided_moments(up, C, N, C, mean.data(), var.data());
+    adain_affine(mean.data(), var.data(), gamma[b].data_ptr<float>(), beta[b].data_ptr<float>(), C, scale.data(),
+                 shift.data());
+    const float* sc = scale.data();
+    const float* sh = shift.data();
+    at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
+      for (int64_t n = n0; n < n1; ++n) {
+        const float* r = up + n * C;
+        float* o = xp + n * C;
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) o[c] += std::max(r[c] * sc[c] + sh[c], 0.0f);
+      }
+    });
+  }
+}
 
 int64_t Taps::cells() const {
   int64_t c = 1;

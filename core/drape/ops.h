@@ -46,4 +46,25 @@ torch::Tensor conv3x3x3_channels_last(const torch::Tensor& grid, const torch::Te
 // `relu`. x (B,N,C), gamma and beta (B,C). Instance norm eps 1e-5, biased variance.
 torch::Tensor adain(const torch::Tensor& x, const torch::Tensor& gamma, const torch::Tensor& beta, bool relu);
 
+// ---- Inference-only fused kernels (no autograd; the network uses them when
+// grad mode is off and checks them against the differentiable path in tests).
+
+// One head's first half: keys from p and kv[..., off:off+3] (+ delta_b), taps,
+// AdaIN statistics of the values kv[..., off+3:off+3+f], and the splat of the
+// normalised values - in two passes over the points. Returns the (B,cells,f) grid
+// and the taps (for head_slice_infer).
+torch::Tensor head_splat_infer(const torch::Tensor& kv, int64_t off, int64_t f, const torch::Tensor& p,
+                               const torch::Tensor& delta_b, const torch::Tensor& s, const torch::Tensor& A,
+                               const torch::Tensor& kb, int dim, int grid, const torch::Tensor& gamma,
+                               const torch::Tensor& beta, Taps& taps);
+
+// One head's second half: slice the convolved grid at the taps, AdaIN + ReLU,
+// written into columns [col, col+f) of out (B,N,F).
+void head_slice_infer(const torch::Tensor& grid, const Taps& taps, const torch::Tensor& gamma,
+                      const torch::Tensor& beta, torch::Tensor& out, int64_t col);
+
+// x += ReLU(AdaIN(u)) in place (the block's union + residual). x, u (B,N,C).
+void adain_relu_residual_infer(const torch::Tensor& u, const torch::Tensor& gamma, const torch::Tensor& beta,
+                               torch::Tensor& x);
+
 }  // namespace pd::drape_ops

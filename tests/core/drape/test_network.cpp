@@ -106,3 +106,25 @@ TEST(DrapeNetwork, ShippedConfigsParse) {
 }
 
 }  // namespace
+
+namespace {
+TEST(DrapeNetwork, FusedInferenceMatchesDifferentiablePath) {
+  torch::manual_seed(5);
+  pd::DrapeConfig c = tiny_config();
+  pd::DrapeNet net(c);
+  // Non-trivial key transforms and offsets.
+  {
+    torch::NoGradGuard ng;
+    for (auto& kv : net->named_parameters())
+      if (kv.key().find("offset_scale") != std::string::npos) kv.value().fill_(0.2f);
+  }
+  torch::Tensor p = body_like_cloud(2, 5000);
+  torch::Tensor z = torch::randn({2, 8}) * 0.5;
+  torch::NoGradGuard ng;
+  torch::Tensor fast = net->forward(p, z);
+  net->set_force_autograd_path(true);
+  torch::Tensor ref = net->forward(p, z);
+  net->set_force_autograd_path(false);
+  EXPECT_LT((fast - ref).abs().max().item<float>(), 1e-4);
+}
+}  // namespace

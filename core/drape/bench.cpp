@@ -1,0 +1,89 @@
+// Draping-network speed benchmark (see bench.h).
+#include "core/drape/bench.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+
+#include "core/drape/losses.h"
+#include "core/drape/model_file.h"
+#include "core/util/files.h"
+#include "core/util/log.h"
+
+namespace pd {
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+// A body-sized test cloud (canonical frame): 0.9 x 1.6 x 0.3 m box.
+torch::Tensor bench_cloud(int n) {
+  torch::manual_seed(0);
+  return (torch::rand({1, n, 3}) - 0.5) * torch::tensor({0.9f, 1.6f, 0.3f});
+}
+
+std::pair<double, double> time_net(DrapeNet& net, int n, int repeats, bool backward) {
+  torch::Tensor p = bench_cloud(n);
+  torch::Tensor z = torch::randn({1, net->config().code_dim}) * 0.3;
+  std::vector<double> fwd, fb;
+  {
+    torch::NoGradGuard ng;
+    net->forward(p, z);  // warm-up
+    for (int i = 0; i < repeats; ++i) {
+      auto t0 = std::chrono::steady_clock::now();
+      torch::Tensor o = net->forward(p, z);
+      fwd.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  if (backward) {
+    for (int i = 0; i < std::max(1, repeats / 2); ++i) {
+      auto t0 = std::chrono::steady_clock::now();
+      torch::Tensor o = net->forward(p, z);
+      chamfer_squared(o, p).sum().backward();
+      fb.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  return {median(fwd), median(fb)};
+}
+
+}  // namespace
+
+nlohmann::json bench_drape(const DrapeBenchOptions& opt) {
+  nlohmann::json out;
+  DrapeNet shipped{nullptr};
+  std::string model = opt.model.empty() ? default_drape_model_path() : opt.model;
+  if (std::filesystem::exists(model)) {
+    shipped = load_drape_model(model).net;
+    out["model"] = model;
+  } else {
+    log_warning("bench drape: no model at ", model, "; timing assets/configs/drape_fast.json with random weights");
+    torch::manual_seed(0);
+    shipped = DrapeNet(load_drape_config(asset_path("configs/drape_fast.json")));
+    out["model"] = "configs/drape_fast.json (random weights)";
+  }
+  torch::manual_seed(0);
+  DrapeNet paper(load_drape_config(opt.paper_config.empty() ? asset_path("configs/drape_paper.json") : opt.paper_config));
+  auto [f1, b1] = time_net(shipped, opt.points, opt.repeats, opt.backward);
+  auto [f2, b2] = time_net(paper, opt.points, opt.paper_repeats, opt.backward);
+  const std::string suffix = "_" + std::to_string(opt.points);
+  out["ms_forward" + suffix] = f1;
+  out["paper_ms_forward" + suffix] = f2;
+  out["ratio"] = f1 > 0 ? f2 / f1 : 0.0;
+  if (opt.backward) {
+    out["ms_forward_backward" + suffix] = b1;
+    out["paper_ms_forward_backward" + suffix] = b2;
+  }
+  out["config"] = shipped->config().name;
+  out["parameters"] = shipped->num_parameters();
+  out["paper_parameters"] = paper->num_parameters();
+  out["threads"] = torch::get_num_threads();
+  out["repeats"] = opt.repeats;
+  out["points"] = opt.points;
+  return out;
+}
+
+}  // namespace pd

@@ -1,0 +1,57 @@
+// Garment dataset -> DrapeData (see drape_data.h).
+#include "core/drape/drape_data.h"
+
+#include <torch/torch.h>
+
+#include "core/body/body_model.h"
+#include "core/garment/dataset.h"
+#include "core/util/error.h"
+#include "core/util/log.h"
+
+namespace pd {
+
+DrapeData load_drape_data(const std::string& dir, const BodyModel& body, int max_outfits) {
+  GarmentDataset ds = load_garment_dataset(dir, false);
+  DrapeData d;
+  std::vector<torch::Tensor> targets, poses, betas, trans;
+  std::vector<int64_t> outfit;
+  for (const OutfitRecord& o : ds.outfits) {
+    if (max_outfits > 0 && static_cast<int>(d.outfit_ids.size()) >= max_outfits) break;
+    if (o.samples.empty()) continue;
+    const int64_t k = static_cast<int64_t>(d.outfit_ids.size());
+    d.outfit_ids.push_back(o.id);
+    d.outfit_classes.push_back(o.garment_class);
+    for (const GarmentSample& s : o.samples) {
+      if (!s.points.defined() || s.points.dim() != 2 || s.points.size(1) != 3)
+        throw_error(dir + "/" + o.id, "sample points must be (M,3)");
+      targets.push_back(s.points.to(torch::kFloat32));
+      poses.push_back(torch::from_blob(const_cast<float*>(s.pose.data()), {72}, torch::kFloat32).clone());
+      betas.push_back(torch::from_blob(const_cast<float*>(s.betas.data()), {10}, torch::kFloat32).clone());
+      trans.push_back(torch::from_blob(const_cast<float*>(s.trans.data()), {3}, torch::kFloat32).clone());
+      outfit.push_back(k);
+    }
+  }
+  if (targets.empty()) throw_error(dir, "the dataset has no samples");
+  const int64_t M = targets[0].size(0);
+  for (auto& t : targets)
+    if (t.size(0) != M) throw_error(dir, "all samples must have the same number of points (" + std::to_string(M) + ")");
+  d.targets = torch::stack(targets);
+  torch::Tensor pose = torch::stack(poses), beta = torch::stack(betas), tr = torch::stack(trans);
+  const int64_t S = pose.size(0);
+  const int64_t B = std::min<int64_t>(10, body.num_betas());
+  std::vector<torch::Tensor> pts;
+  torch::NoGradGuard ng;
+  for (int64_t s0 = 0; s0 < S; s0 += 32) {
+    const int64_t n = std::min<int64_t>(32, S - s0);
+    LbsOutput out = lbs(body, beta.narrow(0, s0, n).narrow(1, 0, B), pose.narrow(0, s0, n), tr.narrow(0, s0, n));
+    pts.push_back(drape_points(body, out.vertices));
+  }
+  d.body_points = torch::cat(pts).contiguous();
+  d.global_orient = pose.narrow(1, 0, 3).contiguous();
+  d.outfit = torch::tensor(outfit, torch::kInt64);
+  log_info("drape data: ", dir, ": ", d.num_outfits(), " outfits, ", S, " samples, ", d.body_points.size(1),
+           " body points, ", M, " garment points");
+  return d;
+}
+
+}  // namespace pd

@@ -1,0 +1,123 @@
+// Draping-model files (see model_file.h).
+#include "core/drape/model_file.h"
+
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/util/error.h"
+#include "core/util/files.h"
+
+namespace pd {
+namespace {
+
+torch::Tensor string_tensor(const std::string& s) {
+  torch::Tensor t = torch::empty({static_cast<int64_t>(s.size())}, torch::kUInt8);
+  if (!s.empty()) std::memcpy(t.data_ptr<uint8_t>(), s.data(), s.size());
+  return t;
+}
+
+std::string tensor_string(const torch::Tensor& t) {
+  torch::Tensor c = t.contiguous();
+  return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), static_cast<size_t>(c.numel()));
+}
+
+}  // namespace
+
+std::string body_fingerprint(const std::string& body_path) {
+  const std::string bytes = read_file(body_path);
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+DrapeModel make_drape_model(const DrapeConfig& config, int num_codes, double init_std, uint64_t seed) {
+  torch::manual_seed(seed);
+  DrapeModel m;
+  m.config = config;
+  m.net = DrapeNet(config);
+  m.codes = torch::randn({num_codes, config.code_dim}) * init_std;
+  return m;
+}
+
+void save_drape_model(const DrapeModel& model, const std::string& path) {
+  nlohmann::json meta;
+  meta["format"] = "pointdrape-drape-model";
+  meta["version"] = 1;
+  meta["body_fingerprint"] = model.body_fingerprint;
+  meta["body_name"] = model.body_name;
+  meta["outfit_ids"] = model.outfit_ids;
+  meta["outfit_classes"] = model.outfit_classes;
+  meta["training"] = nlohmann::json::parse(model.training_json.empty() ? "{}" : model.training_json);
+  torch::serialize::OutputArchive ar;
+  ar.write("config", string_tensor(model.config.json));
+  ar.write("meta", string_tensor(meta.dump()));
+  ar.write("codes", model.codes.detach().contiguous());
+  torch::serialize::OutputArchive net_ar;
+  model.net->save(net_ar);
+  ar.write("net", net_ar);
+  std::ostringstream os;
+  ar.save_to(os);
+  write_file_atomic(path, os.str());
+}
+
+DrapeModel load_drape_model(const std::string& path, const std::string& body_path) {
+  if (!std::filesystem::exists(path)) throw_error(path, "draping model file not found");
+  DrapeModel m;
+  torch::serialize::InputArchive ar;
+  try {
+    std::istringstream is(read_file(path));
+    ar.load_from(is);
+  } catch (const pd::Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw_error(path, std::string("not a PointDrape draping model (unreadable archive): ") + e.what());
+  }
+  nlohmann::json meta;
+  try {
+    torch::Tensor cfg, mt;
+    ar.read("config", cfg);
+    ar.read("meta", mt);
+    ar.read("codes", m.codes);
+    m.config = parse_drape_config(tensor_string(cfg), path + ": config");
+    meta = nlohmann::json::parse(tensor_string(mt));
+    m.net = DrapeNet(m.config);
+    torch::serialize::InputArchive net_ar;
+    ar.read("net", net_ar);
+    m.net->load(net_ar);
+  } catch (const pd::Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw_error(path, std::string("malformed draping model: ") + e.what());
+  }
+  if (meta.value("format", "") != "pointdrape-drape-model")
+    throw_error(path, "not a PointDrape draping model (meta.format)");
+  m.body_fingerprint = meta.value("body_fingerprint", "");
+  m.body_name = meta.value("body_name", "");
+  m.outfit_ids = meta.value("outfit_ids", std::vector<std::string>{});
+  m.outfit_classes = meta.value("outfit_classes", std::vector<std::string>{});
+  m.training_json = meta.contains("training") ? meta["training"].dump() : "{}";
+  if (m.codes.dim() != 2 || m.codes.size(1) != m.config.code_dim)
+    throw_error(path + ": codes", "expected (K," + std::to_string(m.config.code_dim) + ")");
+  if (!body_path.empty()) {
+    const std::string fp = body_fingerprint(body_path);
+    if (fp != m.body_fingerprint)
+      throw_error(path, "this draping model was trained for another body model ('" + m.body_name + "', fingerprint " +
+                            m.body_fingerprint + ") than " + body_path + " (fingerprint " + fp +
+                            "); retrain it with `pointdrape train-drape --body " + body_path + "`");
+  }
+  m.net->eval();
+  return m;
+}
+
+std::string default_drape_model_path() { return asset_path("models/drape_default.pt"); }
+
+}  // namespace pd

@@ -1,0 +1,88 @@
+// GLO training of the draping network (network + one code per outfit, Adam),
+// 3D code fitting with the network frozen, and the held-out evaluation.
+// Data are in memory here; core/drape/drape_data.h builds them from a garment
+// dataset folder and the body model.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/drape/losses.h"
+#include "core/drape/model_file.h"
+
+namespace pd {
+
+class JobContext;
+
+// S samples of K outfits, world frame, metres.
+struct DrapeData {
+  torch::Tensor body_points;    // (S,N,3) draping-network input (posed body drape points)
+  torch::Tensor global_orient;  // (S,3) pose[0:3]
+  torch::Tensor targets;        // (S,M,3) garment surface points
+  torch::Tensor outfit;         // (S) int64 outfit index in [0,K)
+  std::vector<std::string> outfit_ids, outfit_classes;  // K
+  int64_t num_samples() const { return body_points.defined() ? body_points.size(0) : 0; }
+  int64_t num_outfits() const { return static_cast<int64_t>(outfit_ids.size()); }
+};
+
+struct DrapeTrainOptions {
+  int epochs = 10;
+  int batch = 4;
+  int points = 2048;         // body/target points sampled per training sample (<= N)
+  double lr = 1e-3;          // network
+  double lr_codes = 1e-2;    // outfit codes
+  double lr_decay = 1.0;     // per epoch
+  double chamfer_weight = 1.0;
+  double emd_weight = 0.0;   // weight of the auction EMD (metres) term
+  AuctionOptions emd;        // training auction settings
+  double code_init_std = 0.1;
+  uint64_t seed = 0;
+  double max_minutes = 0;    // stop (and save) after this wall time when > 0
+  int val_outfits = 8;       // validation: fit codes for up to this many held-out outfits
+  int val_fit_steps = 30;
+  std::string checkpoint;    // saved after every epoch when set; resumed from when it exists and `resume`
+  bool resume = false;
+  std::string command;       // recorded in the model's training summary
+};
+
+// Reads the "train" object of a drape config JSON into options (unknown keys are errors).
+DrapeTrainOptions parse_train_options(const std::string& config_json, const std::string& where);
+
+struct DrapeTrainLog {
+  std::vector<double> train_loss;   // per epoch (mean over steps)
+  std::vector<double> val_chamfer;  // per epoch, m^2 (NaN when no validation data)
+  double seconds = 0;
+  int64_t steps = 0;
+};
+
+// Trains model.net and model.codes (one code per train.outfit_ids) in place.
+// Reports progress through ctx (may be null). Deterministic for a seed and thread count.
+DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const DrapeData* val,
+                          const DrapeTrainOptions& opt, JobContext* ctx = nullptr);
+
+struct CodeFitOptions {
+  int steps = 100;
+  int starts = 4;        // best training codes tried as starting points
+  int points = 2048;     // points sampled per step
+  double lr = 0.05;
+  uint64_t seed = 0;
+};
+// Fits one code (d) to samples `rows` of `data` (same outfit), network frozen,
+// with the Chamfer loss in 3D. Starts from the best of the model's training codes.
+torch::Tensor fit_code_3d(DrapeModel& model, const DrapeData& data, const std::vector<int64_t>& rows,
+                          const CodeFitOptions& opt);
+
+struct DrapeEvalOptions {
+  int fit_poses = 2;     // first poses of each outfit used to fit its code
+  CodeFitOptions fit;
+  bool emd = true;
+  AuctionOptions emd_eval{0.002f, 1000};
+  int max_outfits = 0;   // 0 = all
+};
+// Held-out evaluation (see `pointdrape eval-drape`): JSON with chamfer_m2 (mean
+// over samples of mean squared NN distance each way, summed over both
+// directions, m^2), per_class chamfer, emd_m, samples, outfits.
+std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeEvalOptions& opt,
+                       JobContext* ctx = nullptr);
+
+}  // namespace pd

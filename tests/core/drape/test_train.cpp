@@ -1,0 +1,182 @@
+// GLO trainer, model files and the torch-free Draper facade.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "core/drape/drape.h"
+#include "core/drape/model_file.h"
+#include "core/drape/train.h"
+#include "core/util/files.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+pd::DrapeConfig tiny_config() {
+  return pd::parse_drape_config(R"({
+    "name": "tiny", "code_dim": 8, "style_mlp": [32, 32], "width": 32, "output_hidden": 32,
+    "block_types": {"A": [{"dim": 2, "grid": 16, "features": 8}, {"dim": 3, "grid": 8, "features": 8}]},
+    "blocks": ["A", "A"]})",
+                                "tiny config");
+}
+
+// K outfits x P poses. Targets are a deterministic function of the body points,
+// different per outfit (a looser or a longer garment), so a perfect fit is 0.
+pd::DrapeData tiny_data(int K, int P, int N, uint64_t seed) {
+  torch::manual_seed(seed);
+  pd::DrapeData d;
+  std::vector<torch::Tensor> bodies, targets;
+  std::vector<int64_t> outfit;
+  torch::Tensor base = (torch::rand({N, 3}) - 0.5) * torch::tensor({0.5f, 1.6f, 0.3f});
+  for (int k = 0; k < K; ++k) {
+    d.outfit_ids.push_back("o" + std::to_string(k));
+    d.outfit_classes.push_back(k % 2 ? "skirt" : "tshirt");
+    for (int p = 0; p < P; ++p) {
+      torch::Tensor body = base + 0.02 * p * torch::sin(base * 3) + torch::tensor({0.1f * p, 0.9f, 0.0f});
+      torch::Tensor off = k % 2 ? torch::tensor({0.0f, -0.06f, 0.0f}) : torch::tensor({0.0f, 0.0f, 0.0f});
+      torch::Tensor radial = body * torch::tensor({1.0f, 0.0f, 1.0f}) * (0.1f + 0.1f * (k / 2));
+      bodies.push_back(body);
+      targets.push_back(body + radial + off);
+      outfit.push_back(k);
+    }
+  }
+  d.body_points = torch::stack(bodies);
+  d.targets = torch::stack(targets);
+  d.global_orient = torch::zeros({K * P, 3});
+  d.outfit = torch::tensor(outfit, torch::kInt64);
+  return d;
+}
+
+TEST(DrapeTrain, TinyModelOverfitsTinyDataset) {
+  pd::DrapeData data = tiny_data(2, 2, 256, 1);
+  pd::DrapeModel model = pd::make_drape_model(tiny_config(), 2, 0.1, 7);
+  pd::DrapeTrainOptions opt;
+  opt.epochs = 150;
+  opt.batch = 4;
+  opt.points = 256;
+  opt.lr = 3e-3;
+  opt.lr_codes = 3e-2;
+  opt.seed = 3;
+  pd::DrapeTrainLog log = pd::train_drape(model, data, nullptr, opt);
+  ASSERT_EQ(log.train_loss.size(), 150u);
+  const double first = log.train_loss.front(), last = log.train_loss.back();
+  EXPECT_LT(last, first / 10) << "first " << first << " last " << last;
+  // The learned codes separate the outfits.
+  EXPECT_GT((model.codes[0] - model.codes[1]).norm().item<float>(), 1e-3);
+  EXPECT_LE(model.codes.norm(2, 1).max().item<float>(), 1.0f + 1e-5);
+}
+
+TEST(DrapeTrain, SameSeedSameModel) {
+  pd::DrapeData data = tiny_data(2, 1, 128, 2);
+  pd::DrapeTrainOptions opt;
+  opt.epochs = 3;
+  opt.batch = 2;
+  opt.points = 64;
+  opt.seed = 5;
+  pd::DrapeModel a = pd::make_drape_model(tiny_config(), 2, 0.1, 1);
+  pd::DrapeModel b = pd::make_drape_model(tiny_config(), 2, 0.1, 1);
+  pd::train_drape(a, data, nullptr, opt);
+  pd::train_drape(b, data, nullptr, opt);
+  EXPECT_TRUE(torch::equal(a.codes, b.codes));
+  auto pa = a.net->parameters(), pb = b.net->parameters();
+  for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i], pb[i]));
+}
+
+TEST(DrapeTrain, ModelFileRoundTripAndBodyCheck) {
+  const fs::path dir = fs::temp_directory_path() / ("pd_drape_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string body_a = (dir / "a.npz").string(), body_b = (dir / "b.npz").string();
+  pd::write_file_atomic(body_a, "body A bytes");
+  pd::write_file_atomic(body_b, "body B bytes");
+  pd::DrapeModel m = pd::make_drape_model(tiny_config(), 3, 0.1, 11);
+  m.outfit_ids = {"x", "y", "z"};
+  m.outfit_classes = {"skirt", "dress", "top"};
+  m.body_fingerprint = pd::body_fingerprint(body_a);
+  m.body_name = "a.npz";
+  const std::string path = (dir / "m.pt").string();
+  pd::save_drape_model(m, path);
+  pd::DrapeModel l = pd::load_drape_model(path, body_a);
+  EXPECT_EQ(l.outfit_classes, m.outfit_classes);
+  EXPECT_TRUE(torch::equal(l.codes, m.codes));
+  torch::NoGradGuard ng;
+  torch::Tensor p = torch::rand({1, 500, 3}), z = torch::randn({1, 8});
+  m.net->eval();
+  EXPECT_TRUE(torch::allclose(m.net->forward(p, z), l.net->forward(p, z)));
+  // Another body: a clear error naming the model's body.
+  try {
+    pd::load_drape_model(path, body_b);
+    ADD_FAILURE() << "expected an error";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("another body"), std::string::npos) << e.what();
+  }
+  pd::write_file_atomic((dir / "bad.pt").string(), "not a model");
+  EXPECT_THROW(pd::load_drape_model((dir / "bad.pt").string()), std::exception);
+  EXPECT_THROW(pd::load_drape_model((dir / "missing.pt").string()), std::exception);
+
+  // The torch-free facade gives the same points as the torch path.
+  pd::Draper dr;
+  EXPECT_THROW(dr.drape(std::vector<float>(8), std::vector<float>(30), {0, 0, 0}), std::exception);
+  dr.load(path, body_a);
+  EXPECT_EQ(dr.num_training_codes(), 3);
+  EXPECT_EQ(dr.training_class(1), "dress");
+  std::vector<float> code = dr.training_code(2);
+  std::vector<float> body(p.data_ptr<float>(), p.data_ptr<float>() + p.numel());
+  std::vector<float> out = dr.drape(code, body, {0.1f, 0.2f, 0.3f});
+  torch::Tensor ref = pd::drape_world(l.net, p, torch::tensor({{0.1f, 0.2f, 0.3f}}), l.codes.narrow(0, 2, 1));
+  ASSERT_EQ(out.size(), static_cast<size_t>(ref.numel()));
+  EXPECT_LT((torch::from_blob(out.data(), ref.sizes()) - ref).abs().max().item<float>(), 1e-5);
+  EXPECT_EQ(dr.random_code(4).size(), 8u);
+  EXPECT_THROW(dr.drape(std::vector<float>(7), body, {0, 0, 0}), std::exception);
+  fs::remove_all(dir);
+}
+
+TEST(DrapeTrain, CheckpointResumeContinuesTraining) {
+  const fs::path dir = fs::temp_directory_path() / ("pd_drape_ck_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  pd::DrapeData data = tiny_data(2, 1, 128, 4);
+  pd::DrapeTrainOptions opt;
+  opt.batch = 2;
+  opt.points = 64;
+  opt.checkpoint = (dir / "ck.pt").string();
+  opt.epochs = 2;
+  pd::DrapeModel a = pd::make_drape_model(tiny_config(), 2, 0.1, 1);
+  pd::train_drape(a, data, nullptr, opt);
+  ASSERT_TRUE(fs::exists(opt.checkpoint));
+  opt.epochs = 4;
+  opt.resume = true;
+  pd::DrapeModel b = pd::make_drape_model(tiny_config(), 2, 0.1, 99);
+  pd::DrapeTrainLog log = pd::train_drape(b, data, nullptr, opt);
+  EXPECT_EQ(log.train_loss.size(), 4u);  // 2 from the checkpoint + 2 new
+  fs::remove_all(dir);
+}
+
+TEST(DrapeTrain, FitCodeRecoversATrainingOutfit) {
+  pd::DrapeData data = tiny_data(2, 2, 256, 1);
+  pd::DrapeModel model = pd::make_drape_model(tiny_config(), 2, 0.1, 7);
+  pd::DrapeTrainOptions opt;
+  opt.epochs = 60;
+  opt.batch = 4;
+  opt.points = 256;
+  opt.lr = 3e-3;
+  opt.lr_codes = 3e-2;
+  pd::train_drape(model, data, nullptr, opt);
+  pd::CodeFitOptions fo;
+  fo.steps = 10;
+  fo.points = 256;
+  torch::Tensor z = pd::fit_code_3d(model, data, {2}, fo);  // outfit 1, pose 0
+  ASSERT_EQ(z.numel(), 8);
+  pd::DrapeEvalOptions eo;
+  eo.fit_poses = 1;
+  eo.fit = fo;
+  eo.emd_eval = {0.001f, 200};
+  auto j = nlohmann::json::parse(pd::eval_drape(model, data, eo));
+  EXPECT_EQ(j["samples"].get<int>(), 2);
+  EXPECT_LT(j["chamfer_m2"].get<double>(), 5e-3);
+  EXPECT_TRUE(j["per_class_chamfer_m2"].contains("skirt"));
+}
+
+}  // namespace
