@@ -4,7 +4,10 @@
 #include <EGL/eglext.h>
 #include <GLFW/glfw3.h>
 
+#include <chrono>
+#include <cstdlib>
 #include <cstring>
+#include <thread>
 #include <mutex>
 
 #include "core/util/error.h"
@@ -97,17 +100,32 @@ std::unique_ptr<GlContext> create_headless_context() { return std::make_unique<E
 // ---------------------------------------------------------------- GLFW window
 namespace {
 std::mutex g_glfw_mutex;
-int g_glfw_users = 0;
+bool g_glfw_ready = false;
 std::string g_glfw_error;
 
 void glfw_error(int code, const char* text) { g_glfw_error = std::string(text) + " (" + std::to_string(code) + ")"; }
+
+// GLFW stays initialised until the process exits: closing the last X connection
+// makes an X server (Xvfb included) reset, and connecting during the reset fails.
+// For the same reason a failed connection is retried for a short while.
+void ensure_glfw() {
+  if (g_glfw_ready) return;
+  glfwSetErrorCallback(glfw_error);
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    if (glfwInit()) {
+      g_glfw_ready = true;
+      std::atexit(glfwTerminate);
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  throw_error("GLFW", "cannot initialise (no display? run under xvfb-run or set DISPLAY): " + g_glfw_error);
+}
 }  // namespace
 
 Window::Window(int width, int height, const std::string& title, bool visible) {
   std::lock_guard<std::mutex> lock(g_glfw_mutex);
-  glfwSetErrorCallback(glfw_error);
-  if (g_glfw_users == 0 && !glfwInit())
-    throw_error("GLFW", "cannot initialise (no display? run under xvfb-run or set DISPLAY): " + g_glfw_error);
+  ensure_glfw();
   glfwDefaultWindowHints();
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
@@ -116,11 +134,7 @@ Window::Window(int width, int height, const std::string& title, bool visible) {
   glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
   glfwWindowHint(GLFW_DEPTH_BITS, 24);
   window_ = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
-  if (!window_) {
-    if (g_glfw_users == 0) glfwTerminate();
-    throw_error("GLFW", "cannot open a window with an OpenGL 3.3 core context: " + g_glfw_error);
-  }
-  ++g_glfw_users;
+  if (!window_) throw_error("GLFW", "cannot open a window with an OpenGL 3.3 core context: " + g_glfw_error);
   glfwMakeContextCurrent(window_);
   log_debug("GLFW window context: ", renderer(), " / ", version());
 }
@@ -128,7 +142,6 @@ Window::Window(int width, int height, const std::string& title, bool visible) {
 Window::~Window() {
   std::lock_guard<std::mutex> lock(g_glfw_mutex);
   if (window_) glfwDestroyWindow(window_);
-  if (--g_glfw_users == 0) glfwTerminate();
 }
 
 void Window::make_current() { glfwMakeContextCurrent(window_); }

@@ -1,6 +1,7 @@
 #include "render/layers.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/util/error.h"
 
@@ -18,16 +19,17 @@ DrawContext DrawContext::from_camera(const PinholeCamera& cam, float near_m, flo
 
 const std::array<glm::vec3, 12>& part_palette() {
   // Torso, head, left/right hand, left/right foot, left/right arm, left/right leg, spare.
-  static const std::array<glm::vec3, 12> p = {{{0.80f, 0.76f, 0.72f},
-                                               {0.93f, 0.75f, 0.55f},
-                                               {0.90f, 0.35f, 0.30f},
-                                               {0.95f, 0.55f, 0.20f},
-                                               {0.35f, 0.50f, 0.85f},
-                                               {0.30f, 0.70f, 0.85f},
-                                               {0.55f, 0.75f, 0.35f},
-                                               {0.30f, 0.60f, 0.35f},
-                                               {0.65f, 0.45f, 0.80f},
-                                               {0.80f, 0.45f, 0.65f},
+  // Left parts warm, right parts cool; the torso differs from the default body colour.
+  static const std::array<glm::vec3, 12> p = {{{0.95f, 0.72f, 0.25f},
+                                               {0.95f, 0.55f, 0.50f},
+                                               {0.85f, 0.25f, 0.25f},
+                                               {0.25f, 0.35f, 0.85f},
+                                               {0.75f, 0.30f, 0.15f},
+                                               {0.15f, 0.45f, 0.70f},
+                                               {0.90f, 0.40f, 0.35f},
+                                               {0.35f, 0.55f, 0.95f},
+                                               {0.80f, 0.35f, 0.70f},
+                                               {0.30f, 0.75f, 0.55f},
                                                {0.60f, 0.60f, 0.60f},
                                                {0.40f, 0.40f, 0.40f}}};
   return p;
@@ -47,13 +49,45 @@ void MeshLayer::set_geometry(const std::vector<float>& positions, const std::vec
                                                std::to_string(normals.size()));
   positions_.set(positions);
   normals_.set(normals);
+  if (orientation_stale_) positions_copy_ = positions;  // new faces: test the winding once at draw
   num_vertices_ = positions.size() / 3;
+}
+
+double signed_volume(const std::vector<float>& v, const std::vector<unsigned>& f, double* area) {
+  double vol = 0.0, a = 0.0;
+  const size_t nv = v.size() / 3;
+  for (size_t t = 0; t + 2 < f.size(); t += 3) {
+    if (f[t] >= nv || f[t + 1] >= nv || f[t + 2] >= nv) continue;
+    const glm::dvec3 p(v[f[t] * 3], v[f[t] * 3 + 1], v[f[t] * 3 + 2]);
+    const glm::dvec3 q(v[f[t + 1] * 3], v[f[t + 1] * 3 + 1], v[f[t + 1] * 3 + 2]);
+    const glm::dvec3 r(v[f[t + 2] * 3], v[f[t + 2] * 3 + 1], v[f[t + 2] * 3 + 2]);
+    vol += glm::dot(p, glm::cross(q, r)) / 6.0;
+    a += 0.5 * glm::length(glm::cross(q - p, r - p));
+  }
+  if (area) *area = a;
+  return vol;
+}
+
+void MeshLayer::update_orientation() {
+  orientation_stale_ = false;
+  orientation_ = 0;
+  if (faces_copy_.empty() || positions_copy_.empty()) return;
+  double area = 0.0;
+  const double vol = signed_volume(positions_copy_, faces_copy_, &area);
+  // Closed meshes have |volume| well above zero relative to their area^(3/2); open or
+  // inconsistently wound ones are drawn double-sided without culling.
+  const double scale = std::pow(std::max(area, 1e-12), 1.5);
+  if (std::abs(vol) > 0.01 * scale) orientation_ = vol > 0 ? 1 : -1;
+  positions_copy_.clear();
+  positions_copy_.shrink_to_fit();
 }
 
 void MeshLayer::set_faces(const std::vector<unsigned>& faces) {
   if (faces.size() % 3 != 0) throw_error("MeshLayer::set_faces", "expected F*3 indices");
   indices_.set(faces);
   num_indices_ = faces.size();
+  faces_copy_ = faces;
+  orientation_stale_ = true;
 }
 
 void MeshLayer::set_parts(const std::vector<int>& parts) { parts_.set(parts); }
@@ -61,6 +95,7 @@ void MeshLayer::set_parts(const std::vector<int>& parts) { parts_.set(parts); }
 void MeshLayer::draw(const DrawContext& dc) {
   if (!visible || empty()) return;
   if (!program_) program_ = std::make_unique<ShaderProgram>("mesh.vert", "mesh.frag");
+  if (orientation_stale_) update_orientation();
   vao_.bind();
   positions_.bind_and_upload();
   glEnableVertexAttribArray(0);
@@ -86,8 +121,18 @@ void MeshLayer::draw(const DrawContext& dc) {
   set_palette(*program_);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
-  glDisable(GL_CULL_FACE);
+  // The OpenCV camera frame is the GL eye frame turned 180 degrees about x (a rotation, no
+  // mirror), so screen winding is the usual one: CCW-outward meshes keep GL_CCW front faces.
+  if (cull_back_faces && orientation_ != 0) {
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+    glFrontFace(orientation_ > 0 ? GL_CCW : GL_CW);
+  } else {
+    glDisable(GL_CULL_FACE);
+  }
   glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(num_indices_), GL_UNSIGNED_INT, nullptr);
+  glDisable(GL_CULL_FACE);
+  glFrontFace(GL_CCW);
   glBindVertexArray(0);
 }
 
@@ -129,6 +174,7 @@ void PointLayer::draw(const DrawContext& dc) {
   program_->set("u_count", static_cast<int>(count_));
   program_->set("u_color", color);
   program_->set("u_shade", shaded ? 1 : 0);
+  program_->set("u_lift_m", lift_m);
   set_palette(*program_);
   glEnable(GL_PROGRAM_POINT_SIZE);
   glEnable(GL_DEPTH_TEST);

@@ -37,15 +37,28 @@ class MeshLayer {
 
   bool visible = true;
   bool color_by_part = false;
+  bool cull_back_faces = true;  // only applied to closed meshes (see orientation())
   glm::vec3 color{0.80f, 0.76f, 0.72f};
   GpuBuffer& position_buffer() { return positions_; }
+  // +1: faces wind counter-clockwise seen from outside, -1: clockwise, 0: not closed / unknown
+  // (from the signed volume, computed when the faces are set or first drawn).
+  int orientation() const { return orientation_; }
 
  private:
+  void update_orientation();
   GpuBuffer positions_, normals_, parts_, indices_{GL_ELEMENT_ARRAY_BUFFER};
   VertexArray vao_;
   std::unique_ptr<ShaderProgram> program_;
   size_t num_vertices_ = 0, num_indices_ = 0;
+  std::vector<float> positions_copy_;   // for the orientation test only
+  std::vector<unsigned> faces_copy_;
+  int orientation_ = 0;
+  bool orientation_stale_ = true;
 };
+
+// Signed volume of a triangle mesh (positions V*3, faces F*3): > 0 when the faces
+// wind counter-clockwise seen from outside; surface area is returned in `area`.
+double signed_volume(const std::vector<float>& positions, const std::vector<unsigned>& faces, double* area = nullptr);
 
 enum class PointColoring : int { Uniform = 0, Index = 1, Part = 2 };
 
@@ -60,6 +73,7 @@ class PointLayer {
   bool visible = true;
   float size_px = 4.0f;
   bool shaded = true;  // sphere-like shading inside each splat
+  float lift_m = 0.006f;  // drawn this much closer to the camera: points lying on the body stay visible
   PointColoring coloring = PointColoring::Index;
   glm::vec3 color{0.15f, 0.45f, 0.85f};
   GpuBuffer& position_buffer() { return positions_; }

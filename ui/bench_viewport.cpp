@@ -1,6 +1,8 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstdlib>
+#include <thread>
 #include <numeric>
 
 #include "core/util/error.h"
@@ -28,6 +30,12 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
   if (!r.body_loaded) throw_error("bench viewport", "the body model did not load (see the log above)");
   std::vector<double> t(r.frame_ms.begin() + std::min<size_t>(warmup, r.frame_ms.size()), r.frame_ms.end());
   if (t.empty()) throw_error("bench viewport", "no frames were timed");
+  const double cpu_total = std::accumulate(r.cpu_ms.begin() + std::min<size_t>(warmup, r.cpu_ms.size()),
+                                           r.cpu_ms.end(), 0.0);
+  const double cpu_per_frame = cpu_total / t.size();
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) < 1) load[0] = -1;
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   std::vector<double> sorted = t;
   std::sort(sorted.begin(), sorted.end());
   const double median = sorted[sorted.size() / 2];
@@ -45,6 +53,13 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
                       {"p95_frame_ms", p95},
                       {"fps_median", 1000.0 / median},
                       {"fps_mean", 1000.0 / mean},
+                      {"cpu_ms_per_frame", cpu_per_frame},
+                      {"cores", cores},
+                      // On an idle machine the frame rate lies between these two: all CPU work serial
+                      // (lower) or spread perfectly over the cores (upper).
+                      {"idle_fps_lower_bound", 1000.0 / std::max(cpu_per_frame, 1e-3)},
+                      {"idle_fps_upper_bound", 1000.0 / std::max(cpu_per_frame / cores, 1e-3)},
+                      {"load_average_1min", load[0]},
                       {"renderer", r.renderer},
                       {"vsync", false}};
   return j.dump(2);

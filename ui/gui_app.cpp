@@ -5,6 +5,8 @@
 #include <backends/imgui_impl_opengl3.h>
 #include <imgui.h>
 
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +14,7 @@
 
 #include "core/util/error.h"
 #include "render/context.h"
+#include "render/gl.h"
 #include "render/framebuffer.h"
 #include "ui/app_state.h"
 #include "ui/panels.h"
@@ -58,9 +61,21 @@ struct ImGuiGuard {
     st.GrabRounding = 3.0f;
     st.WindowBorderSize = 0.0f;
     st.ScaleAllSizes(std::max(1.0f, xs));
+    panel_bg = st.Colors[ImGuiCol_WindowBg];
+    st.Colors[ImGuiCol_WindowBg].w = 0.0f;   // drawn by glClear per panel (see Layout)
+    st.Colors[ImGuiCol_MenuBarBg] = ImVec4(0, 0, 0, 0);
     ImGui_ImplGlfw_InitForOpenGL(w, true);
     ImGui_ImplOpenGL3_Init("#version 330 core");
+    // Glyphs are drawn 1:1 at pixel positions: nearest sampling looks the same and is
+    // much cheaper than bilinear on llvmpipe (every ImGui fragment samples the atlas).
+    ImGui_ImplOpenGL3_CreateDeviceObjects();  // also creates the font texture (NewFrame would otherwise)
+    const GLuint tex = static_cast<GLuint>(reinterpret_cast<intptr_t>(io.Fonts->TexID));
+    glBindTexture(GL_TEXTURE_2D, tex);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glBindTexture(GL_TEXTURE_2D, 0);
   }
+  ImVec4 panel_bg;
   ~ImGuiGuard() {
     ImGui_ImplOpenGL3_Shutdown();
     ImGui_ImplGlfw_Shutdown();
@@ -68,8 +83,17 @@ struct ImGuiGuard {
   }
 };
 
-// Lays out the fixed panels around the viewport and returns the viewport rectangle.
-Rect draw_layout(AppState& s) {
+// The fixed panels' rectangles (window coordinates). Their backgrounds are drawn by
+// glClear (ImGui's WindowBg/MenuBarBg are transparent): on llvmpipe a blended
+// textured quad costs ~12 ns per pixel, a scissored clear almost nothing, and the
+// panels cover ~half the window.
+struct Layout {
+  Rect viewport;
+  std::vector<Rect> panels;
+};
+
+// Lays out the fixed panels around the viewport.
+Layout draw_layout(AppState& s) {
   ImGuiIO& io = ImGui::GetIO();
   const float W = io.DisplaySize.x, H = io.DisplaySize.y;
   draw_menu_bar(s);
@@ -100,7 +124,11 @@ Rect draw_layout(AppState& s) {
 
   draw_status_bar(s, 0, H - status_h, W, status_h);
   draw_dialogs(s);
-  return Rect{left_w, menu_h, std::max(0.0f, W - left_w - right_w), body_h};
+  Layout l;
+  l.viewport = Rect{left_w, menu_h, std::max(0.0f, W - left_w - right_w), body_h};
+  l.panels = {Rect{0, 0, W, menu_h}, Rect{0, menu_h, left_w, body_h}, Rect{W - right_w, menu_h, right_w, body_h},
+              Rect{0, H - status_h, W, status_h}};
+  return l;
 }
 
 }  // namespace
@@ -129,6 +157,12 @@ GuiResult run_gui(const GuiOptions& opt) {
       guarded(s, "Loading the default body", [&] { request_body(s, ""); });
 
     using clock = std::chrono::steady_clock;
+    auto cpu_now_ms = [] {
+      timespec ts{};
+      clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+      return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+    };
+    double cpu_prev = cpu_now_ms();
     const auto t_start = clock::now();
     auto t_prev = clock::now();
     int counted = 0;
@@ -142,7 +176,7 @@ GuiResult run_gui(const GuiOptions& opt) {
       if (!counting && opt.frames > 0) {
         const double waited = std::chrono::duration<double>(clock::now() - t_start).count();
         counting = !s.body_job.running() || waited > opt.body_timeout_s;
-        if (counting) t_prev = clock::now();
+        if (counting) t_prev = clock::now(), cpu_prev = cpu_now_ms();
       }
 
       guarded(s, "Updating the body", [&] { update_body(s); });
@@ -151,9 +185,10 @@ GuiResult run_gui(const GuiOptions& opt) {
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
       ImGui::NewFrame();
-      Rect vr;
+      Layout layout;
+      Rect& vr = layout.viewport;
       guarded(s, "Drawing the interface", [&] {
-        vr = draw_layout(s);
+        layout = draw_layout(s);
         handle_shortcuts(s);
         viewport.handle_input(s, vr);
       });
@@ -169,6 +204,16 @@ GuiResult run_gui(const GuiOptions& opt) {
       glDepthMask(GL_TRUE);
       glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
       const ImVec2 scale = ImGui::GetIO().DisplayFramebufferScale;
+      glEnable(GL_SCISSOR_TEST);
+      glClearColor(imgui.panel_bg.x, imgui.panel_bg.y, imgui.panel_bg.z, 1.0f);
+      for (const Rect& p : layout.panels) {
+        const int px = static_cast<int>(std::lround(p.x * scale.x)), pw = static_cast<int>(std::lround(p.w * scale.x));
+        const int ph = static_cast<int>(std::lround(p.h * scale.y));
+        const int py = fbh - static_cast<int>(std::lround(p.y * scale.y)) - ph;
+        glScissor(px, py, std::max(pw, 0), std::max(ph, 0));
+        glClear(GL_COLOR_BUFFER_BIT);
+      }
+      glDisable(GL_SCISSOR_TEST);
       guarded(s, "Drawing the viewport", [&] {
         viewport.sync(s, vr);
         viewport.draw(s, vr, scale.x, scale.y, fbh);
@@ -194,8 +239,12 @@ GuiResult run_gui(const GuiOptions& opt) {
       s.frame_ms = s.frame_ms <= 0 ? static_cast<float>(ms) : 0.9f * s.frame_ms + 0.1f * static_cast<float>(ms);
       result.framebuffer_width = fbw;
       result.framebuffer_height = fbh;
+      const double cpu = cpu_now_ms();
+      const double cpu_ms = cpu - cpu_prev;
+      cpu_prev = cpu;
       if (counting) {
         result.frame_ms.push_back(ms);
+        result.cpu_ms.push_back(cpu_ms);
         if (++counted >= opt.frames) break;
       }
     }

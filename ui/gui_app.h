@@ -26,6 +26,7 @@ struct GuiOptions {
 
 struct GuiResult {
   std::vector<double> frame_ms;  // wall time of each counted frame (input, UI, viewport, swap)
+  std::vector<double> cpu_ms;    // process CPU time of each counted frame, all threads (llvmpipe's too)
   std::string renderer;          // GL_RENDERER
   int framebuffer_width = 0, framebuffer_height = 0;
   bool body_loaded = false;
@@ -37,7 +38,9 @@ GuiResult run_gui(const GuiOptions& options);
 
 // `pointdrape bench viewport`: the real window at width x height with the body
 // and its 8192 drape points, vsync off, `frames` timed frames after `warmup`.
-// Returns one JSON object (fps, median/mean/p95 frame ms, renderer, sizes).
+// Returns one JSON object (fps, median/mean/p95 frame ms, CPU ms per frame, load average,
+// renderer, sizes). On a loaded machine wall time overstates the cost: the CPU time per frame
+// bounds the frame rate an idle machine would reach (idle_fps_lower_bound / _upper_bound).
 std::string bench_viewport_json(int width = 1280, int height = 720, int frames = 300, int warmup = 30);
 
 }  // namespace pd::ui

@@ -28,8 +28,12 @@ const std::vector<LimbGroup>& limb_groups() {
 void draw_pose_panel(AppState& s) {
   if (!ImGui::CollapsingHeader("Pose", ImGuiTreeNodeFlags_DefaultOpen)) return;
   ImGui::TextUnformatted("Presets");
-  std::vector<std::string> names;
-  guarded(s, "Listing pose presets", [&] { names = pose_preset_names(); });
+  static std::vector<std::string> names;  // read once: pose_preset_names() parses assets/poses/presets.json
+  static bool listed = false;
+  if (!listed) {
+    listed = true;
+    guarded(s, "Listing pose presets", [&] { names = pose_preset_names(); });
+  }
   float x = 0.0f;
   const float avail = ImGui::GetContentRegionAvail().x;
   for (size_t i = 0; i < names.size(); ++i) {

@@ -9,6 +9,7 @@ uniform int u_coloring;
 uniform int u_count;
 uniform vec3 u_color;
 uniform vec3 u_palette[12];
+uniform float u_lift_m;  // moves each point towards the camera (metres) so points on a surface stay visible
 out vec3 v_color;
 vec3 colour_map(float t) {
   // A smooth blue -> cyan -> green -> yellow -> red ramp.
@@ -20,7 +21,9 @@ vec3 colour_map(float t) {
   return c;
 }
 void main() {
-  gl_Position = u_proj * u_view * vec4(a_position, 1.0);
+  vec4 p = u_view * vec4(a_position, 1.0);
+  p.xyz -= normalize(p.xyz) * u_lift_m;
+  gl_Position = u_proj * p;
   gl_PointSize = u_size_px;
   if (u_coloring == 1)
     v_color = colour_map(float(gl_VertexID) / float(max(u_count - 1, 1)));
