@@ -90,6 +90,16 @@ RgbaImage render_body(const Body& body, const BodyParams& params, const BodyRend
   orbit.pitch_deg = o.pitch_deg;
   glm::vec3 lo, hi;
   bounds(posed.vertices, lo, hi);
+  if (o.frame_with_mean_shape) {
+    // Frame the union with the mean shape in the same pose, so renders of different
+    // shapes show their size relative to the mean instead of all filling the image.
+    BodyParams mean = params;
+    mean.betas.fill(0.0f);
+    glm::vec3 mlo, mhi;
+    bounds(body.pose(mean).vertices, mlo, mhi);
+    lo = glm::min(lo, mlo);
+    hi = glm::max(hi, mhi);
+  }
   orbit.frame(lo, hi, static_cast<float>(o.width) / o.height, 1.08f);
   const PinholeCamera cam = orbit.pinhole(o.width, o.height);
   if (camera_out) *camera_out = cam;

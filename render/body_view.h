@@ -34,6 +34,7 @@ struct BodyRenderOptions {
   PointColoring point_coloring = PointColoring::Part;
   float point_size_px = 0.0f;    // 0: chosen from the image size
   int samples = 4;               // MSAA
+  bool frame_with_mean_shape = true;  // frame the union with the mean shape (sizes stay comparable)
   glm::vec3 background{1.0f, 1.0f, 1.0f};
 };
 
