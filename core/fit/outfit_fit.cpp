@@ -1,0 +1,336 @@
+#include "core/fit/outfit_fit.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/util/error.h"
+#include "core/util/files.h"
+#include "core/util/log.h"
+
+namespace pd {
+
+namespace {
+
+template <class T>
+void read_opt(const nlohmann::json& j, const char* key, T& value, const std::string& where) {
+  if (!j.contains(key)) return;
+  try {
+    value = j.at(key).get<T>();
+  } catch (const std::exception& e) {
+    throw_error(where + ": key '" + key + "'", std::string("wrong type: ") + e.what());
+  }
+}
+
+// For every pixel, the linear index (y*w+x) of the nearest "seed" pixel (seed[i] != 0).
+// Uses OpenCV's labelled distance transform (each seed pixel its own label).
+std::vector<int32_t> nearest_seed(const std::vector<uint8_t>& seed, int w, int h) {
+  cv::Mat src(h, w, CV_8UC1);
+  for (int i = 0; i < w * h; ++i) src.data[i] = seed[i] ? 0 : 1;
+  cv::Mat dist, labels;
+  cv::distanceTransform(src, dist, labels, cv::DIST_L2, 5, cv::DIST_LABEL_PIXEL);
+  std::vector<int32_t> label_pixel(size_t(w) * h + 2, -1);
+  const int32_t* lab = labels.ptr<int32_t>();
+  for (int i = 0; i < w * h; ++i)
+    if (seed[i] && lab[i] >= 0 && size_t(lab[i]) < label_pixel.size()) label_pixel[lab[i]] = i;
+  std::vector<int32_t> out(size_t(w) * h);
+  for (int i = 0; i < w * h; ++i) {
+    int32_t l = lab[i];
+    out[i] = (l >= 0 && size_t(l) < label_pixel.size()) ? label_pixel[l] : -1;
+  }
+  return out;
+}
+
+torch::Tensor project_points(const torch::Tensor& X, const Camera& cam) {
+  // X (...,3) world -> (...,3) {u, v, z}.
+  auto R = torch::tensor(std::vector<float>(cam.R.begin(), cam.R.end())).view({3, 3});
+  auto t = torch::tensor({float(cam.t[0]), float(cam.t[1]), float(cam.t[2])});
+  auto Xc = torch::matmul(X, R.t()) + t;
+  auto z = Xc.select(-1, 2);
+  auto zs = z.clamp_min(1e-4);
+  auto u = Xc.select(-1, 0) / zs * float(cam.fx) + float(cam.cx);
+  auto v = Xc.select(-1, 1) / zs * float(cam.fy) + float(cam.cy);
+  return torch::stack({u, v, z}, -1);
+}
+
+std::vector<uint8_t> visibility_of(const torch::Tensor& uvz, const DepthMap& dm, double tol) {
+  auto a = uvz.detach().contiguous();
+  const float* p = a.data_ptr<float>();
+  const int64_t N = a.size(0);
+  std::vector<uint8_t> vis(N, 1);
+  for (int64_t i = 0; i < N; ++i) {
+    float u = p[3 * i], v = p[3 * i + 1], z = p[3 * i + 2];
+    if (!(z > 0)) {
+      vis[i] = 0;
+      continue;
+    }
+    int x = int(std::lround(u)), y = int(std::lround(v));
+    if (x < 0 || y < 0 || x >= dm.width || y >= dm.height) continue;
+    float d = dm.at(x, y);
+    if (std::isfinite(d) && z > d + tol) vis[i] = 0;
+  }
+  return vis;
+}
+
+std::vector<float> to_vector(const torch::Tensor& t) {
+  auto c = t.detach().to(torch::kFloat32).contiguous();
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+torch::Tensor project_ball(const torch::Tensor& z) {
+  auto n = z.norm(2, -1, true).clamp_min(1.0);
+  return z / n;
+}
+
+}  // namespace
+
+OutfitFitOptions load_outfit_fit_options(const std::string& path_in) {
+  std::string path = path_in.empty() ? asset_path("configs/fit_outfit.json") : path_in;
+  OutfitFitOptions o;
+  if (path_in.empty() && !std::filesystem::exists(path)) return o;
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw_error(path, std::string("not valid JSON: ") + e.what());
+  }
+  read_opt(j, "starts", o.starts, path);
+  read_opt(j, "coarse_iterations", o.coarse_iterations, path);
+  read_opt(j, "refine_iterations", o.refine_iterations, path);
+  read_opt(j, "lr", o.lr, path);
+  read_opt(j, "beta1", o.beta1, path);
+  read_opt(j, "beta2", o.beta2, path);
+  read_opt(j, "eps", o.eps, path);
+  read_opt(j, "lr_decay", o.lr_decay, path);
+  read_opt(j, "eval_every", o.eval_every, path);
+  read_opt(j, "visibility_tolerance", o.visibility_tolerance, path);
+  read_opt(j, "image_size", o.image_size, path);
+  read_opt(j, "splat_radius_px", o.splat_radius_px, path);
+  read_opt(j, "init_std", o.init_std, path);
+  read_opt(j, "seed", o.seed, path);
+  if (o.starts < 1 || o.image_size < 16 || o.eval_every < 1) throw_error(path, "starts >= 1, image_size >= 16, eval_every >= 1 expected");
+  return o;
+}
+
+MaskChamfer::MaskChamfer(const Mask& mask) : w_(mask.width), h_(mask.height) {
+  if (mask.count() == 0) throw_error("outfit fit", "the cloth mask is empty");
+  scale_ = float(std::max(w_, h_)) / 10.0f;
+  std::vector<int32_t> row_of(size_t(w_) * h_, -1);
+  std::vector<float> xy;
+  for (int y = 0; y < h_; ++y)
+    for (int x = 0; x < w_; ++x)
+      if (mask.at(x, y)) {
+        row_of[size_t(y) * w_ + x] = int32_t(mask_lin_.size());
+        mask_lin_.push_back(y * w_ + x);
+        xy.push_back(float(x));
+        xy.push_back(float(y));
+      }
+  mask_xy_ = torch::tensor(xy).view({-1, 2});
+  auto near = nearest_seed(mask.data, w_, h_);
+  nearest_.resize(near.size());
+  for (size_t i = 0; i < near.size(); ++i) nearest_[i] = near[i] >= 0 ? row_of[near[i]] : 0;
+}
+
+torch::Tensor MaskChamfer::operator()(const torch::Tensor& uv, const std::vector<uint8_t>& visible_in) const {
+  const int64_t N = uv.size(0);
+  std::vector<uint8_t> visible = visible_in;
+  int64_t nvis = 0;
+  for (auto v : visible) nvis += v;
+  if (nvis == 0) std::fill(visible.begin(), visible.end(), 1), nvis = N;  // nothing visible: use all
+  auto uvd = uv.detach().contiguous();
+  const float* p = uvd.data_ptr<float>();
+  // Point -> mask: nearest mask pixel of the (clamped, rounded) position.
+  std::vector<int64_t> vis_idx, target;
+  vis_idx.reserve(nvis);
+  target.reserve(nvis);
+  std::vector<uint8_t> occ(size_t(w_) * h_, 0);
+  std::vector<int32_t> occ_point(size_t(w_) * h_, -1);
+  for (int64_t i = 0; i < N; ++i) {
+    if (!visible[i]) continue;
+    float u = p[2 * i], v = p[2 * i + 1];
+    if (!std::isfinite(u) || !std::isfinite(v)) continue;
+    int x = std::clamp(int(std::lround(u)), 0, w_ - 1), y = std::clamp(int(std::lround(v)), 0, h_ - 1);
+    vis_idx.push_back(i);
+    target.push_back(nearest_[size_t(y) * w_ + x]);
+    if (std::lround(u) == x && std::lround(v) == y) {
+      occ[size_t(y) * w_ + x] = 1;
+      occ_point[size_t(y) * w_ + x] = int32_t(i);
+    }
+  }
+  if (vis_idx.empty()) return (uv * 0).sum();
+  auto vi = torch::tensor(vis_idx, torch::kLong);
+  auto tg = torch::tensor(target, torch::kLong);
+  auto a = uv.index_select(0, vi);
+  auto q = mask_xy_.index_select(0, tg);
+  auto term1 = ((a - q) / scale_).pow(2).sum(-1).mean();
+  // Mask -> point: nearest occupied pixel of each mask pixel -> its point.
+  bool any_occ = false;
+  for (auto o : occ) any_occ |= o;
+  torch::Tensor term2;
+  if (any_occ) {
+    auto near = nearest_seed(occ, w_, h_);
+    std::vector<int64_t> j(mask_lin_.size());
+    for (size_t m = 0; m < mask_lin_.size(); ++m) j[m] = occ_point[near[mask_lin_[m]]];
+    auto b = uv.index_select(0, torch::tensor(j, torch::kLong));
+    term2 = ((mask_xy_ - b) / scale_).pow(2).sum(-1).mean();
+  } else {
+    // Every visible point is outside the image: pull the cloud's centre to the mask's.
+    term2 = ((a.mean(0) - mask_xy_.mean(0)) / scale_).pow(2).sum();
+  }
+  return term1 + term2;
+}
+
+Mask splat_points_mask(const std::vector<float>& points, const std::vector<uint8_t>& visible, const Camera& cam,
+                       double radius) {
+  Mask m;
+  m.width = cam.width;
+  m.height = cam.height;
+  m.data.assign(size_t(m.width) * m.height, 0);
+  const size_t N = points.size() / 3;
+  int r = int(std::ceil(radius));
+  for (size_t i = 0; i < N; ++i) {
+    if (!visible.empty() && !visible[i]) continue;
+    auto p = cam.project({points[3 * i], points[3 * i + 1], points[3 * i + 2]});
+    if (!(p[2] > 0)) continue;
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx) {
+        int x = int(std::lround(p[0])) + dx, y = int(std::lround(p[1])) + dy;
+        if (x < 0 || y < 0 || x >= m.width || y >= m.height) continue;
+        double ex = x - p[0], ey = y - p[1];
+        if (ex * ex + ey * ey <= radius * radius) m.at(x, y) = 1;
+      }
+  }
+  return m;
+}
+
+torch::Tensor average_codes_slerp(const torch::Tensor& codes) {
+  torch::NoGradGuard ng;
+  auto norms = codes.norm(2, 1);
+  auto unit = codes / norms.clamp_min(1e-12).unsqueeze(1);
+  auto acc = unit[0].clone();
+  for (int64_t i = 1; i < codes.size(0); ++i) {
+    auto b = unit[i];
+    double cosw = std::clamp(acc.dot(b).item<double>(), -1.0, 1.0);
+    double om = std::acos(cosw);
+    if (om < 1e-6) {
+      acc = ((acc + b) * 0.5);
+    } else {
+      double s = std::sin(om);
+      acc = acc * (std::sin(0.5 * om) / s) + b * (std::sin(0.5 * om) / s);
+    }
+    acc = acc / acc.norm().clamp_min(1e-12);
+  }
+  return acc * norms.mean();
+}
+
+OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera& cam, const Mask& mask,
+                                const DepthMap& depth, const OutfitFitOptions& opt, JobContext* ctx,
+                                Snapshot<OutfitFitState>* snapshot) {
+  auto t0 = std::chrono::steady_clock::now();
+  if (cam.width != mask.width || cam.height != mask.height)
+    throw_error("fit_outfit_code", "camera image size " + std::to_string(cam.width) + "x" + std::to_string(cam.height) +
+                                       " differs from the mask size " + std::to_string(mask.width) + "x" +
+                                       std::to_string(mask.height));
+  if (depth.width != cam.width || depth.height != cam.height)
+    throw_error("fit_outfit_code", "body depth map size differs from the camera image size");
+  torch::AutoGradMode grad_on(true);
+  MaskChamfer chamfer(mask);
+  torch::Generator gen = at::detail::createCPUGenerator(opt.seed);
+  auto codes = (torch::randn({opt.starts, d}, gen) * opt.init_std).set_requires_grad(true);
+
+  OutfitFitResult res;
+  const int total = opt.coarse_iterations + opt.refine_iterations;
+  double best_loss = std::numeric_limits<double>::infinity();
+  torch::Tensor best_code = codes.detach()[0].clone();
+  int it_global = 0;
+
+  auto run_phase = [&](torch::Tensor& z, int iterations, bool refining) {
+    torch::optim::Adam adam({z}, torch::optim::AdamOptions(opt.lr * std::pow(opt.lr_decay, it_global))
+                                     .betas({opt.beta1, opt.beta2})
+                                     .eps(opt.eps));
+    for (int it = 0; it < iterations; ++it, ++it_global) {
+      if (ctx) ctx->check_cancelled();
+      adam.zero_grad();
+      auto clouds = drape(z);  // (T,N,3)
+      if (clouds.dim() != 3 || clouds.size(0) != z.size(0) || clouds.size(2) != 3)
+        throw_error("fit_outfit_code", "draping function must return (T,N,3)");
+      std::vector<double> losses(z.size(0));
+      torch::Tensor total_loss = torch::zeros({});
+      std::vector<std::vector<uint8_t>> vis(z.size(0));
+      for (int64_t t = 0; t < z.size(0); ++t) {
+        auto uvz = project_points(clouds[t], cam);
+        vis[t] = visibility_of(uvz, depth, opt.visibility_tolerance);
+        auto l = chamfer(uvz.slice(1, 0, 2), vis[t]);
+        losses[t] = l.item<double>();
+        total_loss = total_loss + l;
+      }
+      int64_t bi = std::min_element(losses.begin(), losses.end()) - losses.begin();
+      bool check = (it_global % opt.eval_every == 0) || it == iterations - 1;
+      if (check && losses[bi] < best_loss) {
+        best_loss = losses[bi];
+        best_code = project_ball(z.detach()[bi]).clone();
+      }
+      res.loss_curve.push_back(losses[bi]);
+      if (snapshot) {
+        OutfitFitState s;
+        s.points = to_vector(clouds[bi]);
+        s.visible = vis[bi];
+        s.code = to_vector(project_ball(z.detach()[bi]));
+        s.iteration = it_global;
+        s.total = total;
+        s.loss = losses[bi];
+        s.refining = refining;
+        snapshot->publish(std::move(s));
+      }
+      if (ctx) ctx->report(it_global, total, losses[bi], refining ? "refine" : cat(z.size(0), " starts"));
+      total_loss.backward();
+      adam.step();
+      for (auto& g : adam.param_groups())
+        static_cast<torch::optim::AdamOptions&>(g.options()).lr(opt.lr * std::pow(opt.lr_decay, it_global + 1));
+    }
+  };
+
+  run_phase(codes, opt.coarse_iterations, false);
+  if (opt.refine_iterations > 0) {
+    auto z = average_codes_slerp(codes.detach()).unsqueeze(0).clone().set_requires_grad(true);
+    run_phase(z, opt.refine_iterations, true);
+    // Final state of the refined code.
+    torch::NoGradGuard ng;
+    auto cloud = drape(z.detach())[0];
+    auto uvz = project_points(cloud, cam);
+    double l = chamfer(uvz.slice(1, 0, 2), visibility_of(uvz, depth, opt.visibility_tolerance)).item<double>();
+    if (l < best_loss) {
+      best_loss = l;
+      best_code = project_ball(z.detach()[0]).clone();
+    }
+  }
+  torch::NoGradGuard ng;
+  auto cloud = drape(best_code.unsqueeze(0))[0];
+  auto uvz = project_points(cloud, cam);
+  res.visible = visibility_of(uvz, depth, opt.visibility_tolerance);
+  res.points = to_vector(cloud);
+  res.code = to_vector(best_code);
+  res.loss = best_loss;
+  res.iterations = it_global;
+  double radius = opt.splat_radius_px * cam.width / 256.0;
+  res.mask_iou = mask_iou(splat_points_mask(res.points, res.visible, cam, radius), mask);
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (snapshot) {
+    OutfitFitState s;
+    s.points = res.points;
+    s.visible = res.visible;
+    s.code = res.code;
+    s.iteration = total;
+    s.total = total;
+    s.loss = best_loss;
+    s.refining = true;
+    snapshot->publish(std::move(s));
+  }
+  if (ctx) ctx->report(total, total, best_loss, "done");
+  return res;
+}
+
+}  // namespace pd

@@ -1,0 +1,49 @@
+// Small CPU renderer for previews, overlays and the synthetic sample photo:
+// z-buffered triangles with per-vertex colours, Lambert + ambient lighting,
+// and points drawn as depth-tested discs. Camera convention of core/fit/camera.h.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/fit/camera.h"
+#include "core/io/image_io.h"
+
+namespace pd {
+
+struct SoftMesh {
+  const std::vector<float>* vertices = nullptr;  // V*3 world
+  const std::vector<unsigned>* faces = nullptr;  // F*3
+  std::vector<float> colors;                     // V*3 in [0,1]; empty -> `color`
+  std::array<float, 3> color{0.7f, 0.7f, 0.7f};
+  float opacity = 1.0f;  // < 1 blends over what is behind (no sorting: draw it last)
+  bool two_sided = true;
+};
+
+struct SoftPoints {
+  const std::vector<float>* points = nullptr;  // N*3 world
+  std::vector<uint8_t> visible;                // N, empty = all
+  std::array<float, 3> color{1.0f, 0.55f, 0.1f};
+  std::vector<float> colors;                   // N*3, optional
+  float radius_px = 1.5f;
+  bool depth_test = true;
+};
+
+struct SoftLight {
+  std::array<float, 3> direction{0.3f, -0.5f, -1.0f};  // towards the scene, camera frame
+  float ambient = 0.35f, diffuse = 0.75f;
+};
+
+struct SoftFrame {
+  ImageU8 rgb;                // 3 channels, camera size
+  std::vector<float> depth;   // camera z, +inf where empty
+  std::vector<int16_t> id;    // per pixel: index of the front mesh (-1 none), points: 1000 + list index
+};
+
+// `background` (optional) must have the camera's size (1 or 3 channels); otherwise the
+// frame starts from `clear` colour.
+SoftFrame soft_render(const Camera& camera, const std::vector<SoftMesh>& meshes, const std::vector<SoftPoints>& points,
+                      const ImageU8* background = nullptr, std::array<uint8_t, 3> clear = {0, 0, 0},
+                      const SoftLight& light = {});
+
+}  // namespace pd
