@@ -45,6 +45,8 @@ struct GuiArgs {
   int frames = 0;
   std::string size;
   bool no_state = false;
+  std::string pose;
+  bool show_points = false;
 };
 
 struct RenderArgs {
@@ -69,6 +71,8 @@ std::function<int()> add_gui_commands(Commands& c) {
       ->check(CLI::PositiveNumber);
   c.root.add_option("--window", gui->size, "GUI: window size WIDTHxHEIGHT (default: the last one used)");
   c.root.add_flag("--no-state", gui->no_state, "GUI: neither load nor save the UI state (ui_state.json)");
+  c.root.add_option("--pose", gui->pose, "GUI: start in this pose preset (t-pose, walk, sit, ...)");
+  c.root.add_flag("--show-points", gui->show_points, "GUI: start with the 8192 drape points shown");
 
   auto ra = std::make_shared<RenderArgs>();
   CLI::App* render = c.root.add_subcommand("render", "Render the body headless (EGL, no X needed) to a PNG");
@@ -132,6 +136,10 @@ std::function<int()> add_gui_commands(Commands& c) {
     if (!gui->screenshot.empty() && opt.frames == 0) opt.frames = 5;
     if (!gui->size.empty()) parse_size("--window", gui->size, opt.width, opt.height);
     if (!gui->no_state) opt.state_file = ui::default_state_file();
+    opt.configure = [gui](ui::AppState& s) {
+      if (!gui->pose.empty()) ui::apply_preset(s, gui->pose);  // unknown name: pd::Error, exit 1
+      if (gui->show_points) s.view.show_points = true;
+    };
     ui::run_gui(opt);
     return 0;
   };
