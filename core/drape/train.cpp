@@ -338,7 +338,7 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
       pc.first += c;
       pc.second += 1;
       if (opt.emd) {
-        const int64_t P = std::min(pred.size(1), b.target.size(1));
+        const int64_t P = std::min<int64_t>({pred.size(1), b.target.size(1), static_cast<int64_t>(opt.emd_points)});
         torch::Tensor a = pred.size(1) > P ? pred.index_select(1, torch::randperm(pred.size(1)).narrow(0, 0, P)) : pred;
         torch::Tensor t = b.target.size(1) > P ? b.target.index_select(1, torch::randperm(b.target.size(1)).narrow(0, 0, P))
                                                : b.target;
@@ -365,7 +365,7 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
     out["emd_m"] = emd_sum / samples;
     out["emd_convention"] = "mean over samples of mean matched distance (auction, eps " +
                             std::to_string(opt.emd_eval.eps) + " m^2, " + std::to_string(opt.emd_eval.iterations) +
-                            " rounds), m";
+                            " rounds, " + std::to_string(opt.emd_points) + " points), m";
   }
   out["samples"] = samples;
   out["outfits"] = outfits;

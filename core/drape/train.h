@@ -76,7 +76,8 @@ struct DrapeEvalOptions {
   int fit_poses = 2;     // first poses of each outfit used to fit its code
   CodeFitOptions fit;
   bool emd = true;
-  AuctionOptions emd_eval{0.002f, 1000};
+  AuctionOptions emd_eval{0.002f, 300};
+  int emd_points = 2048; // EMD on this many points sampled from each cloud (the auction is O(N^2) per round)
   int max_outfits = 0;   // 0 = all
 };
 // Held-out evaluation (see `pointdrape eval-drape`): JSON with chamfer_m2 (mean
