@@ -100,7 +100,7 @@ Skeleton make_skeleton(const ShapeParams& p) {
     if (frac <= hip_frac) return frac / hip_frac * hip_y;
     return hip_y + (frac - hip_frac) / (1.0 - hip_frac) * (H - hip_y);
   };
-  const double sw = 0.110 * H * p.shoulder * (1.0 - 0.05 * p.fem);
+  const double sw = 0.100 * H * p.shoulder * (1.0 - 0.05 * p.fem);
   const double hw = 0.052 * H * p.hips * (1.0 + 0.04 * p.fem);
   const double ua = 0.186 * H * p.arm, fa = 0.146 * H * p.arm, hand = 0.108 * H * p.arm;
   const double u = H / 1.70;
@@ -295,9 +295,9 @@ Body make_body(const ShapeParams& sp) {
     cone(kn, an, 0.050 * g, 0.032 * g, 0.025 * u, 4 + o);
     ell(lerp(kn, an, 0.30) + V3(sx * 0.002 * u, 0, -0.018 * u), V3(0.050 * g, 0.105 * u, 0.052 * g), 0.035 * u, 4 + o);
     const double floor_y = an.y - 0.040 * sp.height * sp.leg;
-    ell(V3(an.x, floor_y + 0.038 * u, an.z - 0.032 * u), V3(0.033 * g, 0.037 * u, 0.042 * u), 0.02 * u, 7 + o);
-    ell(V3(an.x + sx * 0.003 * u, floor_y + 0.040 * u, (an.z + ft.z) * 0.5), V3(0.040 * g, 0.034 * u, 0.090 * u), 0.03 * u, 7 + o);
-    ell(V3(ft.x + sx * 0.002 * u, floor_y + 0.022 * u, ft.z + 0.030 * u), V3(0.044 * g, 0.021 * u, 0.052 * u), 0.02 * u, 10 + o);
+    ell(V3(an.x, floor_y + 0.040 * u, an.z - 0.030 * u), V3(0.034 * g, 0.040 * u, 0.043 * u), 0.02 * u, 7 + o);
+    ell(V3(an.x + sx * 0.003 * u, floor_y + 0.045 * u, (an.z + ft.z) * 0.5), V3(0.041 * g, 0.040 * u, 0.090 * u), 0.03 * u, 7 + o);
+    ell(V3(ft.x + sx * 0.002 * u, floor_y + 0.025 * u, ft.z + 0.030 * u), V3(0.045 * g, 0.025 * u, 0.054 * u), 0.02 * u, 10 + o);
   }
   return B;
 }
@@ -456,7 +456,13 @@ BodyModel make_default_body(const MakeBodyOptions& opt, JobContext* ctx) {
   const double h = opt.voxel, pad = 3 * h;
   lo = lo - V3(pad, pad, pad);
   hi = hi + V3(pad, pad, pad);
-  const int nx = static_cast<int>(std::ceil((hi.x - lo.x) / h)) + 1;
+  // Grid symmetric about x = 0 so the mesh is mirror-symmetric like the body.
+  {
+    const int half = static_cast<int>(std::ceil(std::max(-lo.x, hi.x) / h));
+    lo.x = -half * h;
+    hi.x = half * h;
+  }
+  const int nx = static_cast<int>(std::lround((hi.x - lo.x) / h)) + 1;
   const int ny = static_cast<int>(std::ceil((hi.y - lo.y) / h)) + 1;
   const int nz = static_cast<int>(std::ceil((hi.z - lo.z) / h)) + 1;
   std::vector<float> field(static_cast<size_t>(nx) * ny * nz);
@@ -689,6 +695,11 @@ BodyModel make_default_body(const MakeBodyOptions& opt, JobContext* ctx) {
       double d = (VT[i] - target).norm();
       if (d < bd) bd = d, best = i;
     }
+    if (best < 0)  // part absent at a very coarse resolution: nearest vertex of any part
+      for (int i = 0; i < V; ++i) {
+        double d = (VT[i] - target).norm();
+        if (d < bd) bd = d, best = i;
+      }
     return best;
   };
   std::map<std::string, int> landmarks;
@@ -698,6 +709,7 @@ BodyModel make_default_body(const MakeBodyOptions& opt, JobContext* ctx) {
     int nose = -1;
     for (int i = 0; i < V; ++i)
       if (parts[i] == static_cast<int64_t>(BodyPart::Head) && (nose < 0 || VT[i].z > VT[nose].z)) nose = i;
+    if (nose < 0) nose = nearest_in(hc + V3(0, 0, 0.1 * u), {BodyPart::Head});
     landmarks["nose"] = nose;
     const double eye_y = hc.y + 0.010 * u;
     landmarks["left_eye"] = nearest_in(V3(0.032 * u, eye_y, hc.z + 0.10 * u), {BodyPart::Head});
