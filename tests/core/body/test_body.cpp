@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -337,8 +339,8 @@ TEST(Loader, BadFilesAreErrorsNamingTheKey) {
   EXPECT_NE(msg.find("cut.npz"), std::string::npos) << msg;
   // float64 arrays, uint32 faces and a SMPL-style kintree (root parent 2^32-1) are accepted.
   std::string smpl_like = write_variant("smpl_like.npz", [&](pd::NpzArchive& a) {
-    a["v_template"] = pd::NpyArray::from_doubles(
-        std::vector<double>(a["v_template"].to_floats().begin(), a["v_template"].to_floats().end()), {V, 3});
+    std::vector<float> vf = a["v_template"].to_floats();
+    a["v_template"] = pd::NpyArray::from_doubles(std::vector<double>(vf.begin(), vf.end()), {V, 3});
     std::vector<int64_t> f = a["f"].to_ints();
     pd::NpyArray fu;
     fu.dtype = "<u4";
