@@ -33,16 +33,16 @@ void add_garment_commands(Commands& c) {
   }
   {
     struct Opts {
-      std::string dir, body, out = "preview.ppm";
+      std::string dir, body, out = "preview.png";
       int outfit = 0, pose = 0, size = 400;
     };
     auto o = std::make_shared<Opts>();
-    CLI::App* s = c.root.add_subcommand("preview-garment", "Render one dataset sample (front | side) to a PPM image");
+    CLI::App* s = c.root.add_subcommand("preview-garment", "Render one dataset sample (front | side) to a PNG (or .ppm) image");
     s->add_option("dir", o->dir, "Dataset folder")->required();
     s->add_option("--outfit", o->outfit, "Outfit index")->capture_default_str();
     s->add_option("--pose", o->pose, "Pose sample index")->capture_default_str();
     s->add_option("--body", o->body, "Body model .npz (default body when empty)");
-    s->add_option("--out", o->out, "Output .ppm")->capture_default_str();
+    s->add_option("--out", o->out, "Output image (.png or .ppm)")->capture_default_str();
     s->add_option("--size", o->size, "View size in pixels")->capture_default_str();
     s->callback([o] { preview_dataset_sample(o->dir, o->outfit, o->pose, o->body, o->out, o->size); });
   }

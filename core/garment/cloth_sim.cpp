@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <queue>
 
 #include "core/util/error.h"
 
@@ -69,7 +70,7 @@ void ClothSim::pin(int vertex, bool pinned) {
   w_[vertex] = pinned ? 0.f : 1.0f / std::max(mass_[vertex], 1e-9f);
 }
 
-void ClothSim::attach_to_body(const std::vector<int32_t>& vertices) {
+void ClothSim::attach_to_body(const std::vector<int32_t>& vertices, float min_normal_y, float max_offset) {
   if (body_faces_.empty()) throw_error("ClothSim::attach_to_body", "no body set");
   MeshCollider col;
   col.build(body1_.data(), static_cast<int>(body1_.size() / 3), body_faces_, 0.25f);
@@ -92,11 +93,61 @@ void ClothSim::attach_to_body(const std::vector<int32_t>& vertices) {
       for (float& k : n) k /= l;
     }
     float d[3] = {x_[3 * v] - hit.point[0], x_[3 * v + 1] - hit.point[1], x_[3 * v + 2] - hit.point[2]};
+    if (n[1] < min_normal_y) continue;
     att_v_.push_back(v);
     att_tri_.push_back(hit.tri);
     att_bary_.insert(att_bary_.end(), hit.bary, hit.bary + 3);
-    att_off_.push_back(d[0] * n[0] + d[1] * n[1] + d[2] * n[2]);
-    w_[v] = 0.f;
+    att_off_.push_back(std::min(d[0] * n[0] + d[1] * n[1] + d[2] * n[2], max_offset));
+  }
+  build_long_range();
+}
+
+void ClothSim::build_long_range() {
+  // Multi-source Dijkstra over rest edge lengths from the attached vertices.
+  const int nv = static_cast<int>(w_.size());
+  lra_anchor_.assign(nv, -1);
+  lra_len_.assign(nv, 0.f);
+  if (att_v_.empty()) return;
+  std::vector<std::vector<std::pair<int, float>>> adj(nv);
+  for (size_t c = 0; c < rest_len_.size(); ++c) {
+    adj[edges_[2 * c]].push_back({edges_[2 * c + 1], rest_len_[c]});
+    adj[edges_[2 * c + 1]].push_back({edges_[2 * c], rest_len_[c]});
+  }
+  std::vector<float> dist(nv, 1e30f);
+  using Item = std::pair<float, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> q;
+  for (int32_t a : att_v_) {
+    dist[a] = 0;
+    lra_anchor_[a] = a;
+    q.push({0.f, a});
+  }
+  while (!q.empty()) {
+    auto [d, i] = q.top();
+    q.pop();
+    if (d > dist[i]) continue;
+    for (auto [j, l] : adj[i])
+      if (d + l < dist[j]) {
+        dist[j] = d + l;
+        lra_anchor_[j] = lra_anchor_[i];
+        q.push({dist[j], j});
+      }
+  }
+  for (int i = 0; i < nv; ++i) {
+    if (lra_anchor_[i] == i) lra_anchor_[i] = -1;  // anchors themselves
+    lra_len_[i] = dist[i];
+  }
+}
+
+void ClothSim::solve_long_range() {
+  const int nv = static_cast<int>(w_.size());
+  for (int i = 0; i < nv; ++i) {
+    const int a = lra_anchor_[i];
+    if (a < 0 || w_[i] == 0) continue;
+    float d[3] = {p_[3 * i] - p_[3 * a], p_[3 * i + 1] - p_[3 * a + 1], p_[3 * i + 2] - p_[3 * a + 2]};
+    float len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (len <= lra_len_[i] || len < 1e-9f) continue;
+    float s = (len - lra_len_[i]) / len;
+    for (int k = 0; k < 3; ++k) p_[3 * i + k] -= s * d[k];
   }
 }
 
@@ -114,7 +165,8 @@ void ClothSim::place_attached(float alpha) {
       for (float& c : n) c /= l;
     const float* b = &att_bary_[3 * k];
     float* p = &p_[3 * att_v_[k]];
-    for (int j = 0; j < 3; ++j) p[j] = b[0] * q[0][j] + b[1] * q[1][j] + b[2] * q[2][j] + att_off_[k] * n[j];
+    const float s = params_.attach_stiffness;
+    for (int j = 0; j < 3; ++j) p[j] += s * (b[0] * q[0][j] + b[1] * q[1][j] + b[2] * q[2][j] + att_off_[k] * n[j] - p[j]);
   }
 }
 
@@ -134,6 +186,7 @@ void ClothSim::set_body(const std::vector<float>& positions, const std::vector<i
   body_faces_ = faces;
   body0_ = positions;
   body1_ = positions;
+  body_moved_ = true;
 }
 
 void ClothSim::find_contacts() {
@@ -142,7 +195,25 @@ void ClothSim::find_contacts() {
   contact_bary_.resize(3 * static_cast<size_t>(nv));
   contact_n_.resize(3 * static_cast<size_t>(nv));
   if (body_faces_.empty()) return;
-  collider_.build(body1_.data(), static_cast<int>(body1_.size() / 3), body_faces_, params_.search_radius);
+  // Rebuild the body grid when the body moved or the cloth left the region it covers.
+  float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+  for (int i = 0; i < nv; ++i)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], x_[3 * i + k]);
+      hi[k] = std::max(hi[k], x_[3 * i + k]);
+    }
+  bool inside = true;
+  for (int k = 0; k < 3; ++k) inside = inside && lo[k] >= roi_lo_[k] && hi[k] <= roi_hi_[k];
+  if (body_moved_ || !inside) {
+    const float margin = 0.08f;
+    for (int k = 0; k < 3; ++k) {
+      roi_lo_[k] = lo[k] - margin;
+      roi_hi_[k] = hi[k] + margin;
+    }
+    collider_.build(body1_.data(), static_cast<int>(body1_.size() / 3), body_faces_, params_.search_radius, roi_lo_,
+                    roi_hi_);
+    body_moved_ = false;
+  }
   at::parallel_for(0, nv, 512, [&](int64_t b, int64_t e) {
     for (int64_t i = b; i < e; ++i) {
       SurfaceHit hit;
@@ -221,6 +292,7 @@ void ClothSim::step(const std::vector<float>* body_next) {
     if (body_next->size() != body0_.size()) throw_error("ClothSim::step", "body vertex count changed");
     body0_ = body1_;
     body1_ = *body_next;
+    body_moved_ = true;
   } else {
     body0_ = body1_;
   }
@@ -248,9 +320,10 @@ void ClothSim::step(const std::vector<float>* body_next) {
       }
       for (int k = 0; k < 3; ++k) p_[3 * i + k] = x_[3 * i + k] + dt * v[k];
     }
-    place_attached(alpha);
     solve_distance(edges_, rest_len_, params_.stretch_compliance, dt);
     solve_distance(bends_, bend_rest_, params_.bend_compliance, dt);
+    place_attached(alpha);
+    solve_long_range();
     solve_contacts(alpha, alpha_prev, true);
     for (size_t k = 0; k < x_.size(); ++k) {
       v_[k] = (p_[k] - x_[k]) / dt * damp;
@@ -265,8 +338,9 @@ void ClothSim::relax(int iterations) {
   const float dt = 1.0f / (params_.fps * std::max(1, params_.substeps));
   for (int it = 0; it < iterations; ++it) {
     p_ = x_;
-    place_attached(1.0f);
     solve_distance(edges_, rest_len_, 0.0f, dt);
+    place_attached(1.0f);
+    solve_long_range();
     solve_contacts(1.0f, 1.0f, false);
     x_ = p_;
   }

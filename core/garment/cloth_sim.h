@@ -25,6 +25,7 @@ struct ClothParams {
   float max_velocity = 2.0f;        // m/s, velocity clamp
   float gravity = 9.81f;
   float search_radius = 0.02f;      // m, contact search around each vertex per frame
+  float attach_stiffness = 0.5f;    // per substep pull of body-bound vertices to their targets (0..1)
 };
 
 class ClothSim {
@@ -42,8 +43,13 @@ class ClothSim {
 
   void pin(int vertex, bool pinned = true);
   // Binds vertices to the nearest body triangle (barycentric + normal offset):
-  // they then follow the body kinematically (waistbands). Call after set_body.
-  void attach_to_body(const std::vector<int32_t>& vertices);
+  // each substep they are pulled towards that point by attach_stiffness, after
+  // the stretch constraints (waistbands that follow the body without being
+  // stretched by its skinning). Call after set_body.
+  // Only triangles facing up by at least `min_normal_y` bind; the normal offset
+  // is clamped to `max_offset`. Call once with all lists (long-range
+  // constraints are rebuilt from every attached vertex).
+  void attach_to_body(const std::vector<int32_t>& vertices, float min_normal_y = -1.0f, float max_offset = 0.01f);
   void set_extra_thickness(const std::vector<float>& per_vertex);  // added to params.thickness
   void set_damping(float d) { params_.damping = d; }
   void set_positions(const std::vector<float>& p);
@@ -74,10 +80,18 @@ class ClothSim {
   std::vector<int32_t> body_faces_;
   std::vector<float> body0_, body1_;
   MeshCollider collider_;
+  bool body_moved_ = true;
+  float roi_lo_[3] = {0, 0, 0}, roi_hi_[3] = {0, 0, 0};
   // Contacts of the current frame (per vertex): triangle, barycentrics, normal.
   std::vector<int32_t> att_v_, att_tri_;
   std::vector<float> att_bary_, att_off_;
   void place_attached(float alpha);
+  // Long-range attachments (Kim et al. 2012): each vertex stays within its rest
+  // geodesic distance of the nearest attached vertex (no sag under gravity).
+  std::vector<int32_t> lra_anchor_;
+  std::vector<float> lra_len_;
+  void build_long_range();
+  void solve_long_range();
   std::vector<int32_t> contact_tri_;
   std::vector<float> contact_bary_, contact_n_;
 };

@@ -59,6 +59,7 @@ ClothParams cloth_params_from_json(const nlohmann::json& s) {
   p.friction = jf(s, "friction", p.friction);
   p.max_velocity = jf(s, "max_velocity", p.max_velocity);
   p.search_radius = jf(s, "search_radius", p.search_radius);
+  p.attach_stiffness = jf(s, "attach_stiffness", p.attach_stiffness);
   if (p.fps <= 0 || p.substeps < 1 || p.thickness < 0 || p.search_radius <= p.thickness)
     throw_error("garments config 'sim'", "expected fps > 0, substeps >= 1, 0 <= thickness < search_radius");
   return p;
@@ -81,6 +82,8 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
   const int settle_frames = ji(sched, "settle_frames", 20);
   const float settle_damping = jf(sched, "settle_damping", 8.0f);
   const int relax_it = ji(sched, "relax_iterations", 12);
+  const float max_step = jf(sched, "max_body_step_m", 0.01f);
+  const int max_trans_frames = ji(sched, "max_transition_frames", 120);
   const nlohmann::json& bc = config.at("body");
   const double beta_sigma = bc.value("betas_sigma", 1.0), beta_clip = bc.value("betas_clip", 2.0);
   const int num_betas = std::min(10, std::min(bc.value("num_betas", 10), body->num_betas()));
@@ -105,7 +108,8 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
     ClothSim cloth(g.mesh, sim);
     cloth.set_body(tb.vertices, tb.faces);
     cloth.set_extra_thickness(g.extra_thickness);
-    cloth.attach_to_body(g.attached);
+    cloth.attach_to_body(g.attached, -1.0f, sim.thickness + 0.006f);
+    cloth.attach_to_body(g.shoulder, 0.7f, 0.015f);
     const float base_damping = sim.damping;
     cloth.set_damping(settle_damping);
     for (int f = 0; f < rest_frames; ++f) cloth.step();
@@ -129,8 +133,24 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
     bool ok = true;
     for (int k = 0; k < poses && ok; ++k) {
       cloth.set_damping(base_damping);
-      for (int f = 1; f <= trans_frames; ++f) {
-        const float t = static_cast<float>(f) / trans_frames;
+      // Enough frames that no body vertex moves more than max_step per frame
+      // (the contact search radius must see the body coming).
+      int frames = trans_frames;
+      {
+        BodyParams a = bp, b = bp;
+        a.pose = prev;
+        b.pose = keys[k].pose;
+        PosedBody pa = body->pose(a), pb = body->pose(b);
+        float maxd = 0;
+        for (size_t v = 0; v + 2 < pa.vertices.size(); v += 3) {
+          float dx = pa.vertices[v] - pb.vertices[v], dy = pa.vertices[v + 1] - pb.vertices[v + 1],
+                dz = pa.vertices[v + 2] - pb.vertices[v + 2];
+          maxd = std::max(maxd, dx * dx + dy * dy + dz * dz);
+        }
+        frames = std::clamp(static_cast<int>(std::ceil(std::sqrt(maxd) / max_step)), trans_frames, max_trans_frames);
+      }
+      for (int f = 1; f <= frames; ++f) {
+        const float t = static_cast<float>(f) / frames;
         const float s = t * t * (3 - 2 * t);
         BodyParams q = bp;
         for (int c = 0; c < 72; ++c) q.pose[c] = prev[c] + s * (keys[k].pose[c] - prev[c]);

@@ -79,6 +79,13 @@ float closest_point_triangle(const float* p, const float* a, const float* b, con
 }
 
 void MeshCollider::build(const float* positions, int nv, const std::vector<int32_t>& faces, float radius) {
+  const float big = std::numeric_limits<float>::max();
+  const float lo[3] = {-big, -big, -big}, hi[3] = {big, big, big};
+  build(positions, nv, faces, radius, lo, hi);
+}
+
+void MeshCollider::build(const float* positions, int nv, const std::vector<int32_t>& faces, float radius,
+                         const float roi_lo[3], const float roi_hi[3]) {
   const bool same_faces = faces_ == faces;
   pos_.assign(positions, positions + 3 * static_cast<size_t>(nv));
   const int nf = static_cast<int>(faces.size() / 3);
@@ -105,11 +112,24 @@ void MeshCollider::build(const float* positions, int nv, const std::vector<int32
   radius_ = radius;
   cell_ = std::max(radius, 0.005f);
 
-  // Pseudo-normals.
+  // Triangles near the region of interest.
+  active_.clear();
+  for (int f = 0; f < nf; ++f) {
+    const int* idx = &faces_[3 * f];
+    bool keep = true;
+    for (int k = 0; k < 3 && keep; ++k) {
+      float mn = std::min({pos_[3 * idx[0] + k], pos_[3 * idx[1] + k], pos_[3 * idx[2] + k]});
+      float mx = std::max({pos_[3 * idx[0] + k], pos_[3 * idx[1] + k], pos_[3 * idx[2] + k]});
+      keep = mx + radius_ >= roi_lo[k] && mn - radius_ <= roi_hi[k];
+    }
+    if (keep) active_.push_back(f);
+  }
+  // Pseudo-normals (of the kept triangles; a vertex/edge normal is complete
+  // wherever a query can reach it).
   face_n_.assign(3 * static_cast<size_t>(nf), 0.f);
   vert_n_.assign(3 * static_cast<size_t>(nv), 0.f);
   std::fill(edge_n_.begin(), edge_n_.end(), 0.f);
-  for (int f = 0; f < nf; ++f) {
+  for (int f : active_) {
     const int* idx = &faces_[3 * f];
     const float* v[3] = {&pos_[3 * idx[0]], &pos_[3 * idx[1]], &pos_[3 * idx[2]]};
     float e1[3], e2[3], n[3];
@@ -137,12 +157,17 @@ void MeshCollider::build(const float* positions, int nv, const std::vector<int32
   float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
                  std::numeric_limits<float>::max()};
   float hi[3] = {-lo[0], -lo[1], -lo[2]};
-  for (int i = 0; i < nv; ++i)
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], pos_[3 * i + k]);
-      hi[k] = std::max(hi[k], pos_[3 * i + k]);
-    }
-  if (nv == 0) {
+  for (int f : active_)
+    for (int m = 0; m < 3; ++m)
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], pos_[3 * faces_[3 * f + m] + k]);
+        hi[k] = std::max(hi[k], pos_[3 * faces_[3 * f + m] + k]);
+      }
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = std::max(lo[k], roi_lo[k] - radius_);
+    hi[k] = std::min(hi[k], roi_hi[k] + radius_);
+  }
+  if (active_.empty() || lo[0] > hi[0] || lo[1] > hi[1] || lo[2] > hi[2]) {
     dims_[0] = dims_[1] = dims_[2] = 0;
     cell_start_.assign(1, 0);
     cell_tris_.clear();
@@ -164,16 +189,17 @@ void MeshCollider::build(const float* positions, int nv, const std::vector<int32
     }
   };
   int c0[3], c1[3];
-  for (int f = 0; f < nf; ++f) {
+  for (int f : active_) {
     cell_range(f, c0, c1);
     for (int x = c0[0]; x <= c1[0]; ++x)
       for (int y = c0[1]; y <= c1[1]; ++y)
         for (int z = c0[2]; z <= c1[2]; ++z) ++cell_start_[(static_cast<size_t>(x) * dims_[1] + y) * dims_[2] + z + 1];
   }
   for (size_t c = 0; c < ncells; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_tris_.assign(cell_start_[ncells], 0);
-  std::vector<int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-  for (int f = 0; f < nf; ++f) {
+  cell_tris_.resize(cell_start_[ncells]);
+  fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  auto& fill = fill_;
+  for (int f : active_) {
     cell_range(f, c0, c1);
     for (int x = c0[0]; x <= c1[0]; ++x)
       for (int y = c0[1]; y <= c1[1]; ++y)

@@ -21,6 +21,10 @@ class MeshCollider {
   // Rebuilds for new positions (faces may change between calls). Queries find
   // the surface only within `radius` of the query point.
   void build(const float* positions, int num_vertices, const std::vector<int32_t>& faces, float radius);
+  // Same, keeping only triangles within `radius` of the box [lo, hi] (queries
+  // outside that box find nothing).
+  void build(const float* positions, int num_vertices, const std::vector<int32_t>& faces, float radius,
+             const float lo[3], const float hi[3]);
   bool closest(const float p[3], SurfaceHit& hit) const;  // false when nothing within radius
   float radius() const { return radius_; }
   const std::vector<float>& positions() const { return pos_; }
@@ -34,7 +38,7 @@ class MeshCollider {
   float radius_ = 0.02f, cell_ = 0.02f;
   float origin_[3] = {0, 0, 0};
   int dims_[3] = {0, 0, 0};
-  std::vector<int32_t> cell_start_, cell_tris_;
+  std::vector<int32_t> cell_start_, cell_tris_, fill_, active_;
 };
 
 // Closest point on triangle (a,b,c) to p: returns squared distance, barycentrics,

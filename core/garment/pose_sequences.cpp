@@ -117,7 +117,19 @@ std::vector<SequencePose> make_pose_sequence(const std::string& name, int count,
       const double down = 0.5 * (1 - std::cos(2 * 3.14159265358979 * t)) * jit(50, 0.2);
       arms(p, down, down);
     } else if (name == "random") {
+      // A random walk through the joint-limit box: each key moves part of the
+      // way towards a fresh random pose (convex steps stay within the limits).
       SequencePose r = random_pose(rng, 1.0);
+      if (!out.empty()) {
+        const float a = 0.4f;
+        for (int c = 0; c < 72; ++c) r.pose[c] = out.back().pose[c] + a * (r.pose[c] - out.back().pose[c]);
+      } else {
+        // Start from hanging arms rather than anywhere in the box.
+        std::array<float, 72> base{};
+        arms(base, arm_down, arm_down);
+        for (int c = 0; c < 72; ++c) r.pose[c] = base[c] + 0.4f * (r.pose[c] - base[c]);
+      }
+      r.standing = is_standing(r.pose);
       out.push_back(r);
       continue;
     } else {

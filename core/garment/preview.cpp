@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <zlib.h>
+
 #include "core/body/body.h"
 #include "core/body/body_model.h"
 #include "core/garment/dataset_io.h"
@@ -78,8 +80,47 @@ void write_ppm(const std::string& path, const std::vector<uint8_t>& rgb, int wid
   write_file_atomic(path, s);
 }
 
+static void put_be32(std::string& s, uint32_t v) {
+  for (int k = 3; k >= 0; --k) s.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
+}
+
+void write_png(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height) {
+  std::string raw;
+  raw.reserve(static_cast<size_t>(height) * (3 * width + 1));
+  for (int y = 0; y < height; ++y) {
+    raw.push_back(0);
+    raw.append(reinterpret_cast<const char*>(&rgb[static_cast<size_t>(y) * width * 3]), 3 * static_cast<size_t>(width));
+  }
+  uLongf zlen = compressBound(raw.size());
+  std::string z(zlen, '\0');
+  compress2(reinterpret_cast<Bytef*>(&z[0]), &zlen, reinterpret_cast<const Bytef*>(raw.data()), raw.size(), 6);
+  z.resize(zlen);
+  std::string png("\x89PNG\r\n\x1a\n", 8);
+  auto chunk = [&](const char* type, const std::string& data) {
+    put_be32(png, static_cast<uint32_t>(data.size()));
+    std::string td = std::string(type, 4) + data;
+    png += td;
+    put_be32(png, static_cast<uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(td.data()), td.size())));
+  };
+  std::string ihdr;
+  put_be32(ihdr, width);
+  put_be32(ihdr, height);
+  ihdr += std::string("\x08\x02\x00\x00\x00", 5);
+  chunk("IHDR", ihdr);
+  chunk("IDAT", z);
+  chunk("IEND", "");
+  write_file_atomic(path, png);
+}
+
+void write_preview(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height) {
+  if (path.size() > 4 && path.substr(path.size() - 4) == ".png")
+    write_png(path, rgb, width, height);
+  else
+    write_ppm(path, rgb, width, height);
+}
+
 void preview_dataset_sample(const std::string& dataset_dir, int outfit_index, int pose_index,
-                            const std::string& body_path, const std::string& out_ppm, int size) {
+                            const std::string& body_path, const std::string& out_image, int size) {
   GarmentFrame fr = load_garment_frame(dataset_dir, outfit_index, pose_index);
   Body body(body_path.empty() ? default_body_path() : body_path);
   BodyParams bp;
@@ -95,7 +136,7 @@ void preview_dataset_sample(const std::string& dataset_dir, int outfit_index, in
   gm.rgb[0] = 0.25f;
   gm.rgb[1] = 0.45f;
   gm.rgb[2] = 0.9f;
-  write_ppm(out_ppm, render_preview({bm, gm}, size), 2 * size, size);
+  write_preview(out_image, render_preview({bm, gm}, size), 2 * size, size);
 }
 
 }  // namespace pd

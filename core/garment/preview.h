@@ -1,6 +1,6 @@
 // Debug preview of one dataset sample: a software-rasterised, orthographic
 // front + side view of the posed body (grey) and the draped garment (colour),
-// written as a binary PPM. Torch-free; no GL.
+// written as PNG or binary PPM. Torch-free; no GL.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -17,9 +17,12 @@ struct PreviewMesh {
 // Renders `meshes` into a (2*size) x size RGB image (front view | side view from +X).
 std::vector<uint8_t> render_preview(const std::vector<PreviewMesh>& meshes, int size);
 void write_ppm(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height);
+// 8-bit RGB PNG (zlib); write_preview picks PNG or PPM by the extension.
+void write_png(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height);
+void write_preview(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height);
 
 // Renders outfit `outfit_index`, sample `pose_index` of a dataset with `body_path` (empty = default body).
 void preview_dataset_sample(const std::string& dataset_dir, int outfit_index, int pose_index,
-                            const std::string& body_path, const std::string& out_ppm, int size = 400);
+                            const std::string& body_path, const std::string& out_image, int size = 400);
 
 }  // namespace pd

@@ -502,7 +502,7 @@ double num(const json& p, const char* key, double def) {
 }
 
 struct PieceOut {
-  std::vector<int32_t> hem, attached;
+  std::vector<int32_t> hem, attached, shoulder;
 };
 
 double waist_height(const BodyInfo& bi, double waist_pos) {
@@ -657,6 +657,16 @@ PieceOut build_pillow_piece(const TopSpec& ts, const BodyInfo& bi, double ds, do
   }
   if (!ts.shoulders) {
     out.attached = R.row_vertices(R.nv - 1);
+  } else {
+    // Shoulder and sleeve-top seams carry the garment.
+    const int j = R.nv - 1;
+    for (int i = 0; i < R.nu; ++i) {
+      int f = R.front[j * R.nu + i];
+      const double au = std::abs(R.us[i]);
+      // On top of the shoulders only (the deltoid turns with the arm).
+      if (f >= 0 && f == R.back[j * R.nu + i] && au < 0.8 * 0.5 * (bi.x_shoulder[0] + bi.x_shoulder[1]))
+        out.shoulder.push_back(f);
+    }
   }
   if (!ts.legs) out.hem = R.row_loop(0);
   if (out_res) *out_res = R;
@@ -840,6 +850,7 @@ GarmentBuild build_outfit(const json& params, const TemplateBody& body) {
       g.pieces.push_back({type, first, count});
       if (type == "skirt" || type == "dress") g.hem.insert(g.hem.end(), po.hem.begin(), po.hem.end());
       g.attached.insert(g.attached.end(), po.attached.begin(), po.attached.end());
+      g.shoulder.insert(g.shoulder.end(), po.shoulder.begin(), po.shoulder.end());
       g.extra_thickness.resize(g.mesh.num_vertices(), static_cast<float>(extra));
     }
     const double n = g.mesh.num_vertices();

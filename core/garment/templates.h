@@ -36,6 +36,7 @@ struct GarmentBuild {
   std::vector<GarmentPiece> pieces;
   std::vector<int32_t> hem;            // skirt/dress hem loop
   std::vector<int32_t> attached;       // waistband vertices bound to the body
+  std::vector<int32_t> shoulder;       // shoulder / sleeve-top seam vertices (bound where they lie on top of the body)
   std::vector<float> extra_thickness;  // per vertex (outer layers of layered outfits)
 };
 
