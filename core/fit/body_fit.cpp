@@ -359,6 +359,9 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
   const PosePrior& prior = default_pose_prior(pc);
   Fitter F(body, kp, width, height, opt, person_mask);
 
+  long evaluations = 0;
+  log_debug("body fit: set-up (pose prior, reduced model) ",
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), " s");
   const long total = opt.camera_iterations + opt.stage_iterations[0] + opt.stage_iterations[1] +
                      opt.stage_iterations[2] + opt.stage_iterations[3];
   long done = 0;
@@ -397,6 +400,7 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
     int chunks = std::max(1, iterations / 5);
     for (int c = 0; c < chunks; ++c) {
       auto closure = [&]() -> torch::Tensor {
+        ++evaluations;
         optim.zero_grad();
         auto l = loss_fn();
         l.backward();
@@ -459,6 +463,8 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
       return l;
     };
     loss = run_lbfgs({p.global, p.body_pose, p.betas, p.cam_t}, opt.stage_iterations[s], loss_fn, p, s + 1);
+    log_debug("body fit stage ", s + 1, ": loss ", loss, " after ", evaluations, " evaluations, ",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), " s");
   }
 
   BodyFitResult r;

@@ -39,7 +39,8 @@ CropTransform working_crop(const PersonKeypoints* kp, const Mask* mask, int size
   };
   if (kp && kp->num_detected(0.1f) > 0) {
     auto b = kp->bbox(0.1f);
-    add(b[0], b[1], b[2], b[3]);
+    // Keypoints stop at the eyes/ears: the top of the head is ~8% of the height above them.
+    add(b[0], b[1] - 0.08 * (b[3] - b[1]), b[2], b[3]);
   }
   if (mask && mask->count() > 0) {
     auto b = mask->bbox();

@@ -1,5 +1,6 @@
 #include "core/fit/pose_prior.h"
 
+#include <chrono>
 #include <cmath>
 #include <mutex>
 #include <random>
@@ -61,7 +62,7 @@ torch::Tensor pose_prior_training_poses(const PosePriorConfig& cfg) {
 
 PosePrior fit_pose_prior(const torch::Tensor& poses_in, int K, double reg, int iterations, uint64_t seed) {
   torch::NoGradGuard ng;
-  auto X = poses_in.to(torch::kFloat64).contiguous();
+  auto X = poses_in.to(torch::kFloat32).contiguous();
   const int64_t M = X.size(0), D = X.size(1);
   K = int(std::min<int64_t>(K, M));
   if (K < 1) throw_error("fit_pose_prior", "no training poses");
@@ -72,7 +73,7 @@ PosePrior fit_pose_prior(const torch::Tensor& poses_in, int K, double reg, int i
   while (int(centres.size()) < K) {
     auto prob = dmin / dmin.sum();
     double r = std::uniform_real_distribution<double>(0.0, 1.0)(rng), acc = 0;
-    auto pa = prob.accessor<double, 1>();
+    auto pa = prob.accessor<float, 1>();
     int64_t c = M - 1;
     for (int64_t i = 0; i < M; ++i) {
       acc += pa[i];
@@ -86,9 +87,9 @@ PosePrior fit_pose_prior(const torch::Tensor& poses_in, int K, double reg, int i
   }
   auto mu = X.index_select(0, torch::tensor(centres, torch::kLong)).clone();  // (K,D)
   auto var = (X - X.mean(0)).pow(2).mean();
-  auto cov = (torch::eye(D, torch::kFloat64) * var).unsqueeze(0).repeat({K, 1, 1});
-  auto w = torch::full({K}, 1.0 / K, torch::kFloat64);
-  auto eye = torch::eye(D, torch::kFloat64);
+  auto cov = (torch::eye(D, torch::kFloat32) * var).unsqueeze(0).repeat({K, 1, 1});
+  auto w = torch::full({K}, 1.0 / K, torch::kFloat32);
+  auto eye = torch::eye(D, torch::kFloat32);
   for (int it = 0; it < iterations; ++it) {
     // E-step: log N(x | mu_k, cov_k) + log w_k.
     auto L = torch::linalg::cholesky(cov);  // (K,D,D) cov = L L^T
@@ -104,7 +105,7 @@ PosePrior fit_pose_prior(const torch::Tensor& poses_in, int K, double reg, int i
     w = nk / M;
     mu = resp.mm(X) / nk.unsqueeze(1);
     auto d2 = X.unsqueeze(0) - mu.unsqueeze(1);
-    cov = torch::einsum("km,kmi,kmj->kij", {resp, d2, d2}) / nk.view({K, 1, 1}) + reg * eye;
+    cov = (resp.unsqueeze(2) * d2).transpose(1, 2).bmm(d2) / nk.view({K, 1, 1}) + reg * eye;
   }
   // Precision Cholesky: P = cov^-1 = L^-T L^-1, so with U = L^-T (upper), P = U U^T.
   auto L = torch::linalg::cholesky(cov);
@@ -127,10 +128,12 @@ const PosePrior& default_pose_prior(const PosePriorConfig& cfg) {
   std::string k = cat(cfg.components, "/", cfg.samples, "/", cfg.jitter_rad, "/", cfg.covariance_reg, "/",
                       cfg.em_iterations, "/", cfg.seed);
   if (!prior.defined() || k != key) {
+    auto t0 = std::chrono::steady_clock::now();
     torch::Tensor poses = pose_prior_training_poses(cfg);
     prior = fit_pose_prior(poses, cfg.components, cfg.covariance_reg, cfg.em_iterations, cfg.seed);
     key = k;
-    log_debug("pose prior: ", cfg.components, " components from ", poses.size(0), " poses");
+    log_debug("pose prior: ", cfg.components, " components from ", poses.size(0), " poses in ",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), " s");
   }
   return prior;
 }

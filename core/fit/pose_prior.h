@@ -14,10 +14,10 @@ namespace pd {
 
 struct PosePriorConfig {
   int components = 8;
-  int samples = 4000;        // synthetic training poses (before mirroring)
+  int samples = 2000;        // synthetic training poses (before mirroring)
   double jitter_rad = 0.12;  // per-joint std of the jitter added to each sample
   double covariance_reg = 1e-3;  // added to each covariance diagonal (rad^2)
-  int em_iterations = 40;
+  int em_iterations = 25;
   uint64_t seed = 0;
 };
 

@@ -30,7 +30,7 @@ struct SoftPoints {
 };
 
 struct SoftLight {
-  std::array<float, 3> direction{0.3f, -0.5f, -1.0f};  // towards the scene, camera frame
+  std::array<float, 3> direction{0.3f, 0.4f, 1.0f};  // direction the light travels, camera frame (+z: from the camera)
   float ambient = 0.35f, diffuse = 0.75f;
 };
 

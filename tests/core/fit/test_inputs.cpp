@@ -127,7 +127,9 @@ TEST(ImageIO, FolderAndVideoFrames) {
   EXPECT_NEAR(f3.at(10, 10, 0), 120, 10);  // red channel in RGB order
   EXPECT_NEAR(f3.at(10, 10, 2), 0, 10);
   EXPECT_NE(error_of([&] { read_video_frame(video, 9); }).find("out of range"), std::string::npos);
-  EXPECT_NE(error_of([&] { video_frame_count(dir + "/b.png"); }), "");
+  std::ofstream(dir + "/junk.mp4") << "not a video";
+  EXPECT_NE(error_of([&] { video_frame_count(dir + "/junk.mp4"); }), "");
+  EXPECT_NE(error_of([&] { read_video_frame(dir + "/missing.mp4", 0); }).find("not found"), std::string::npos);
 }
 
 TEST(Mask, BinaryPngAndZeroOne) {

@@ -29,7 +29,7 @@ void cylinder(double r, double y0, double y1, int seg, int rings, std::vector<fl
 
 // A skirt from the waist: length, top radius, flare and sideways shift come from the
 // (ball-projected) code; the remaining code dimensions are unused.
-torch::Tensor skirt(const torch::Tensor& codes_in, int rings = 32, int seg = 64) {
+torch::Tensor skirt(const torch::Tensor& codes_in, int rings = 48, int seg = 96) {
   auto codes = codes_in / codes_in.norm(2, 1, true).clamp_min(1.0);
   auto L = 0.45 + 0.15 * torch::tanh(2 * codes.select(1, 0));
   auto r0 = 0.17 + 0.04 * torch::tanh(2 * codes.select(1, 1));
@@ -100,7 +100,7 @@ TEST(OutfitFit, SlerpAverageAndChamferBasics) {
 }
 
 TEST(OutfitFit, RecoversAKnownCodeOnASyntheticRender) {
-  const int S = 128;
+  const int S = 256;
   std::vector<float> v;
   std::vector<unsigned> f;
   cylinder(0.14, -0.9, 0.3, 48, 12, v, f);
@@ -127,6 +127,8 @@ TEST(OutfitFit, RecoversAKnownCodeOnASyntheticRender) {
   EXPECT_EQ(res.code.size(), 8u);
   EXPECT_GE(snap.generation(), 120u);
   EXPECT_LT(res.loss, res.loss_curve.front());
+  std::printf("outfit fit: IoU %.3f, loss %.4f -> %.4f, %.2f s\n", res.mask_iou, res.loss_curve.front(), res.loss,
+              res.seconds);
   EXPECT_GE(res.mask_iou, 0.9) << "loss " << res.loss;
   // The code dimensions that shape the skirt are recovered.
   auto got = skirt(torch::tensor(res.code).view({1, 8}))[0];
