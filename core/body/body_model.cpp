@@ -110,13 +110,14 @@ BodyModel load_body_model(const std::string& path) {
   const NpyArray* a = L.find("v_template", true, "(V, 3)");
   L.check_shape("v_template", *a, {-1, 3}, "(V, 3)");
   const int64_t V = a->shape[0];
-  if (V < 4) L.check_shape("v_template", *a, {-2, 3}, "(V, 3) with V >= 4");
+  if (V < 4) throw_error(L.where("v_template"), "expected shape (V, 3) with V >= 4, got " + shape_str(a->shape));
   m.v_template = L.floats("v_template", *a, "(V, 3)");
   const std::string Vs = std::to_string(V);
 
   a = L.find("shapedirs", true, "(" + Vs + ", 3, B)");
   L.check_shape("shapedirs", *a, {V, 3, -1}, "(" + Vs + ", 3, B)");
-  if (a->shape[2] < 1) L.check_shape("shapedirs", *a, {V, 3, -2}, "(" + Vs + ", 3, B) with B >= 1");
+  if (a->shape[2] < 1)
+    throw_error(L.where("shapedirs"), "expected shape (" + Vs + ", 3, B) with B >= 1, got " + shape_str(a->shape));
   m.shapedirs = L.floats("shapedirs", *a, "(" + Vs + ", 3, B)");
 
   if ((a = L.find("posedirs", false, ""))) {
@@ -166,7 +167,7 @@ BodyModel load_body_model(const std::string& path) {
 
   a = L.find("f", true, "(F, 3)");
   L.check_shape("f", *a, {-1, 3}, "(F, 3)");
-  if (a->shape[0] < 1) L.check_shape("f", *a, {-2, 3}, "(F, 3) with F >= 1");
+  if (a->shape[0] < 1) throw_error(L.where("f"), "expected shape (F, 3) with F >= 1, got " + shape_str(a->shape));
   m.faces = L.ints("f", *a, "(F, 3)");
   L.check_range("f", m.faces, V);
 
@@ -300,10 +301,11 @@ LbsOutput lbs(const BodyModel& m, const torch::Tensor& betas_in, const torch::Te
   }
   torch::Tensor Rs = torch::stack(Rw, 1);  // (N,J,3,3)
   torch::Tensor ts = torch::stack(tw, 1);  // (N,J,3) posed joints
-  torch::Tensor tA = ts - torch::matmul(Rs, J.unsqueeze(-1)).squeeze(-1);
+  torch::Tensor tA = ts - (Rs * J.unsqueeze(-2)).sum(-1);
   torch::Tensor A = torch::cat({Rs, tA.unsqueeze(-1)}, -1);  // (N,J,3,4)
   torch::Tensor T = torch::matmul(m.weights.to(dtype), A.reshape({N, kNumJoints, 12})).reshape({N, V, 3, 4});
-  torch::Tensor verts = torch::matmul(T.narrow(3, 0, 3), v_posed.unsqueeze(-1)).squeeze(-1) + T.select(3, 3);
+  // Elementwise instead of a batched 3x3 matmul (one tiny GEMM per vertex is ~1000x slower).
+  torch::Tensor verts = (T.narrow(3, 0, 3) * v_posed.unsqueeze(-2)).sum(-1) + T.select(3, 3);
   torch::Tensor trans = trans_in.defined() ? trans_in.to(dtype).reshape({N, 1, 3}) : torch::zeros({N, 1, 3}, opt);
   LbsOutput out;
   out.vertices = verts + trans;
