@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <time.h>
 
 #include "core/drape/losses.h"
 #include "core/drape/model_file.h"
@@ -14,6 +15,14 @@
 
 namespace pd {
 namespace {
+
+// Process CPU time (all threads), ms: on a loaded machine wall time includes
+// waiting for a core, CPU time does not.
+double cpu_ms() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -26,17 +35,23 @@ torch::Tensor bench_cloud(int n) {
   return (torch::rand({1, n, 3}) - 0.5) * torch::tensor({0.9f, 1.6f, 0.3f});
 }
 
-std::pair<double, double> time_net(DrapeNet& net, int n, int repeats, bool backward) {
+struct Timing {
+  double fwd = 0, fwd_cpu = 0, fb = 0;
+};
+
+Timing time_net(DrapeNet& net, int n, int repeats, bool backward) {
   torch::Tensor p = bench_cloud(n);
   torch::Tensor z = torch::randn({1, net->config().code_dim}) * 0.3;
-  std::vector<double> fwd, fb;
+  std::vector<double> fwd, fwd_cpu, fb;
   {
     torch::NoGradGuard ng;
     net->forward(p, z);  // warm-up
     for (int i = 0; i < repeats; ++i) {
+      const double c0 = cpu_ms();
       auto t0 = std::chrono::steady_clock::now();
       torch::Tensor o = net->forward(p, z);
       fwd.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      fwd_cpu.push_back(cpu_ms() - c0);
     }
   }
   if (backward) {
@@ -47,7 +62,7 @@ std::pair<double, double> time_net(DrapeNet& net, int n, int repeats, bool backw
       fb.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
   }
-  return {median(fwd), median(fb)};
+  return {median(fwd), median(fwd_cpu), median(fb)};
 }
 
 }  // namespace
@@ -67,15 +82,17 @@ nlohmann::json bench_drape(const DrapeBenchOptions& opt) {
   }
   torch::manual_seed(0);
   DrapeNet paper(load_drape_config(opt.paper_config.empty() ? asset_path("configs/drape_paper.json") : opt.paper_config));
-  auto [f1, b1] = time_net(shipped, opt.points, opt.repeats, opt.backward);
-  auto [f2, b2] = time_net(paper, opt.points, opt.paper_repeats, opt.backward);
+  Timing a = time_net(shipped, opt.points, opt.repeats, opt.backward);
+  Timing b = time_net(paper, opt.points, opt.paper_repeats, opt.backward);
   const std::string suffix = "_" + std::to_string(opt.points);
-  out["ms_forward" + suffix] = f1;
-  out["paper_ms_forward" + suffix] = f2;
-  out["ratio"] = f1 > 0 ? f2 / f1 : 0.0;
+  out["ms_forward" + suffix] = a.fwd;
+  out["paper_ms_forward" + suffix] = b.fwd;
+  out["ratio"] = a.fwd > 0 ? b.fwd / a.fwd : 0.0;
+  out["cpu_ms_forward" + suffix] = a.fwd_cpu;  // CPU time of all threads per forward
+  out["paper_cpu_ms_forward" + suffix] = b.fwd_cpu;
   if (opt.backward) {
-    out["ms_forward_backward" + suffix] = b1;
-    out["paper_ms_forward_backward" + suffix] = b2;
+    out["ms_forward_backward" + suffix] = a.fb;
+    out["paper_ms_forward_backward" + suffix] = b.fb;
   }
   out["config"] = shipped->config().name;
   out["parameters"] = shipped->num_parameters();
