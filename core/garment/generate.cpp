@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
@@ -187,14 +188,22 @@ nlohmann::json bench_garments(const std::string& outfit_class, int vertices, int
   gen.config["target_vertices"] = {vertices, vertices};
   const int prev = at::get_num_threads();
   at::set_num_threads(1);
-  auto time_run = [&](int poses, OutfitData& o) {
+  auto thread_cpu = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+  };
+  double cpu1 = 0, cpu2 = 0;
+  auto time_run = [&](int poses, OutfitData& o, double& cpu) {
     auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu();
     o = gen.generate(split_seed(1, "bench"), 0, poses, outfit_class);
+    cpu = thread_cpu() - c0;
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
   OutfitData o1, o2;
-  const double t1 = time_run(1, o1);
-  const double t2 = time_run(1 + samples, o2);
+  const double t1 = time_run(1, o1, cpu1);
+  const double t2 = time_run(1 + samples, o2, cpu2);
   at::set_num_threads(prev);
   const nlohmann::json& sc = gen.config.at("schedule");
   const int frames_per_sample = sc.value("transition_frames", 24) + sc.value("settle_frames", 20);
@@ -206,10 +215,11 @@ nlohmann::json bench_garments(const std::string& outfit_class, int vertices, int
   j["faces"] = o2.rest.num_faces();
   j["threads"] = 1;
   j["substeps"] = gen.sim.substeps;
-  j["frames_per_sample"] = frames_per_sample;
+  j["min_frames_per_sample"] = frames_per_sample;  // transitions get more frames for large moves
   j["rest_settle_frames"] = sc.value("rest_settle_frames", 90);
   j["seconds_per_sample"] = per_sample;
-  j["ms_per_frame"] = 1000.0 * per_sample / frames_per_sample;
+  j["cpu_seconds_per_sample"] = (cpu2 - cpu1) / samples;
+  j["samples_per_cpu_second"] = samples / std::max(cpu2 - cpu1, 1e-9);
   j["samples_per_second_per_core"] = 1.0 / per_sample;
   j["outfit_seconds"] = t2;
   j["samples_per_second_per_core_with_rest_settle"] = (1 + samples) / t2;
