@@ -23,7 +23,7 @@ case "$mode" in
   test)
     cd "$BUILD_DIR"
     # The GUI tests need a display: xvfb-run gives them one; render tests use EGL surfaceless.
-    xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j"$JOBS" "$@"
+    xvfb-run -a -s "-noreset -screen 0 1600x1000x24" ctest --output-on-failure -j"$JOBS" "$@"
     ;;
   *)
     echo "usage: $0 demo|test" >&2; exit 2;;
