@@ -19,7 +19,7 @@ function(pd_test_folder dir)
     PD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(${_name} pointdrape)
   gtest_discover_tests(${_name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=2")
+    PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=2;OMP_WAIT_POLICY=passive")
 endfunction()
 
 pd_test_folder(core/util pd_util)

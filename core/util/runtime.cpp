@@ -20,6 +20,9 @@ void configure_runtime(int argc, char** argv) {
   std::string threads = std::to_string(runtime_threads());
   setenv("OMP_NUM_THREADS", threads.c_str(), 0);  // before the re-exec: libgomp reads it at load
   setenv("OPENBLAS_NUM_THREADS", "1", 0);
+  // Spinning OpenMP workers stall badly when the cores are shared (measured:
+  // a 29 ms forward took 2 s with the default policy under load).
+  setenv("OMP_WAIT_POLICY", "passive", 0);
   const char* tun = std::getenv("GLIBC_TUNABLES");
   if ((!tun || !std::strstr(tun, "hugetlb")) && !std::getenv("POINTDRAPE_NO_REEXEC")) {
     std::string v = tun && *tun ? std::string(tun) + ":glibc.malloc.hugetlb=1" : "glibc.malloc.hugetlb=1";
