@@ -16,6 +16,10 @@ int main(int argc, char** argv) {
   root.set_version_flag("--version", std::string("pointdrape ") + POINTDRAPE_VERSION_STRING);
   bool verbose = false;
   root.add_flag("-v,--verbose", verbose, "Print debug messages");
+  // Subcommands run inside parse(), so the level must be set before it.
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "-v" || std::string(argv[i]) == "--verbose") pd::set_log_level(pd::LogLevel::Debug);
+  }
   CLI::App* bench = root.add_subcommand("bench", "Speed benchmarks (figures for docs/BENCHMARKS.md)");
   bench->require_subcommand(1);
   pd::app::Commands cmds{root, *bench};
@@ -33,7 +37,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "pointdrape: error: %s\n", e.what());
     return 1;
   }
-  if (verbose) pd::set_log_level(pd::LogLevel::Debug);
   try {
     if (root.get_subcommands().empty()) return gui();
   } catch (const std::exception& e) {
