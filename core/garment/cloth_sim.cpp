@@ -68,6 +68,9 @@ ClothSim::ClothSim(const TriMesh& rest, const ClothParams& params) : params_(par
 void ClothSim::pin(int vertex, bool pinned) {
   if (vertex < 0 || vertex >= static_cast<int>(w_.size())) throw_error("ClothSim::pin", "vertex out of range");
   w_[vertex] = pinned ? 0.f : 1.0f / std::max(mass_[vertex], 1e-9f);
+  pinned_.erase(std::remove(pinned_.begin(), pinned_.end(), vertex), pinned_.end());
+  if (pinned) pinned_.push_back(vertex);
+  build_long_range();
 }
 
 void ClothSim::attach_to_body(const std::vector<int32_t>& vertices, float min_normal_y, float max_offset) {
@@ -107,7 +110,12 @@ void ClothSim::build_long_range() {
   const int nv = static_cast<int>(w_.size());
   lra_anchor_.assign(nv, -1);
   lra_len_.assign(nv, 0.f);
-  if (att_v_.empty()) return;
+  std::vector<int32_t> anchors = att_v_;
+  anchors.insert(anchors.end(), pinned_.begin(), pinned_.end());
+  if (anchors.empty()) {
+    lra_anchor_.clear();
+    return;
+  }
   std::vector<std::vector<std::pair<int, float>>> adj(nv);
   for (size_t c = 0; c < rest_len_.size(); ++c) {
     adj[edges_[2 * c]].push_back({edges_[2 * c + 1], rest_len_[c]});
@@ -116,7 +124,7 @@ void ClothSim::build_long_range() {
   std::vector<float> dist(nv, 1e30f);
   using Item = std::pair<float, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> q;
-  for (int32_t a : att_v_) {
+  for (int32_t a : anchors) {
     dist[a] = 0;
     lra_anchor_[a] = a;
     q.push({0.f, a});
@@ -139,6 +147,7 @@ void ClothSim::build_long_range() {
 }
 
 void ClothSim::solve_long_range() {
+  if (lra_anchor_.empty()) return;
   const int nv = static_cast<int>(w_.size());
   for (int i = 0; i < nv; ++i) {
     const int a = lra_anchor_[i];

@@ -88,7 +88,7 @@ class ClothSim {
   void place_attached(float alpha);
   // Long-range attachments (Kim et al. 2012): each vertex stays within its rest
   // geodesic distance of the nearest attached vertex (no sag under gravity).
-  std::vector<int32_t> lra_anchor_;
+  std::vector<int32_t> lra_anchor_, pinned_;
   std::vector<float> lra_len_;
   void build_long_range();
   void solve_long_range();
