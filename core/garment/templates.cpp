@@ -789,7 +789,7 @@ GarmentBuild build_outfit(const json& params, const TemplateBody& body) {
   if (body.parts.size() * 3 != body.vertices.size() || body.joints.size() != 72)
     throw_error("build_outfit", "template body needs V part labels and 24 joints");
   BodyInfo bi(body);
-  const double target = num(params, "target_vertices", 5000);
+  double target = num(params, "target_vertices", 5000);
   const double thick = 0.004;
   double scale = 1.0;
   GarmentBuild best;
@@ -855,7 +855,8 @@ GarmentBuild build_outfit(const json& params, const TemplateBody& body) {
     }
     const double n = g.mesh.num_vertices();
     best = std::move(g);
-    if (n > 0.87 * target && n < 1.15 * target) break;
+    if (n > 0.87 * target && n < 1.15 * target && n >= 3000 && n <= 10000) break;
+    if (n < 3000) target = std::max(target, 3300.0);
     scale *= std::sqrt(n / target);
   }
   return best;
