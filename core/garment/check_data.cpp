@@ -33,6 +33,7 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
     long samples = 0, vertices = 0, penetrating = 0, nan = 0, hem_checked = 0, hem_ok = 0, points = 0;
     double max_stretch = 0, hem_margin_min = 1e9;
     std::vector<float> stretch_hist;  // per-sample max stretch
+    std::string worst;                // "outfit/pose class" of the largest stretch
     std::map<std::string, long> classes, class_pen, class_verts;
   };
   std::vector<Acc> per(n_out);
@@ -71,6 +72,8 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
             float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
             if (rest_len[k] > 1e-9f) ms = std::max(ms, len / rest_len[k] - 1.0f);
           }
+          if (ms > a.max_stretch || a.worst.empty())
+            a.worst = o.id + "/" + std::to_string(a.samples - 1) + " " + o.garment_class;
           a.max_stretch = std::max(a.max_stretch, static_cast<double>(ms));
           a.stretch_hist.push_back(ms);
           if (!body) continue;
@@ -113,6 +116,7 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
     t.points += a.points;
     t.hem_checked += a.hem_checked;
     t.hem_ok += a.hem_ok;
+    if (a.max_stretch > t.max_stretch || t.worst.empty()) t.worst = a.worst;
     t.max_stretch = std::max(t.max_stretch, a.max_stretch);
     t.hem_margin_min = std::min(t.hem_margin_min, a.hem_margin_min);
     t.stretch_hist.insert(t.stretch_hist.end(), a.stretch_hist.begin(), a.stretch_hist.end());
@@ -135,6 +139,9 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
   j["max_stretch"] = t.max_stretch;
   std::sort(t.stretch_hist.begin(), t.stretch_hist.end());
   j["sample_max_stretch_median"] = t.stretch_hist.empty() ? 0.0 : t.stretch_hist[t.stretch_hist.size() / 2];
+  j["max_stretch_sample"] = t.worst;  // outfit/pose-index class
+  j["samples_over_stretch_target"] =
+      std::count_if(t.stretch_hist.begin(), t.stretch_hist.end(), [](float v) { return v > 0.10f; });
   j["nan_count"] = t.nan;
   j["hem_checked_samples"] = t.hem_checked;
   j["hem_below_hips_frac"] = t.hem_checked ? static_cast<double>(t.hem_ok) / t.hem_checked : 1.0;

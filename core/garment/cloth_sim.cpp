@@ -235,7 +235,7 @@ void ClothSim::find_contacts() {
 }
 
 void ClothSim::solve_distance(const std::vector<int32_t>& pairs, const std::vector<float>& rest, float compliance,
-                              float dt) {
+                              float dt, float upper) {
   const float at = compliance / (dt * dt);
   const size_t n = rest.size();
   float* p = p_.data();
@@ -248,6 +248,10 @@ void ClothSim::solve_distance(const std::vector<int32_t>& pairs, const std::vect
     float len = std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
     if (len < 1e-9f) continue;
     float C = len - rest[c];
+    if (upper > 0) {
+      C = len - upper * rest[c];
+      if (C <= 0) continue;
+    }
     float dl = -C / (wsum + at);
     float s = dl / len;
     p[3 * i] += w[i] * s * d0;
@@ -354,6 +358,34 @@ void ClothSim::relax(int iterations) {
     x_ = p_;
   }
   zero_velocities();
+}
+
+float ClothSim::limit_strain(float max_strain, int iterations) {
+  if (!body_faces_.empty()) body0_ = body1_;
+  find_contacts();
+  const float upper = 1.0f + std::max(0.0f, max_strain);
+  // Phase 1: strain sweeps interleaved with collision projection.
+  p_ = x_;
+  for (int it = 0; it < iterations; ++it) {
+    solve_distance(edges_, rest_len_, 0.0f, 1.0f, upper);
+    solve_contacts(1.0f, 1.0f, false);
+    solve_distance(edges_, rest_len_, 0.0f, 1.0f, upper);
+    if (it % 8 == 7) {
+      x_ = p_;
+      if (max_stretch() <= max_strain) break;
+    }
+  }
+  x_ = p_;
+  // Phase 2: where the body holds cloth stretched (a fold pinched between two
+  // body parts), strain wins over collision: a few millimetres of local
+  // penetration instead of a torn-looking edge.
+  for (int it = 0; it < iterations && max_stretch() > max_strain; it += 8) {
+    p_ = x_;
+    for (int k = 0; k < 8; ++k) solve_distance(edges_, rest_len_, 0.0f, 1.0f, upper);
+    x_ = p_;
+  }
+  zero_velocities();
+  return max_stretch();
 }
 
 double ClothSim::kinetic_energy() const {

@@ -40,6 +40,12 @@ class ClothSim {
   void step(const std::vector<float>* body_next = nullptr);
   // Extra constraint + collision iterations without dynamics (ends a settle).
   void relax(int iterations);
+  // Strain limiting (Provot 1995) to end a settle: sweeps that shorten every
+  // edge longer than (1 + max_strain) x rest, interleaved with collision
+  // projection, until no edge exceeds the limit or `iterations` sweeps ran;
+  // then, where the body still holds an edge stretched, strain-only sweeps
+  // (up to `iterations`). Returns the final max_stretch().
+  float limit_strain(float max_strain, int iterations);
 
   void pin(int vertex, bool pinned = true);
   // Binds vertices to the nearest body triangle (barycentric + normal offset):
@@ -67,7 +73,9 @@ class ClothSim {
 
  private:
   void find_contacts();
-  void solve_distance(const std::vector<int32_t>& pairs, const std::vector<float>& rest, float compliance, float dt);
+  // XPBD distance constraints; with `upper` > 0 only lengths above upper x rest are corrected (to that length).
+  void solve_distance(const std::vector<int32_t>& pairs, const std::vector<float>& rest, float compliance, float dt,
+                      float upper = 0.0f);
   void solve_contacts(float alpha, float alpha_prev, bool friction);
 
   ClothParams params_;

@@ -83,6 +83,8 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
   const int settle_frames = ji(sched, "settle_frames", 20);
   const float settle_damping = jf(sched, "settle_damping", 8.0f);
   const int relax_it = ji(sched, "relax_iterations", 12);
+  const float strain_limit = jf(sched, "strain_limit", 0.08f);
+  const int strain_it = ji(sched, "strain_iterations", 1000);
   const float max_step = jf(sched, "max_body_step_m", 0.01f);
   const int max_trans_frames = ji(sched, "max_transition_frames", 120);
   const nlohmann::json& bc = config.at("body");
@@ -161,6 +163,7 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
       cloth.set_damping(settle_damping);
       for (int f = 0; f < settle_frames; ++f) cloth.step();
       cloth.relax(relax_it);
+      cloth.limit_strain(strain_limit, strain_it);
       prev = keys[k].pose;
       PoseSampleData s;
       s.pose = keys[k].pose;

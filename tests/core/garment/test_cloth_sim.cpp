@@ -122,3 +122,58 @@ TEST(ClothSim, ClothDropsOntoSphereAndStaysOutside) {
   EXPECT_GT(x[3 * (15 * 31 + 15) + 1], 0.19f);  // the centre rests on top
   EXPECT_LT(sim.max_stretch(), 0.10f);
 }
+
+TEST(ClothSim, StrainLimitingRemovesOverStretch) {
+  // A sheet stretched 40% along X (as a body pulling cloth apart would leave it)
+  // comes back within the limit, with edges near rest length left alone.
+  TriMesh cloth = square_cloth(21, 0.4f);
+  ClothParams p;
+  ClothSim sim(cloth, p);
+  std::vector<float> x = sim.positions();
+  for (size_t i = 0; i < x.size(); i += 3)
+    if (x[i] > 0) x[i] *= 1.8f;  // right half stretched by 80%
+  sim.set_positions(x);
+  ASSERT_GT(sim.max_stretch(), 0.5f);
+  const float after = sim.limit_strain(0.05f, 1000);
+  EXPECT_LE(after, 0.051f);
+  EXPECT_NEAR(after, sim.max_stretch(), 1e-6f);
+  for (float v : sim.positions()) ASSERT_TRUE(std::isfinite(v));
+  // Every row's width comes back to about its rest width (0.4 m).
+  const auto& y = sim.positions();
+  for (int j = 0; j < 21; ++j) {
+    const float* a = &y[3 * (21 * j)];
+    const float* b = &y[3 * (21 * j + 20)];
+    const float w = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+    EXPECT_LE(w, 0.4f * 1.05f + 1e-4f) << "row " << j;
+    EXPECT_GT(w, 0.4f * 0.8f) << "row " << j;
+  }
+}
+
+TEST(ClothSim, StrainLimitingKeepsClothOutsideAFreeBody) {
+  // Cloth stretched over a sphere: strain limiting with the body present pulls
+  // it in but collisions keep it outside where the cloth is not pinched.
+  TriMesh s = sphere(0.2f, 24, 48, 0.f);
+  TriMesh cloth = square_cloth(31, 0.8f);
+  for (int i = 0; i < cloth.num_vertices(); ++i) {
+    float y = cloth.vertices[3 * i + 1];
+    cloth.vertices[3 * i + 1] = 0.26f;
+    cloth.vertices[3 * i + 2] = -y - 0.4f;
+  }
+  ClothParams p;
+  ClothSim sim(cloth, p);
+  sim.set_body(s.vertices, s.faces);
+  for (int f = 0; f < 60; ++f) sim.step();
+  std::vector<float> x = sim.positions();
+  for (size_t i = 0; i < x.size(); i += 3) {
+    x[i] *= 1.15f;
+    x[i + 2] *= 1.15f;
+  }
+  sim.set_positions(x);
+  sim.limit_strain(0.05f, 1000);
+  EXPECT_LE(sim.max_stretch(), 0.051f);
+  const auto& y = sim.positions();
+  float min_r = 1e9f;
+  for (size_t i = 0; i < y.size(); i += 3)
+    min_r = std::min(min_r, std::sqrt(y[i] * y[i] + y[i + 1] * y[i + 1] + y[i + 2] * y[i + 2]));
+  EXPECT_GT(min_r, 0.195f);
+}
