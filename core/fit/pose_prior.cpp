@@ -18,11 +18,18 @@ const int kMirrorPairs[][2] = {{1, 2}, {4, 5}, {7, 8}, {10, 11}, {13, 14}, {16, 
 }  // namespace
 
 torch::Tensor PosePrior::operator()(const torch::Tensor& body_pose) const {
-  // d (N,K,69) -> y = L^T d: y_j = sum_i L_ij d_i.
-  auto d = body_pose.unsqueeze(1) - means.unsqueeze(0);
+  // The mixture evaluated at the pose and at its mirror: the same as adding the
+  // mirrored copy of every component (x' = P x for a signed permutation P gives
+  // mean P mu, precision factor P L), so the prior is exactly left/right
+  // symmetric whatever EM converged to.
+  auto both = torch::cat({body_pose, mirror_pose(body_pose)}, 0);
+  // d (2N,K,69) -> y = L^T d: y_j = sum_i L_ij d_i.
+  auto d = both.unsqueeze(1) - means.unsqueeze(0);
   auto y = torch::einsum("nki,kij->nkj", {d, prec_chol});
-  auto q = 0.5 * y.pow(2).sum(-1) + constants.unsqueeze(0);  // (N,K)
-  return std::get<0>(q.min(1));
+  auto q = 0.5 * y.pow(2).sum(-1) + constants.unsqueeze(0);  // (2N,K)
+  auto best = std::get<0>(q.min(1));
+  const int64_t n = body_pose.size(0);
+  return torch::minimum(best.slice(0, 0, n), best.slice(0, n));
 }
 
 torch::Tensor mirror_pose(const torch::Tensor& pose) {

@@ -28,7 +28,8 @@ struct PosePrior {
   torch::Tensor weights;    // (K)
 
   // Max-mixture negative log-likelihood (up to a constant), >= 0:
-  // min_k 0.5 |L_k^T (x - mu_k)|^2 + c_k. body_pose (N,69) -> (N). Differentiable.
+  // min_k 0.5 |L_k^T (x - mu_k)|^2 + c_k, also minimised over the mirror of x
+  // (mirror-symmetric by construction). body_pose (N,69) -> (N). Differentiable.
   torch::Tensor operator()(const torch::Tensor& body_pose) const;
   bool defined() const { return means.defined(); }
 };

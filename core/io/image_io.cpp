@@ -184,9 +184,12 @@ int video_frame_count(const std::string& path) {
   if (!cap.isOpened()) throw_error(path, "not a readable video");
   int n = int(cap.get(cv::CAP_PROP_FRAME_COUNT));
   if (n > 0) return n;
+  // No frame count in the container (or a file OpenCV opened through its
+  // image-sequence backend): count decodable frames; none means not a video.
   n = 0;
   cv::Mat f;
-  while (cap.read(f)) ++n;
+  while (cap.read(f) && !f.empty()) ++n;
+  if (n == 0) throw_error(path, "not a readable video (no frame could be decoded)");
   return n;
 }
 

@@ -43,9 +43,7 @@ TEST(BodyFit, KeypointTargetsCoverBody25) {
   EXPECT_EQ(landmarks, 11) << "nose, eyes, ears, toes and heels map to landmark vertices";
 }
 
-// Disabled: fails on a clean build (mirrored walk scores 7.52 vs 1.30 for walk; the GMM prior
-// is not left-right symmetric). Tracked in issue 5.
-TEST(BodyFit, DISABLED_PosePriorPrefersPresetsOverRandomPoses) {
+TEST(BodyFit, PosePriorPrefersPresetsOverRandomPoses) {
   PosePriorConfig cfg;
   cfg.samples = 1000;
   cfg.em_iterations = 15;
@@ -59,9 +57,12 @@ TEST(BodyFit, DISABLED_PosePriorPrefersPresetsOverRandomPoses) {
   double p_walk = prior(pw).item<double>();
   double p_rand = prior(random).mean().item<double>();
   EXPECT_LT(p_walk * 5, p_rand);
-  // Mirroring twice is the identity; the prior is (nearly) mirror symmetric.
+  // Mirroring twice is the identity; the prior is mirror symmetric.
   EXPECT_TRUE(torch::allclose(mirror_pose(mirror_pose(pw)), pw));
+  EXPECT_NEAR(prior(mirror_pose(pw)).item<double>(), p_walk, 1e-4 * (1 + p_walk));
   EXPECT_LT(prior(mirror_pose(pw)).item<double>() * 5, p_rand);
+  auto rm = prior(mirror_pose(random)), r = prior(random);
+  EXPECT_TRUE(torch::allclose(rm, r, 1e-4, 1e-4));
 }
 
 TEST(BodyFit, RecoversAKnownSyntheticPose) {

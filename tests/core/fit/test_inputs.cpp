@@ -103,9 +103,7 @@ TEST(ImageIO, PersonCropMapsBoxToCentredSquare) {
   EXPECT_EQ(crop.at(100, 100, 0), 0);
 }
 
-// Disabled: on a clean build video_frame_count() on a PNG returns without an error
-// (OpenCV opens still images as one-frame videos). Tracked in issue 5.
-TEST(ImageIO, DISABLED_FolderAndVideoFrames) {
+TEST(ImageIO, FolderAndVideoFrames) {
   auto dir = temp_dir("video");
   ImageU8 img = make_image(16, 16, 3, 10);
   save_image(dir + "/b.png", img);
