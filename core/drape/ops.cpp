@@ -25,42 +25,48 @@ void check_float3(const torch::Tensor& t, const char* name, int64_t last) {
 }
 
 // ---------------------------------------------------------------- taps
+// Bilinear/trilinear taps of one point at grid coordinates g[0..dim): cell
+// indices and weights of the 2^dim corners (coordinates clamped to the grid),
+// and with `dw` the weights' derivatives by each coordinate (2^dim x dim).
+inline void point_taps(const float* g, int dim, int G, int32_t* idx, float* w, float* dw) {
+  const int T = 1 << dim;
+  int i0[3];
+  float t[3];
+  for (int d = 0; d < dim; ++d) {
+    const float x = std::min(std::max(g[d], 0.0f), static_cast<float>(G - 1));
+    int i = static_cast<int>(x);
+    if (i > G - 2) i = G - 2;
+    i0[d] = i;
+    t[d] = x - static_cast<float>(i);
+  }
+  for (int k = 0; k < T; ++k) {
+    int cell = 0;
+    float wk = 1.0f;
+    for (int d = 0; d < dim; ++d) {
+      const int bit = (k >> d) & 1;
+      cell = cell * G + i0[d] + bit;
+      wk *= bit ? t[d] : 1.0f - t[d];
+    }
+    idx[k] = cell;
+    w[k] = wk;
+    if (dw) {
+      for (int d = 0; d < dim; ++d) {
+        float p = 1.0f;
+        for (int e2 = 0; e2 < dim; ++e2) {
+          if (e2 == d) continue;
+          p *= ((k >> e2) & 1) ? t[e2] : 1.0f - t[e2];
+        }
+        dw[k * dim + d] = ((k >> d) & 1) ? p : -p;
+      }
+    }
+  }
+}
+
 void taps_kernel(const float* g, int64_t count, int dim, int G, int32_t* idx, float* w, float* dw) {
   const int T = 1 << dim;
   at::parallel_for(0, count, 2048, [&](int64_t b, int64_t e) {
-    for (int64_t n = b; n < e; ++n) {
-      int i0[3];
-      float t[3];
-      for (int d = 0; d < dim; ++d) {
-        float x = g[n * dim + d];
-        x = std::min(std::max(x, 0.0f), static_cast<float>(G - 1));
-        int i = static_cast<int>(x);
-        if (i > G - 2) i = G - 2;
-        i0[d] = i;
-        t[d] = x - static_cast<float>(i);
-      }
-      for (int k = 0; k < T; ++k) {
-        int cell = 0;
-        float wk = 1.0f;
-        for (int d = 0; d < dim; ++d) {
-          const int bit = (k >> d) & 1;
-          cell = cell * G + i0[d] + bit;
-          wk *= bit ? t[d] : 1.0f - t[d];
-        }
-        idx[n * T + k] = cell;
-        w[n * T + k] = wk;
-        if (dw) {
-          for (int d = 0; d < dim; ++d) {
-            float p = 1.0f;
-            for (int e2 = 0; e2 < dim; ++e2) {
-              if (e2 == d) continue;
-              p *= ((k >> e2) & 1) ? t[e2] : 1.0f - t[e2];
-            }
-            dw[(n * T + k) * dim + d] = ((k >> d) & 1) ? p : -p;
-          }
-        }
-      }
-    }
+    for (int64_t n = b; n < e; ++n)
+      point_taps(g + n * dim, dim, G, idx + n * T, w + n * T, dw ? dw + n * T * dim : nullptr);
   });
 }
 
@@ -261,45 +267,11 @@ struct KeysFn : public torch::autograd::Function<KeysFn> {
 // ---------------------------------------------------------------- AdaIN
 constexpr float kNormEps = 1e-5f;
 
-// Column mean and biased variance of x (N,C) in one pass: float sums of
-// (x - x[0]) over 256-row chunks (the shift by the first row keeps the
-// one-pass variance accurate), combined in double across chunks and threads.
+void strided_moments(const float* x, int64_t ld, int64_t N, int64_t C, double* mean, double* var);
+
+// Column mean and biased variance of x (N,C) in one pass (strided_moments below).
 void column_moments(const float* x, int64_t N, int64_t C, double* mean, double* var) {
-  const int nt = at::get_num_threads();
-  std::vector<double> part(static_cast<size_t>(nt) * 2 * C, 0.0);
-  const float* k = x;  // shift
-  at::parallel_for(0, N, std::max<int64_t>(256, (N + nt - 1) / nt), [&](int64_t b, int64_t e) {
-    std::vector<float> s1(C), s2(C);
-    double* dst = part.data() + static_cast<size_t>(at::get_thread_num()) * 2 * C;
-    for (int64_t n0 = b; n0 < e; n0 += 256) {
-      const int64_t n1 = std::min(e, n0 + 256);
-      std::fill(s1.begin(), s1.end(), 0.0f);
-      std::fill(s2.begin(), s2.end(), 0.0f);
-      for (int64_t n = n0; n < n1; ++n) {
-        const float* r = x + n * C;
-#pragma omp simd
-        for (int64_t c = 0; c < C; ++c) {
-          const float d = r[c] - k[c];
-          s1[c] += d;
-          s2[c] += d * d;
-        }
-      }
-      for (int64_t c = 0; c < C; ++c) {
-        dst[c] += s1[c];
-        dst[C + c] += s2[c];
-      }
-    }
-  });
-  for (int64_t c = 0; c < C; ++c) {
-    double a = 0, q = 0;
-    for (int t = 0; t < nt; ++t) {
-      a += part[static_cast<size_t>(t) * 2 * C + c];
-      q += part[static_cast<size_t>(t) * 2 * C + C + c];
-    }
-    const double m = a / static_cast<double>(N);
-    mean[c] = k[c] + m;
-    var[c] = std::max(0.0, q / static_cast<double>(N) - m * m);
-  }
+  strided_moments(x, C, N, C, mean, var);
 }
 
 // Sums over rows of g and g*xhat, xhat = (x - mean) * rstd; g = grad (masked by y > 0 when relu).
@@ -436,7 +408,10 @@ struct AdaInFn : public torch::autograd::Function<AdaInFn> {
   }
 };
 
-// Shifted one-pass column moments of a strided (N rows, stride ld) block of C columns.
+// Shifted one-pass column moments of a strided (N rows, stride ld) block of C
+// columns: float sums of (x - x[0]) over 256-row chunks (the shift by the first
+// row keeps the one-pass variance accurate), combined in double across chunks
+// and threads.
 void strided_moments(const float* x, int64_t ld, int64_t N, int64_t C, double* mean, double* var) {
   const int nt = at::get_num_threads();
   std::vector<double> part(static_cast<size_t>(nt) * 2 * C, 0.0);
@@ -527,26 +502,7 @@ torch::Tensor head_splat_infer(const torch::Tensor& kv_in, int64_t off, int64_t 
           const float k = a[3 * d] * q[0] + a[3 * d + 1] * q[1] + a[3 * d + 2] * q[2] + kbp[d];
           g[d] = (std::tanh(k) + 1.0f) * half;
         }
-        int i0[3];
-        float t[3];
-        for (int d = 0; d < dim; ++d) {
-          float x = std::min(std::max(g[d], 0.0f), static_cast<float>(G - 1));
-          int i = static_cast<int>(x);
-          if (i > G - 2) i = G - 2;
-          i0[d] = i;
-          t[d] = x - static_cast<float>(i);
-        }
-        for (int kk = 0; kk < T; ++kk) {
-          int cell = 0;
-          float wk = 1.0f;
-          for (int d = 0; d < dim; ++d) {
-            const int bit = (kk >> d) & 1;
-            cell = cell * G + i0[d] + bit;
-            wk *= bit ? t[d] : 1.0f - t[d];
-          }
-          idx[n * T + kk] = cell;
-          w[n * T + kk] = wk;
-        }
+        point_taps(g, dim, G, idx + n * T, w + n * T, nullptr);
       }
     });
     strided_moments(kvp + off + 3, K, N, f, mean.data(), var.data());
