@@ -47,6 +47,7 @@ struct GuiArgs {
   bool no_state = false;
   std::string pose;
   bool show_points = false;
+  std::string session;
 };
 
 struct RenderArgs {
@@ -73,6 +74,9 @@ std::function<int()> add_gui_commands(Commands& c) {
   c.root.add_flag("--no-state", gui->no_state, "GUI: neither load nor save the UI state (ui_state.json)");
   c.root.add_option("--pose", gui->pose, "GUI: start in this pose preset (t-pose, walk, sit, ...)");
   c.root.add_flag("--show-points", gui->show_points, "GUI: start with the 8192 drape points shown");
+  c.root.add_option("--session", gui->session,
+                    "GUI: open this fit session folder (written by `pointdrape fit --out DIR`): photo, mask, "
+                    "keypoints, fitted body and outfit");
 
   auto ra = std::make_shared<RenderArgs>();
   CLI::App* render = c.root.add_subcommand("render", "Render the body headless (EGL, no X needed) to a PNG");
@@ -129,6 +133,32 @@ std::function<int()> add_gui_commands(Commands& c) {
     }
   });
 
+  auto oa = std::make_shared<BenchArgs>();
+  auto any_body = std::make_shared<bool>(false);
+  CLI::App* outfit = c.bench.add_subcommand(
+      "outfit-panel", "Live re-drapes/s and frames/s of the Outfit step while a code slider moves (needs a display)");
+  outfit->add_option("--size", oa->size, "Window size WIDTHxHEIGHT");
+  outfit->add_option("--frames", oa->frames, "Timed frames")->check(CLI::PositiveNumber);
+  outfit->add_option("--warmup", oa->warmup, "Untimed frames first")->check(CLI::NonNegativeNumber);
+  outfit->add_flag("--any-body", *any_body, "Load the draping model without checking it was trained for the body");
+  outfit->add_flag("--json", oa->json, "Print one JSON object (default: a summary line)");
+  outfit->callback([oa, any_body] {
+    int w = 0, h = 0;
+    parse_size("bench outfit-panel: --size", oa->size, w, h);
+    const std::string j = ui::bench_outfit_panel_json(w, h, oa->frames, oa->warmup, *any_body);
+    if (oa->json) {
+      std::printf("%s\n", j.c_str());
+    } else {
+      auto p = nlohmann::json::parse(j);
+      std::printf("outfit panel %dx%d: %.1f drapes/s (%lu drapes, %lu requests coalesced, %.1f ms per back-to-back "
+                  "drape), median %.2f ms/frame (%.0f fps) [%s]\n",
+                  p["width"].get<int>(), p["height"].get<int>(), p["drapes_per_s"].get<double>(),
+                  p["drapes"].get<unsigned long>(), p["superseded_requests"].get<unsigned long>(),
+                  p["sustained_ms_per_drape"].get<double>(), p["median_frame_ms"].get<double>(),
+                  p["fps_median"].get<double>(), p["renderer"].get<std::string>().c_str());
+    }
+  });
+
   return [gui] {
     ui::GuiOptions opt;
     opt.frames = gui->frames;
@@ -136,6 +166,7 @@ std::function<int()> add_gui_commands(Commands& c) {
     if (!gui->screenshot.empty() && opt.frames == 0) opt.frames = 5;
     if (!gui->size.empty()) parse_size("--window", gui->size, opt.width, opt.height);
     if (!gui->no_state) opt.state_file = ui::default_state_file();
+    opt.session_dir = gui->session;
     opt.configure = [gui](ui::AppState& s) {
       if (!gui->pose.empty()) ui::apply_preset(s, gui->pose);  // unknown name: pd::Error, exit 1
       if (gui->show_points) s.view.show_points = true;

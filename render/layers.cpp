@@ -68,6 +68,27 @@ double signed_volume(const std::vector<float>& v, const std::vector<unsigned>& f
   return vol;
 }
 
+std::vector<float> vertex_normals(const std::vector<float>& v, const std::vector<unsigned>& f) {
+  std::vector<float> n(v.size(), 0.0f);
+  const size_t nv = v.size() / 3;
+  for (size_t t = 0; t + 2 < f.size(); t += 3) {
+    const unsigned a = f[t], b = f[t + 1], c = f[t + 2];
+    if (a >= nv || b >= nv || c >= nv) continue;
+    const glm::vec3 p(v[a * 3], v[a * 3 + 1], v[a * 3 + 2]), q(v[b * 3], v[b * 3 + 1], v[b * 3 + 2]),
+        r(v[c * 3], v[c * 3 + 1], v[c * 3 + 2]);
+    const glm::vec3 fn = glm::cross(q - p, r - p);  // length = 2 * area: area weighting
+    for (unsigned i : {a, b, c})
+      for (int k = 0; k < 3; ++k) n[i * 3 + k] += fn[k];
+  }
+  for (size_t i = 0; i < nv; ++i) {
+    glm::vec3 x(n[i * 3], n[i * 3 + 1], n[i * 3 + 2]);
+    const float len = glm::length(x);
+    x = len > 1e-20f ? x / len : glm::vec3(0, 1, 0);
+    for (int k = 0; k < 3; ++k) n[i * 3 + k] = x[k];
+  }
+  return n;
+}
+
 void MeshLayer::update_orientation() {
   orientation_stale_ = false;
   orientation_ = 0;

@@ -34,6 +34,7 @@ class MeshLayer {
   void set_parts(const std::vector<int>& parts);  // V labels, for colour-by-part
   void draw(const DrawContext& dc);
   bool empty() const { return num_indices_ == 0 || num_vertices_ == 0; }
+  size_t num_vertices() const { return num_vertices_; }
 
   bool visible = true;
   bool color_by_part = false;
@@ -59,6 +60,9 @@ class MeshLayer {
 // Signed volume of a triangle mesh (positions V*3, faces F*3): > 0 when the faces
 // wind counter-clockwise seen from outside; surface area is returned in `area`.
 double signed_volume(const std::vector<float>& positions, const std::vector<unsigned>& faces, double* area = nullptr);
+
+// Area-weighted unit vertex normals of a triangle mesh (positions V*3, faces F*3); V*3.
+std::vector<float> vertex_normals(const std::vector<float>& positions, const std::vector<unsigned>& faces);
 
 enum class PointColoring : int { Uniform = 0, Index = 1, Part = 2 };
 

@@ -19,11 +19,16 @@ void Scene::draw(const PinholeCamera& camera, int x, int y, int w, int h, bool c
     glm::vec4 image_rect;
     backdrop.camera.fit_to_viewport(w, h, &image_rect);
     backdrop.draw(image_rect, w, h);
+    if (!mask.empty() && mask.visible) mask.draw(image_rect, w, h);
   }
   const DrawContext dc = DrawContext::from_camera(fitted);
   body.draw(dc);
+  garment.draw(dc);
   points.draw(dc);
+  outfit.draw(dc);
+  garment_points.draw(dc);
   overlay.draw(dc);
+  keypoints.draw(dc);
   glDisable(GL_SCISSOR_TEST);
 }
 

@@ -1,5 +1,6 @@
 // A scene = the layers of one viewport, drawn in a fixed order:
-// backdrop image, body mesh, point cloud, overlay.
+// backdrop image, mask image, body mesh, garment mesh, body points, outfit points,
+// garment sample points, skeleton overlay, keypoint overlay.
 #pragma once
 #include <glm/glm.hpp>
 
@@ -9,9 +10,14 @@ namespace pd::render {
 
 struct Scene {
   ImageLayer backdrop;
+  ImageLayer mask;          // drawn over the backdrop in the same rectangle (its camera is the backdrop's)
   MeshLayer body;
-  PointLayer points;
-  OverlayLayer overlay;
+  MeshLayer garment;        // a garment mesh (dataset sample)
+  PointLayer points;        // the body's drape points
+  PointLayer outfit;        // the draped outfit
+  PointLayer garment_points;  // a dataset sample's points
+  OverlayLayer overlay;     // skeleton
+  OverlayLayer keypoints;   // 2D keypoints (placed on their camera rays)
   glm::vec3 background{0.16f, 0.17f, 0.19f};
 
   // Clears and draws into the viewport (x, y, w, h) of the bound framebuffer

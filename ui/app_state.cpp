@@ -194,7 +194,18 @@ std::string state_to_json(const AppState& s) {
                {"color_body_by_part", v.color_body_by_part},
                {"point_coloring", static_cast<int>(v.point_coloring)},
                {"point_size_px", v.point_size_px},
-               {"background", v.background}};
+               {"background", v.background},
+               {"show_outfit", v.show_outfit},
+               {"image_view", v.image_view}};
+  j["outfit"] = {{"code", s.outfit.code}, {"model_path", s.outfit.model_path}, {"random_seed", s.outfit.random_seed}};
+  j["dataset"] = {{"folder", s.dataset.folder},
+                  {"outfit", s.dataset.outfit},
+                  {"pose", s.dataset.pose},
+                  {"show_garment", s.dataset.show_garment},
+                  {"show_points", s.dataset.show_points}};
+  j["session"] = {{"show_mask", s.session.show_mask},
+                  {"mask_alpha", s.session.mask_alpha},
+                  {"show_keypoints", s.session.show_keypoints}};
   const render::OrbitCamera& c = s.camera;
   j["camera"] = {{"target", {c.target.x, c.target.y, c.target.z}},
                  {"yaw_deg", c.yaw_deg},
@@ -238,6 +249,32 @@ void state_from_json(AppState& s, const std::string& text) {
     read_key(v, "point_size_px", o.point_size_px, bad);
     o.point_size_px = std::clamp(o.point_size_px, 1.0f, 32.0f);
     read_key(v, "background", o.background, bad);
+    read_key(v, "show_outfit", o.show_outfit, bad);
+    read_key(v, "image_view", o.image_view, bad);
+  }
+  if (j.contains("outfit") && j["outfit"].is_object()) {
+    const json& o = j["outfit"];
+    read_key(o, "code", s.outfit.code, bad);
+    read_key(o, "model_path", s.outfit.model_path, bad);
+    read_key(o, "random_seed", s.outfit.random_seed, bad);
+    for (float& c : s.outfit.code)
+      if (!std::isfinite(c)) c = 0.0f;
+  }
+  if (j.contains("dataset") && j["dataset"].is_object()) {
+    const json& d = j["dataset"];
+    read_key(d, "folder", s.dataset.folder, bad);
+    read_key(d, "outfit", s.dataset.outfit, bad);
+    read_key(d, "pose", s.dataset.pose, bad);
+    read_key(d, "show_garment", s.dataset.show_garment, bad);
+    read_key(d, "show_points", s.dataset.show_points, bad);
+    s.dataset.folder_input = s.dataset.folder;
+  }
+  if (j.contains("session") && j["session"].is_object()) {
+    const json& d = j["session"];
+    read_key(d, "show_mask", s.session.show_mask, bad);
+    read_key(d, "mask_alpha", s.session.mask_alpha, bad);
+    read_key(d, "show_keypoints", s.session.show_keypoints, bad);
+    s.session.mask_alpha = std::clamp(s.session.mask_alpha, 0.0f, 1.0f);
   }
   if (j.contains("camera") && j["camera"].is_object()) {
     const json& c = j["camera"];

@@ -11,10 +11,12 @@
 #include <vector>
 
 #include "core/body/body.h"
+#include "core/garment/dataset_io.h"
 #include "core/util/job.h"
 #include "core/util/log.h"
 #include "render/camera.h"
 #include "render/layers.h"
+#include "ui/drape_worker.h"
 
 namespace pd::ui {
 
@@ -29,6 +31,66 @@ struct ViewOptions {
   render::PointColoring point_coloring = render::PointColoring::Part;
   float point_size_px = 3.0f;
   std::array<float, 3> background{0.16f, 0.17f, 0.19f};
+  bool show_outfit = true;  // the draped outfit points (Outfit step)
+  bool image_view = true;   // with a session image: look through the session camera (else orbit)
+};
+
+// The Outfit step: the outfit code, its live drape on the posed body (ui/outfit.cpp).
+struct OutfitState {
+  // persisted
+  std::vector<float> code;  // the outfit code as the sliders show it (the network projects it into the unit ball)
+  std::string model_path;   // "" = the shipped model (assets/models/drape_default.pt)
+  unsigned long random_seed = 1;  // next "Random outfit" seed
+  // runtime
+  bool allow_other_body = false;  // load without the body-fingerprint check (the user chose "use it anyway")
+  int training_index = -1;        // training outfit the code came from (-1: edited / random)
+  unsigned long code_version = 0; // incremented on every code change (set_outfit_code)
+  DrapeModelInfo model;           // facts of the loaded (or failed) model
+  std::string model_key;          // model_path + body it was requested for
+  unsigned long model_generation = 0, result_generation = 0;
+  unsigned long posted_code_version = ~0ul, posted_pose_version = ~0ul;
+  unsigned long last_request = 0;  // id of the last request sent
+  std::vector<float> points;      // the latest drape (N*3); the fitted session cloud before the first one
+  unsigned long points_version = 0;
+  double last_drape_ms = 0.0;     // wall time of the last drape
+  double drapes_per_s = 0.0;      // drapes finished in the last second
+  double sustained_drapes_per_s = 0.0;  // back-to-back rate (what a moving slider gets)
+  std::string error;              // last model/drape error, shown in the panel
+};
+
+// The dataset browser step (ui/dataset.cpp): a garment dataset folder, one sample shown.
+struct DatasetBrowser {
+  std::string folder;        // persisted: the last folder opened
+  std::string folder_input;  // the text field
+  bool opened = false;
+  std::vector<std::string> ids, classes;  // outfits of the open dataset
+  int outfit = 0, pose = 0;
+  OutfitData data;           // the current outfit with all its samples (vertices + points)
+  std::string data_id;       // id `data` holds
+  GarmentFrame frame;        // the shown sample
+  unsigned long frame_version = 0;
+  bool show_garment = true, show_points = true;
+  std::string error;         // shown in the panel
+};
+
+// A fit session opened with --session DIR (ui/session.cpp): photo, mask, keypoints, camera.
+struct SessionView {
+  std::string dir;           // the open session folder ("" = none)
+  std::string error;         // the last open error (also in the modal)
+  render::PinholeCamera camera;  // the session camera in original-image pixels
+  int image_width = 0, image_height = 0;
+  std::vector<uint8_t> image_rgba;   // the photo
+  std::vector<uint8_t> mask_rgba;    // the cloth mask, tinted, alpha = mask (empty: none)
+  std::vector<float> keypoints_px;   // K*3: x, y, confidence (original-image pixels)
+  std::vector<float> keypoints_world;  // K*3 on the camera rays at the body's depth (drawn by the overlay)
+  std::vector<float> fitted_points;  // the fitted outfit cloud from outfit.ply
+  std::vector<float> code;           // the fitted outfit code
+  BodyParams body;                   // the fitted body
+  std::string body_path, model_source;
+  double mask_iou = 0, reproj_px = 0;
+  bool show_image = true, show_mask = true, show_keypoints = true;
+  float mask_alpha = 0.45f;
+  unsigned long version = 0;  // incremented when a session is opened
 };
 
 struct LogLine {
@@ -88,6 +150,10 @@ struct AppState {
   struct RenderRequest { std::string path; int width = 0, height = 0; };
   RenderRequest render_request;  // offscreen render of the current view at a given size
   std::string state_file;  // where persisted state goes ("" = do not persist)
+  OutfitState outfit;       // Outfit step (code persisted)
+  DatasetBrowser dataset;   // Dataset step (folder persisted)
+  SessionView session;      // --session DIR
+  DrapeWorker drape_worker; // declared last: its thread stops before the state above goes
 
   AppState() = default;
   AppState(const AppState&) = delete;
@@ -125,6 +191,31 @@ void reset_pose(AppState& s);
 void request_body(AppState& s, const std::string& path);
 // Takes a finished body load, if any; re-poses when needed. Call once per frame.
 void update_body(AppState& s);
+
+// ---- Outfit step (ui/outfit.cpp). The outfit is re-draped on the DrapeWorker whenever
+// the code or the posed body changed (latest request wins).
+void set_outfit_code(AppState& s, std::vector<float> code);  // marks it for a re-drape
+void random_outfit(AppState& s);             // Draper::random_code(seed), seed incremented
+void select_training_outfit(AppState& s, int index);  // a training outfit's GLO code
+void reset_outfit(AppState& s);              // all code numbers 0
+// Loads another draping model ("" = shipped) for the current body on the worker.
+void request_outfit_model(AppState& s, const std::string& model_path);
+// Once per frame: takes model/drape results, posts a drape when the inputs changed.
+void update_outfit(AppState& s);
+// No model load or drape pending or running (frames mode waits for this before counting).
+bool outfit_settled(const AppState& s);
+// Length of the code after the network's projection into the unit ball, and before it.
+float code_norm(const std::vector<float>& code);
+
+// ---- Dataset step (ui/dataset.cpp). A folder that is not a dataset: returns false, the error
+// (naming the folder/file) goes to s.dataset.error and the log/status line; the view is kept.
+bool open_dataset(AppState& s, const std::string& folder);  // lists outfits, shows the saved outfit/pose (else 0, 0)
+bool show_dataset_sample(AppState& s, int outfit, int pose); // sets the body's pose/shape from the sample
+void close_dataset(AppState& s);
+
+// ---- Fit session (ui/session.cpp): `pointdrape --session DIR`. Throws pd::Error for a bad folder
+// (the state is left as it was); the outfit is then re-draped live from the session's code.
+void open_session(AppState& s, const std::string& dir);
 
 // Persisted state <-> JSON text. from_json ignores unknown keys and keeps
 // defaults for missing or malformed ones (and says which in the log).

@@ -1,6 +1,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <thread>
 #include <numeric>
@@ -8,28 +9,15 @@
 #include "core/util/error.h"
 #include "ui/app_state.h"
 #include "ui/gui_app.h"
+#include "ui/viewport.h"
 
 namespace pd::ui {
 
-std::string bench_viewport_json(int width, int height, int frames, int warmup) {
-  if (frames < 1 || warmup < 0) throw_error("bench viewport", "frames must be >= 1 and warmup >= 0");
-  GuiOptions opt;
-  opt.width = width;
-  opt.height = height;
-  opt.frames = warmup + frames;
-  opt.vsync = false;
-  opt.configure = [](AppState& s) {
-    s.view.show_body = true;
-    s.view.show_points = true;
-    s.view.point_size_px = 3.0f;
-    s.current_step = 6;
-    // The camera turns every frame so the whole scene is re-rendered (no cached frame).
-    s.turntable_deg_per_s = 90.0f;
-  };
-  const GuiResult r = run_gui(opt);
-  if (!r.body_loaded) throw_error("bench viewport", "the body model did not load (see the log above)");
+namespace {
+// Frame-time statistics of the timed frames (after `warmup`) of a GUI run.
+nlohmann::json frame_stats(const GuiResult& r, int warmup) {
   std::vector<double> t(r.frame_ms.begin() + std::min<size_t>(warmup, r.frame_ms.size()), r.frame_ms.end());
-  if (t.empty()) throw_error("bench viewport", "no frames were timed");
+  if (t.empty()) throw_error("bench", "no frames were timed");
   const double cpu_total = std::accumulate(r.cpu_ms.begin() + std::min<size_t>(warmup, r.cpu_ms.size()),
                                            r.cpu_ms.end(), 0.0);
   const double cpu_per_frame = cpu_total / t.size();
@@ -41,27 +29,98 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
   const double median = sorted[sorted.size() / 2];
   const double mean = std::accumulate(t.begin(), t.end(), 0.0) / t.size();
   const double p95 = sorted[std::min(sorted.size() - 1, static_cast<size_t>(0.95 * sorted.size()))];
-  nlohmann::json j = {{"benchmark", "viewport"},
-                      {"width", r.framebuffer_width},
-                      {"height", r.framebuffer_height},
-                      {"frames", t.size()},
-                      {"warmup_frames", warmup},
-                      {"body_vertices", r.body_vertices},
-                      {"points", r.points},
-                      {"median_frame_ms", median},
-                      {"mean_frame_ms", mean},
-                      {"p95_frame_ms", p95},
-                      {"fps_median", 1000.0 / median},
-                      {"fps_mean", 1000.0 / mean},
-                      {"cpu_ms_per_frame", cpu_per_frame},
-                      {"cores", cores},
-                      // On an idle machine the frame rate lies between these two: all CPU work serial
-                      // (lower) or spread perfectly over the cores (upper).
-                      {"idle_fps_lower_bound", 1000.0 / std::max(cpu_per_frame, 1e-3)},
-                      {"idle_fps_upper_bound", 1000.0 / std::max(cpu_per_frame / cores, 1e-3)},
-                      {"load_average_1min", load[0]},
-                      {"renderer", r.renderer},
-                      {"vsync", false}};
+  return {{"width", r.framebuffer_width},
+          {"height", r.framebuffer_height},
+          {"frames", t.size()},
+          {"warmup_frames", warmup},
+          {"body_vertices", r.body_vertices},
+          {"points", r.points},
+          {"median_frame_ms", median},
+          {"mean_frame_ms", mean},
+          {"p95_frame_ms", p95},
+          {"fps_median", 1000.0 / median},
+          {"fps_mean", 1000.0 / mean},
+          {"cpu_ms_per_frame", cpu_per_frame},
+          {"cores", cores},
+          // On an idle machine the frame rate lies between these two: all CPU work serial
+          // (lower) or spread perfectly over the cores (upper).
+          {"idle_fps_lower_bound", 1000.0 / std::max(cpu_per_frame, 1e-3)},
+          {"idle_fps_upper_bound", 1000.0 / std::max(cpu_per_frame / cores, 1e-3)},
+          {"load_average_1min", load[0]},
+          {"renderer", r.renderer},
+          {"vsync", false}};
+}
+}  // namespace
+
+std::string bench_viewport_json(int width, int height, int frames, int warmup) {
+  if (frames < 1 || warmup < 0) throw_error("bench viewport", "frames must be >= 1 and warmup >= 0");
+  GuiOptions opt;
+  opt.width = width;
+  opt.height = height;
+  opt.frames = warmup + frames;
+  opt.vsync = false;
+  opt.configure = [](AppState& s) {
+    s.view.show_body = true;
+    s.view.show_points = true;
+    s.view.show_outfit = false;  // the body and its points only (bench outfit-panel adds the outfit)
+    s.view.point_size_px = 3.0f;
+    s.current_step = 6;
+    // The camera turns every frame so the whole scene is re-rendered (no cached frame).
+    s.turntable_deg_per_s = 90.0f;
+  };
+  const GuiResult r = run_gui(opt);
+  if (!r.body_loaded) throw_error("bench viewport", "the body model did not load (see the log above)");
+  nlohmann::json j = frame_stats(r, warmup);
+  j["benchmark"] = "viewport";
+  return j.dump(2);
+}
+
+std::string bench_outfit_panel_json(int width, int height, int frames, int warmup, bool any_body) {
+  if (frames < 1 || warmup < 0) throw_error("bench outfit-panel", "frames must be >= 1 and warmup >= 0");
+  GuiOptions opt;
+  opt.width = width;
+  opt.height = height;
+  opt.frames = warmup + frames;
+  opt.vsync = false;
+  opt.configure = [any_body](AppState& s) {
+    s.current_step = 4;  // the Outfit step's panel is drawn
+    s.view.show_body = true;
+    s.view.show_outfit = true;
+    s.outfit.allow_other_body = any_body;
+  };
+  unsigned long completed0 = 0, superseded0 = 0;
+  double sustained_ms = 0.0, last_ms = 0.0;
+  std::string model_error;
+  // Every frame moves code slider z0 (a triangle wave over [-1, 1]), as a user dragging it.
+  opt.on_frame = [&](AppState& s, int i) {
+    if (i == warmup) completed0 = s.drape_worker.completed(), superseded0 = s.drape_worker.superseded();
+    if (static_cast<int>(s.outfit.code.size()) != s.outfit.model.code_dim) return;
+    std::vector<float> c = s.outfit.code;
+    const float phase = std::fmod(i * 0.02f, 2.0f);
+    c[0] = phase < 1.0f ? -1.0f + 2.0f * phase : 3.0f - 2.0f * phase;
+    set_outfit_code(s, c);
+  };
+  unsigned long completed = 0, superseded = 0;
+  opt.on_exit = [&](AppState& s, Viewport&) {
+    completed = s.drape_worker.completed() - completed0;
+    superseded = s.drape_worker.superseded() - superseded0;
+    sustained_ms = s.drape_worker.sustained_ms();
+    last_ms = s.outfit.last_drape_ms;
+    if (s.outfit.model.status != DrapeModelInfo::Status::Ready) model_error = s.outfit.model.error;
+  };
+  const GuiResult r = run_gui(opt);
+  if (!r.body_loaded) throw_error("bench outfit-panel", "the body model did not load (see the log above)");
+  if (!model_error.empty()) throw_error("bench outfit-panel", model_error + " (--any-body skips the body check)");
+  nlohmann::json j = frame_stats(r, warmup);
+  double seconds = 0.0;
+  for (size_t i = std::min<size_t>(warmup, r.frame_ms.size()); i < r.frame_ms.size(); ++i) seconds += r.frame_ms[i] * 1e-3;
+  j["benchmark"] = "outfit-panel";
+  j["drapes"] = completed;
+  j["superseded_requests"] = superseded;
+  j["drapes_per_s"] = seconds > 0 ? completed / seconds : 0.0;
+  j["sustained_ms_per_drape"] = sustained_ms;
+  j["last_drape_ms"] = last_ms;
+  j["model_body_check"] = !any_body;
   return j.dump(2);
 }
 

@@ -153,7 +153,10 @@ GuiResult run_gui(const GuiOptions& opt) {
   {
     ImGuiGuard imgui(window.handle());
     Viewport viewport;
-    if (!guarded(s, "Loading the body model", [&] { request_body(s, s.body_path); }) && !s.body_path.empty())
+    if (!opt.session_dir.empty())
+      guarded(s, "Opening the fit session " + opt.session_dir, [&] { open_session(s, opt.session_dir); });
+    if (!s.body_job.running() &&
+        !guarded(s, "Loading the body model", [&] { request_body(s, s.body_path); }) && !s.body_path.empty())
       guarded(s, "Loading the default body", [&] { request_body(s, ""); });
 
     using clock = std::chrono::steady_clock;
@@ -168,18 +171,24 @@ GuiResult run_gui(const GuiOptions& opt) {
     int counted = 0;
     bool counting = false;
     while (!window.should_close() && !s.quit) {
-      const bool idle_ok = opt.frames == 0 && !s.body_job.running() && s.turntable_deg_per_s <= 0.0f;
+      const bool idle_ok = opt.frames == 0 && !s.body_job.running() && s.turntable_deg_per_s <= 0.0f &&
+                           !s.drape_worker.busy() && s.drape_worker.results().generation() == s.outfit.result_generation;
       if (idle_ok)
         glfwWaitEventsTimeout(0.05);  // nothing animates: redraw on input, at least 20 times a second
       else
         glfwPollEvents();
       if (!counting && opt.frames > 0) {
         const double waited = std::chrono::duration<double>(clock::now() - t_start).count();
-        counting = !s.body_job.running() || waited > opt.body_timeout_s;
+        // Frames count once the body has loaded (or failed) and the outfit drape has caught up.
+        const bool body_settled = !s.body_job.running() && s.body_slot.generation() == s.body_generation;
+        const bool outfit_ready = !s.body || (!s.outfit.model_key.empty() && outfit_settled(s));
+        counting = (body_settled && outfit_ready) || waited > opt.body_timeout_s;
         if (counting) t_prev = clock::now(), cpu_prev = cpu_now_ms();
       }
 
+      if (counting && opt.on_frame) guarded(s, "Frame hook", [&] { opt.on_frame(s, counted); });
       guarded(s, "Updating the body", [&] { update_body(s); });
+      guarded(s, "Updating the outfit", [&] { update_outfit(s); });
       if (s.turntable_deg_per_s > 0.0f)
         s.camera.yaw_deg = std::fmod(s.camera.yaw_deg + s.turntable_deg_per_s * std::min(s.frame_ms, 100.0f) * 1e-3f, 360.0f);
       ImGui_ImplOpenGL3_NewFrame();
@@ -248,6 +257,7 @@ GuiResult run_gui(const GuiOptions& opt) {
         if (++counted >= opt.frames) break;
       }
     }
+    if (opt.on_exit) opt.on_exit(s, viewport);
     window.window_size(s.window_width, s.window_height);
     result.body_loaded = static_cast<bool>(s.body);
     if (s.body) result.body_vertices = s.body->num_vertices();

@@ -11,6 +11,7 @@
 namespace pd::ui {
 
 struct AppState;
+class Viewport;
 
 struct GuiOptions {
   int frames = 0;               // > 0: render this many frames once the body is ready, then exit
@@ -21,7 +22,12 @@ struct GuiOptions {
   bool visible = true;
   std::string state_file;       // UI state JSON loaded at start and saved at exit; "" = none
   std::function<void(AppState&)> configure;  // applied after the state is loaded (tests, bench)
-  double body_timeout_s = 120;  // frames mode: stop waiting for the body after this
+  double body_timeout_s = 120;  // frames mode: stop waiting for the body (and the first drape) after this
+  std::string session_dir;      // open this fit session at start (`--session DIR`); errors go to the modal
+  // Called at the start of every counted frame (index from 0), before the UI (tests, benches: "drag" a slider).
+  std::function<void(AppState&, int frame)> on_frame;
+  // Called after the last frame with the final state and the viewport (tests inspect the scene layers).
+  std::function<void(AppState&, Viewport&)> on_exit;
 };
 
 struct GuiResult {
@@ -42,5 +48,13 @@ GuiResult run_gui(const GuiOptions& options);
 // renderer, sizes). On a loaded machine wall time overstates the cost: the CPU time per frame
 // bounds the frame rate an idle machine would reach (idle_fps_lower_bound / _upper_bound).
 std::string bench_viewport_json(int width = 1280, int height = 720, int frames = 300, int warmup = 30);
+
+// `pointdrape bench outfit-panel`: the Outfit step with code slider z0 moved every frame (as a
+// user dragging it), vsync off. Returns one JSON object: the frame statistics of bench viewport
+// plus drapes finished, requests superseded (coalesced), drapes/s over the timed frames, the
+// sustained ms per back-to-back drape and the last drape's ms. `any_body`: load the model
+// without the body-fingerprint check.
+std::string bench_outfit_panel_json(int width = 1280, int height = 720, int frames = 300, int warmup = 30,
+                                    bool any_body = false);
 
 }  // namespace pd::ui

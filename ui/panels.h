@@ -25,6 +25,9 @@ void draw_pose_panel(AppState& s);   // panel_pose.cpp: presets, per-joint rotat
 void draw_shape_panel(AppState& s);  // panel_shape.cpp: betas
 void draw_view_panel(AppState& s);   // panel_view.cpp: layers, colouring, camera, frame time
 void draw_render_panel(AppState& s); // panel_render.cpp: save the view / render a PNG
+void draw_outfit_panel(AppState& s); // panel_outfit.cpp: outfit code sliders, random/training outfits, drape rate
+void draw_dataset_panel(AppState& s); // panel_dataset.cpp: garment dataset browser
+void draw_session_panel(AppState& s); // panel_session.cpp: fit session (photo, mask, keypoints)
 void draw_menu_bar(AppState& s);     // menu_bar.cpp
 void draw_status_bar(AppState& s, float x, float y, float w, float h);  // status_bar.cpp: status + log
 void draw_dialogs(AppState& s);      // dialogs.cpp: error modal, about, help, open body

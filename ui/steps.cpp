@@ -6,11 +6,12 @@ namespace pd::ui {
 
 const std::vector<WorkflowStep>& workflow_steps() {
   static const std::vector<WorkflowStep> steps = {
-      {"Input", "Open an image, a video or an image folder of a dressed person", {}},
+      {"Input", "Open a fit session folder (photo, mask, keypoints, fitted body and outfit)", draw_session_panel},
       {"Mask", "Import or draw the clothing segmentation mask", {}},
       {"Keypoints", "Import (OpenPose JSON) or place 2D body keypoints", {}},
       {"Body", "The body model: the bundled default body or your own SMPL-format .npz", draw_body_panel},
-      {"Outfit", "Fit the outfit code to the photo; the point cloud updates live", {}},
+      {"Outfit", "The outfit code: sliders, random and training outfits; re-draped live on the posed body",
+       draw_outfit_panel},
       {"Appearance", "Capture the outfit's appearance (neural point descriptors)", {}},
       {"Pose & Shape", "Pose the body (joint rotations, presets) and change its shape (betas)",
        [](AppState& s) {
@@ -19,6 +20,8 @@ const std::vector<WorkflowStep>& workflow_steps() {
        }},
       {"Render", "Render the view to an image file", draw_render_panel},
       {"Export", "Export the point cloud (PLY), the scene (glTF) or renders", {}},
+      {"Dataset", "Browse a garment dataset folder: outfits, poses, garment meshes and their sampled points",
+       draw_dataset_panel},
   };
   return steps;
 }

@@ -2,6 +2,7 @@
 
 #include <imgui.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "render/body_view.h"
@@ -32,7 +33,54 @@ void Viewport::sync(AppState& s, const Rect& r) {
     s.camera.frame(lo, hi, r.w / r.h, 1.1f);
     s.frame_camera = false;
   }
+  if (outfit_version_ != s.outfit.points_version) {
+    outfit_version_ = s.outfit.points_version;
+    sc.outfit.set_points(s.outfit.points);
+  }
+  if (dataset_version_ != s.dataset.frame_version) {
+    dataset_version_ = s.dataset.frame_version;
+    const GarmentFrame& f = s.dataset.frame;
+    const std::vector<unsigned> faces(f.faces.begin(), f.faces.end());
+    sc.garment.set_faces(faces);
+    sc.garment.set_geometry(f.vertices, render::vertex_normals(f.vertices, faces));
+    sc.garment_points.set_points(f.points);
+  }
+  if (session_version_ != s.session.version) {
+    session_version_ = s.session.version;
+    const SessionView& sv = s.session;
+    if (!sv.image_rgba.empty()) {
+      sc.backdrop.set_image(sv.image_width, sv.image_height, sv.image_rgba);
+      sc.backdrop.camera = sv.camera;
+    }
+    if (!sv.mask_rgba.empty()) {
+      sc.mask.set_image(sv.image_width, sv.image_height, sv.mask_rgba);
+      sc.mask.camera = sv.camera;
+    }
+    std::vector<float> rgb;
+    for (size_t i = 0; i < sv.keypoints_world.size() / 3; ++i) {
+      const float c = sv.keypoints_px.size() > i * 3 + 2 ? sv.keypoints_px[i * 3 + 2] : 1.0f;
+      rgb.insert(rgb.end(), {1.0f, 0.25f + 0.6f * (1.0f - c), 0.9f});  // magenta, paler when less confident
+    }
+    sc.keypoints.set_points(sv.keypoints_world, rgb);
+  }
   const ViewOptions& v = s.view;
+  const bool has_image = !s.session.image_rgba.empty();
+  sc.backdrop.visible = has_image && s.session.show_image && image_view(s);
+  sc.mask.visible = sc.backdrop.visible && s.session.show_mask && !s.session.mask_rgba.empty();
+  sc.mask.opacity = s.session.mask_alpha;
+  sc.keypoints.visible = has_image && s.session.show_keypoints && image_view(s);
+  sc.keypoints.point_size_px = 7.0f;
+  sc.outfit.visible = v.show_outfit && !s.outfit.points.empty();
+  sc.outfit.size_px = v.point_size_px;
+  sc.outfit.coloring = render::PointColoring::Uniform;
+  sc.outfit.color = {0.95f, 0.55f, 0.15f};
+  const bool dataset_shown = s.dataset.opened && !s.dataset.frame.vertices.empty();
+  sc.garment.visible = dataset_shown && s.dataset.show_garment;
+  sc.garment.color = {0.25f, 0.62f, 0.78f};
+  sc.garment_points.visible = dataset_shown && s.dataset.show_points;
+  sc.garment_points.size_px = std::max(1.0f, v.point_size_px - 1.0f);
+  sc.garment_points.coloring = render::PointColoring::Uniform;
+  sc.garment_points.color = {0.10f, 0.30f, 0.55f};
   sc.body.visible = v.show_body && body_;
   sc.body.color_by_part = v.color_body_by_part;
   sc.points.visible = v.show_points && body_;
@@ -42,7 +90,14 @@ void Viewport::sync(AppState& s, const Rect& r) {
   sc.background = {v.background[0], v.background[1], v.background[2]};
 }
 
+bool Viewport::image_view(const AppState& s) { return s.view.image_view && !s.session.image_rgba.empty(); }
+
+render::PinholeCamera Viewport::view_camera(const AppState& s, int w, int h) const {
+  return image_view(s) ? scene_.backdrop.camera : s.camera.pinhole(w, h);
+}
+
 void Viewport::handle_input(AppState& s, const Rect& r) {
+  if (image_view(s)) return;  // the session camera is fixed
   ImGuiIO& io = ImGui::GetIO();
   const bool over = r.contains(io.MousePos.x, io.MousePos.y) && !io.WantCaptureMouse;
   const bool any_down = ImGui::IsMouseDown(0) || ImGui::IsMouseDown(1) || ImGui::IsMouseDown(2);
@@ -64,7 +119,7 @@ void Viewport::draw(AppState& s, const Rect& r, float sx, float sy, int fb_heigh
   const int h = static_cast<int>(std::lround(r.h * sy));
   const int y = fb_height - static_cast<int>(std::lround(r.y * sy)) - h;  // GL: from the bottom
   if (w <= 0 || h <= 0) return;
-  scene_.draw(s.camera.pinhole(w, h), x, y, w, h, /*clear=*/false);  // the window was cleared in its colour
+  scene_.draw(view_camera(s, w, h), x, y, w, h, /*clear=*/false);  // the window was cleared in its colour
   if (!s.save_view_path.empty()) {
     const std::string path = s.save_view_path;
     s.save_view_path.clear();
@@ -87,7 +142,7 @@ void Viewport::draw(AppState& s, const Rect& r, float sx, float sy, int fb_heigh
 render::RgbaImage Viewport::render_offscreen(AppState& s, int width, int height, int samples) {
   render::Framebuffer fb(width, height, samples);
   fb.bind();
-  scene_.draw(s.camera.pinhole(width, height), 0, 0, width, height);
+  scene_.draw(view_camera(s, width, height), 0, 0, width, height);
   render::RgbaImage img = fb.read();
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   return img;

@@ -8,15 +8,13 @@
 #include "render/image.h"
 #include "ui/app_state.h"
 #include "ui/gui_app.h"
+#include "tests/ui/gui_test_util.h"
 
 namespace fs = std::filesystem;
 using namespace pd::ui;
+using pd::ui::testing::have_display;
 
 namespace {
-bool have_display() {
-  const char* d = std::getenv("DISPLAY");
-  return d && *d;
-}
 
 struct RegionStats {
   double mean[3] = {0, 0, 0};

@@ -1,0 +1,59 @@
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
+#include "ui/panels.h"
+
+namespace pd::ui {
+
+void draw_session_panel(AppState& s) {
+  SessionView& v = s.session;
+  if (!ImGui::CollapsingHeader("Fit session", ImGuiTreeNodeFlags_DefaultOpen)) return;
+  static std::string dir;
+  if (dir.empty()) dir = v.dir;
+  ImGui::SetNextItemWidth(-1);
+  const bool enter = ImGui::InputTextWithHint("##session", "session folder (written by pointdrape fit --out DIR)", &dir,
+                                              ImGuiInputTextFlags_EnterReturnsTrue);
+  if (ImGui::Button("Open session") || enter) {
+    if (!guarded(s, "Opening the fit session " + dir, [&] { open_session(s, dir); })) v.error = s.modal_message;
+  }
+  tooltip("Open a folder written by `pointdrape fit`: the photo through the fitted camera, the cloth mask, the "
+          "keypoints, the fitted body and outfit. Same as `pointdrape --session DIR`");
+  if (!v.error.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(0.95f, 0.5f, 0.4f, 1));
+    ImGui::TextWrapped("%s", v.error.c_str());
+    ImGui::PopStyleColor();
+  }
+  if (v.dir.empty()) {
+    ImGui::TextDisabled("No session open");
+    return;
+  }
+  ImGui::TextWrapped("%s", v.dir.c_str());
+  ImGui::Text("%dx%d image, %zu keypoints, %zu fitted points", v.image_width, v.image_height, v.keypoints_px.size() / 3,
+              v.fitted_points.size() / 3);
+  ImGui::Text("mask IoU %.3f, keypoint error %.1f px", v.mask_iou, v.reproj_px);
+  tooltip("From the fit: IoU of the projected visible outfit points' coverage with the cloth mask, and the mean "
+          "keypoint reprojection error in original-image pixels");
+  if (v.model_source.rfind("untrained:", 0) == 0)
+    ImGui::TextDisabled("fitted with an untrained test network; re-draped with the loaded model");
+  ImGui::Checkbox("Image view", &s.view.image_view);
+  tooltip("Look through the session camera at the photo (off: the orbit camera)");
+  ImGui::SameLine();
+  ImGui::Checkbox("Photo", &v.show_image);
+  ImGui::Checkbox("Mask", &v.show_mask);
+  tooltip("The cloth mask the outfit was fitted to (green)");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(ImGui::GetContentRegionAvail().x - ImGui::CalcTextSize("alpha").x);
+  ImGui::SliderFloat("alpha", &v.mask_alpha, 0.0f, 1.0f, "%.2f");
+  tooltip("Opacity of the mask overlay");
+  ImGui::Checkbox("Keypoints", &v.show_keypoints);
+  tooltip("The 2D keypoints the body was fitted to (magenta)");
+  if (!v.code.empty() && ImGui::Button("Back to the fitted pose")) {
+    s.params = v.body;
+    s.preset.clear();
+    sync_euler_from_params(s);
+    s.pose_dirty = true;
+  }
+  tooltip("The fitted pose and shape; the Pose & Shape step retargets the outfit (same code, re-draped live)");
+}
+
+}  // namespace pd::ui

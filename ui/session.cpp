@@ -1,0 +1,132 @@
+// Fit session logic (no ImGui): a session folder written by `pointdrape fit`
+// (core/fit/fit_session.h) -> photo backdrop through the session camera, cloth-mask
+// overlay, keypoints, the fitted body and the fitted outfit (re-draped live from its code).
+#include <filesystem>
+
+#include "core/fit/fit_session.h"
+#include "core/util/error.h"
+#include "ui/app_state.h"
+
+namespace pd::ui {
+namespace {
+
+render::PinholeCamera to_render_camera(const Camera& c) {
+  render::PinholeCamera p;
+  p.width = c.width;
+  p.height = c.height;
+  p.fx = static_cast<float>(c.fx);
+  p.fy = static_cast<float>(c.fy);
+  p.cx = static_cast<float>(c.cx);
+  p.cy = static_cast<float>(c.cy);
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) p.R[k][r] = static_cast<float>(c.R[r * 3 + k]);  // glm: [column][row]
+  p.t = {static_cast<float>(c.t[0]), static_cast<float>(c.t[1]), static_cast<float>(c.t[2])};
+  return p;
+}
+
+std::vector<uint8_t> to_rgba(const ImageU8& img) {
+  std::vector<uint8_t> out(size_t(img.width) * img.height * 4, 255);
+  for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
+    for (int c = 0; c < 3; ++c) out[i * 4 + c] = img.data[i * img.channels + (img.channels >= 3 ? c : 0)];
+  return out;
+}
+
+}  // namespace
+
+void open_session(AppState& s, const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(dir)) throw_error(dir, "not a fit session folder (it does not exist)");
+  if (!fs::exists(dir + "/session.json"))
+    throw_error(dir + "/session.json", "missing: a fit session folder is written by `pointdrape fit --out DIR`");
+  const FitSession fs_ = load_session(dir);  // pd::Error naming file and field
+  SessionView v;
+  v.dir = dir;
+  v.camera = to_render_camera(fs_.camera_original);
+  v.image_width = fs_.image_width;
+  v.image_height = fs_.image_height;
+  if (v.image_width <= 0 || v.image_height <= 0 || fs_.camera_original.width != v.image_width ||
+      fs_.camera_original.height != v.image_height)
+    throw_error(dir + "/session.json", "field 'image_size' (" + std::to_string(v.image_width) + "x" +
+                                           std::to_string(v.image_height) + ") does not match camera_original (" +
+                                           std::to_string(fs_.camera_original.width) + "x" +
+                                           std::to_string(fs_.camera_original.height) + ")");
+  // The photo (the inputs are referenced by absolute path).
+  const std::string& image_path = fs_.inputs.image;
+  const ImageU8 image = is_video_file(image_path) ? read_video_frame(image_path, fs_.inputs.frame) : load_image(image_path);
+  if (image.width != v.image_width || image.height != v.image_height)
+    throw_error(image_path, "image is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                                ", the session expects " + std::to_string(v.image_width) + "x" +
+                                std::to_string(v.image_height));
+  v.image_rgba = to_rgba(image);
+  // The cloth mask as a tinted overlay (alpha = mask); a missing mask file is only a warning.
+  if (!fs_.inputs.mask.empty()) {
+    try {
+      const Mask m = load_cloth_mask(fs_.inputs.mask, fs_.inputs.mask_options, v.image_width, v.image_height);
+      v.mask_rgba.assign(m.data.size() * 4, 0);
+      for (size_t i = 0; i < m.data.size(); ++i) {
+        uint8_t* p = &v.mask_rgba[i * 4];
+        p[0] = 40, p[1] = 220, p[2] = 90, p[3] = m.data[i] ? 255 : 0;
+      }
+    } catch (const std::exception& e) {
+      log_warning("session mask not shown: ", e.what());
+    }
+  }
+  // Keypoints: stored in crop pixels; shown in the original image on their camera rays at the
+  // body's depth (the camera translation's z), so they project exactly onto their pixels.
+  const double depth = std::max(0.1, fs_.camera_original.t[2]);
+  const render::PinholeCamera& c = v.camera;
+  for (const Keypoint& k : fs_.keypoints_crop.points) {
+    if (k.confidence <= 0) continue;
+    const auto uv = fs_.crop.to_original(k.x, k.y);
+    v.keypoints_px.insert(v.keypoints_px.end(), {float(uv[0]), float(uv[1]), k.confidence});
+    const glm::vec3 cam(float((uv[0] - c.cx) / c.fx * depth), float((uv[1] - c.cy) / c.fy * depth), float(depth));
+    const glm::vec3 w = glm::transpose(c.R) * (cam - c.t);
+    v.keypoints_world.insert(v.keypoints_world.end(), {w.x, w.y, w.z});
+  }
+  v.fitted_points = fs_.points;
+  v.code = fs_.code;
+  v.body = fs_.body;
+  v.body_path = fs_.body_path;
+  v.model_source = fs_.model_source;
+  v.mask_iou = fs_.mask_iou;
+  v.reproj_px = fs_.reproj_px;
+  v.show_image = s.session.show_image;
+  v.show_mask = s.session.show_mask;
+  v.show_keypoints = s.session.show_keypoints;
+  v.mask_alpha = s.session.mask_alpha;
+  v.version = s.session.version + 1;
+
+  // Everything read: apply (a failure above leaves the state as it was).
+  const bool other_body = !v.body_path.empty() && v.body_path != s.loaded_body_path &&
+                          !(s.body_job.running() && v.body_path == s.body_path);
+  if (other_body) {
+    if (s.body_job.running()) throw_error("session", "a body model is still loading; open the session again");
+    request_body(s, v.body_path);
+  }
+  s.params = v.body;
+  s.preset.clear();
+  sync_euler_from_params(s);
+  s.pose_dirty = true;
+  if (!v.code.empty()) {
+    s.outfit.code = v.code;
+    s.outfit.training_index = -1;
+    ++s.outfit.code_version;
+    // The session's model, when it is a model file (an untrained test network is a config JSON).
+    if (v.model_source.rfind("untrained:", 0) != 0 && fs::exists(v.model_source) && v.model_source != s.outfit.model_path)
+      s.outfit.model_path = v.model_source;
+  }
+  if (!v.fitted_points.empty()) {
+    s.outfit.points = v.fitted_points;  // shown until the first re-drape arrives
+    ++s.outfit.points_version;
+  }
+  s.session = std::move(v);
+  s.session.error.clear();
+  s.view.image_view = true;
+  s.view.show_outfit = true;
+  s.steps["Input"] = StepState::Done;
+  s.current_step = 0;
+  log_info("fit session ", dir, ": ", s.session.image_width, "x", s.session.image_height, " image, ",
+           s.session.keypoints_px.size() / 3, " keypoints, ", s.session.fitted_points.size() / 3, " outfit points");
+}
+
+}  // namespace pd::ui
