@@ -47,7 +47,7 @@ struct GuiArgs {
   bool no_state = false;
   std::string pose;
   bool show_points = false;
-  std::string session;
+  std::string session, dataset;
 };
 
 struct RenderArgs {
@@ -77,6 +77,8 @@ std::function<int()> add_gui_commands(Commands& c) {
   c.root.add_option("--session", gui->session,
                     "GUI: open this fit session folder (written by `pointdrape fit --out DIR`): photo, mask, "
                     "keypoints, fitted body and outfit");
+  c.root.add_option("--dataset", gui->dataset,
+                    "GUI: open this garment dataset folder (written by `pointdrape make-garments`) in the Dataset step");
 
   auto ra = std::make_shared<RenderArgs>();
   CLI::App* render = c.root.add_subcommand("render", "Render the body headless (EGL, no X needed) to a PNG");
@@ -167,6 +169,7 @@ std::function<int()> add_gui_commands(Commands& c) {
     if (!gui->size.empty()) parse_size("--window", gui->size, opt.width, opt.height);
     if (!gui->no_state) opt.state_file = ui::default_state_file();
     opt.session_dir = gui->session;
+    opt.dataset_dir = gui->dataset;
     opt.configure = [gui](ui::AppState& s) {
       if (!gui->pose.empty()) ui::apply_preset(s, gui->pose);  // unknown name: pd::Error, exit 1
       if (gui->show_points) s.view.show_points = true;

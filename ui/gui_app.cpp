@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include <chrono>
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -153,6 +154,12 @@ GuiResult run_gui(const GuiOptions& opt) {
   {
     ImGuiGuard imgui(window.handle());
     Viewport viewport;
+    if (!opt.dataset_dir.empty()) {
+      s.current_step = 9;  // Dataset
+      open_dataset(s, opt.dataset_dir);  // an error is shown in the panel and the status line
+    } else if (s.current_step == 9 && !s.dataset.folder.empty()) {
+      open_dataset(s, s.dataset.folder);  // reopen the last dataset when the app starts on that step
+    }
     if (!opt.session_dir.empty())
       guarded(s, "Opening the fit session " + opt.session_dir, [&] { open_session(s, opt.session_dir); });
     if (!s.body_job.running() &&
@@ -193,6 +200,9 @@ GuiResult run_gui(const GuiOptions& opt) {
         s.camera.yaw_deg = std::fmod(s.camera.yaw_deg + s.turntable_deg_per_s * std::min(s.frame_ms, 100.0f) * 1e-3f, 360.0f);
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
+      // Frames mode (screenshots, tests, benches) ignores the pointer: what is drawn must not
+      // depend on where the X pointer happens to sit (hover highlights, tooltips).
+      if (opt.frames > 0) ImGui::GetIO().MousePos = ImVec2(-FLT_MAX, -FLT_MAX);
       ImGui::NewFrame();
       Layout layout;
       Rect& vr = layout.viewport;

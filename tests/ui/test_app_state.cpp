@@ -72,6 +72,17 @@ TEST(UiState, JsonRoundTripKeepsEveryPersistedValue) {
   a.view.point_coloring = pd::render::PointColoring::Uniform;
   a.camera.yaw_deg = 33.0f;
   a.camera.target = {0.1f, 0.2f, 0.3f};
+  a.outfit.code = {0.5f, -0.25f, 0, 0, 0, 0, 0, 0.125f};
+  a.outfit.model_path = "/models/m.pt";
+  a.outfit.random_seed = 17;
+  a.view.show_outfit = false;
+  a.view.image_view = false;
+  a.dataset.folder = "/data/garments";
+  a.dataset.outfit = 4;
+  a.dataset.pose = 2;
+  a.dataset.show_points = false;
+  a.session.mask_alpha = 0.7f;
+  a.session.show_keypoints = false;
   AppState b;
   state_from_json(b, state_to_json(a));
   EXPECT_EQ(b.window_width, 1111);
@@ -89,6 +100,18 @@ TEST(UiState, JsonRoundTripKeepsEveryPersistedValue) {
   EXPECT_FLOAT_EQ(b.camera.yaw_deg, 33.0f);
   EXPECT_FLOAT_EQ(b.camera.target.z, 0.3f);
   EXPECT_FALSE(b.frame_camera);  // a saved camera is kept, not re-framed
+  EXPECT_EQ(b.outfit.code, a.outfit.code);
+  EXPECT_EQ(b.outfit.model_path, "/models/m.pt");
+  EXPECT_EQ(b.outfit.random_seed, 17u);
+  EXPECT_FALSE(b.view.show_outfit);
+  EXPECT_FALSE(b.view.image_view);
+  EXPECT_EQ(b.dataset.folder, "/data/garments");
+  EXPECT_EQ(b.dataset.folder_input, "/data/garments");  // the text field shows the last folder
+  EXPECT_EQ(b.dataset.outfit, 4);
+  EXPECT_EQ(b.dataset.pose, 2);
+  EXPECT_FALSE(b.dataset.show_points);
+  EXPECT_FLOAT_EQ(b.session.mask_alpha, 0.7f);
+  EXPECT_FALSE(b.session.show_keypoints);
   // The sliders follow the loaded pose.
   EXPECT_NEAR(b.pose_euler_deg[16 * 3 + 2], glm::degrees(-0.5f), 1e-3f);
 }

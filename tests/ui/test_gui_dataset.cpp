@@ -94,16 +94,15 @@ TEST(GuiDataset, OpensADatasetAndDrawsTheGarment) {
   opt.on_screenshot = [&](const pd::render::RgbaImage& img) { empty = img; };
   run_gui(opt);
 
-  opt.configure = [&](AppState& s) {
-    configure_common(s);
-    ASSERT_TRUE(open_dataset(s, ds.dir.string())) << s.dataset.error;
-  };
+  opt.configure = configure_common;
+  opt.dataset_dir = ds.dir.string();  // `pointdrape --dataset DIR`
   opt.on_screenshot = [&](const pd::render::RgbaImage& img) { shown = img; };
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_dataset.png");
   bool checked = false;
   opt.on_exit = [&](AppState& s, Viewport& v) {
     checked = true;
-    ASSERT_TRUE(s.dataset.opened);
+    ASSERT_TRUE(s.dataset.opened) << s.dataset.error;
+    EXPECT_EQ(s.dataset.folder, ds.dir.string());  // persisted in the UI state
     EXPECT_EQ(s.dataset.ids, (std::vector<std::string>{"outfit_0", "outfit_1"}));
     EXPECT_EQ(s.dataset.classes, (std::vector<std::string>{"skirt", "top"}));
     EXPECT_EQ(v.scene().garment.num_vertices(), size_t(ds.vertices));

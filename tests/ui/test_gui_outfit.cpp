@@ -2,6 +2,7 @@
 // through the background worker; a model that fails to load leaves the app usable.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <thread>
@@ -49,11 +50,18 @@ TEST(GuiOutfit, CodeChangesRedrapeLiveOnTheWorker) {
       c[0] = -0.9f + 1.8f * i / (frames / 2);
       set_outfit_code(s, c);
     } else if (i == frames / 2) {
-      std::vector<float> c = first_code;
-      c[3] = 0.8f;
-      c[5] = -0.6f;
-      set_outfit_code(s, c);
-      final_code = c;
+      // Release the slider on a training outfit (a dress when the model has one), else a hand-set code.
+      const auto& classes = s.outfit.model.training_classes;
+      const auto dress = std::find(classes.begin(), classes.end(), "dress");
+      if (dress != classes.end()) {
+        select_training_outfit(s, static_cast<int>(dress - classes.begin()));
+      } else {
+        std::vector<float> c = first_code;
+        c[3] = 0.8f;
+        c[5] = -0.6f;
+        set_outfit_code(s, c);
+      }
+      final_code = s.outfit.code;
     } else if (s.drape_worker.busy()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));  // let the last drape land
     }
