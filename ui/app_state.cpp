@@ -203,6 +203,7 @@ std::string state_to_json(const AppState& s) {
                   {"pose", s.dataset.pose},
                   {"show_garment", s.dataset.show_garment},
                   {"show_points", s.dataset.show_points}};
+  j["fit"] = {{"image", s.fit.image}, {"mask", s.fit.mask}, {"keypoints", s.fit.keypoints}, {"out_dir", s.fit.out_dir}};
   j["session"] = {{"show_mask", s.session.show_mask},
                   {"mask_alpha", s.session.mask_alpha},
                   {"show_keypoints", s.session.show_keypoints}};
@@ -268,6 +269,13 @@ void state_from_json(AppState& s, const std::string& text) {
     read_key(d, "show_garment", s.dataset.show_garment, bad);
     read_key(d, "show_points", s.dataset.show_points, bad);
     s.dataset.folder_input = s.dataset.folder;
+  }
+  if (j.contains("fit") && j["fit"].is_object()) {
+    const json& f = j["fit"];
+    read_key(f, "image", s.fit.image, bad);
+    read_key(f, "mask", s.fit.mask, bad);
+    read_key(f, "keypoints", s.fit.keypoints, bad);
+    read_key(f, "out_dir", s.fit.out_dir, bad);
   }
   if (j.contains("session") && j["session"].is_object()) {
     const json& d = j["session"];

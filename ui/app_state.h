@@ -3,6 +3,7 @@
 // into a render::Scene. The persisted part is saved as JSON in pd::state_dir().
 #pragma once
 #include <array>
+#include <chrono>
 #include <deque>
 #include <map>
 #include <memory>
@@ -71,6 +72,25 @@ struct DatasetBrowser {
   unsigned long frame_version = 0;
   bool show_garment = true, show_points = true;
   std::string error;         // shown in the panel
+};
+
+// The Input step's "Fit" (ui/fit.cpp): body fit then outfit fit of a photo as a pd::Job.
+struct FitChannels;  // ui/fit.cpp: the snapshots the fit publishes into (torch-side types)
+struct FitRun {
+  // persisted
+  std::string image, mask, keypoints;  // "" = the bundled sample (assets/samples/)
+  std::string out_dir;                 // session folder written at the end ("" = <state dir>/last_fit)
+  // runtime
+  std::string outfit_config;           // "" = assets/configs/fit_outfit.json (tests: a short schedule)
+  std::vector<float> body_loss, outfit_loss;  // one entry per published state (loss plots)
+  int body_stage = 0, outfit_iteration = 0, outfit_total = 0;
+  long outfit_updates = 0;             // outfit clouds shown during the running fit
+  std::deque<std::chrono::steady_clock::time_point> update_times;  // for updates/s
+  double outfit_updates_per_s = 0.0;
+  std::string last_out_dir;            // where the running / last fit writes its session
+  bool reported = true;                // the last job's end was handled
+  std::shared_ptr<FitChannels> channels;  // before `job`: the job's thread ends first
+  Job job;
 };
 
 // A fit session opened with --session DIR (ui/session.cpp): photo, mask, keypoints, camera.
@@ -153,6 +173,7 @@ struct AppState {
   OutfitState outfit;       // Outfit step (code persisted)
   DatasetBrowser dataset;   // Dataset step (folder persisted)
   SessionView session;      // --session DIR
+  FitRun fit;               // Input step: fit a photo
   DrapeWorker drape_worker; // declared last: its thread stops before the state above goes
 
   AppState() = default;
@@ -216,6 +237,13 @@ void close_dataset(AppState& s);
 // ---- Fit session (ui/session.cpp): `pointdrape --session DIR`. Throws pd::Error for a bad folder
 // (the state is left as it was); the outfit is then re-draped live from the session's code.
 void open_session(AppState& s, const std::string& dir);
+
+// ---- Fit (ui/fit.cpp): body fit, then outfit fit, on a worker; the body and the outfit cloud
+// update live; at the end the session is saved and opened (open_session).
+void start_fit(AppState& s);   // throws pd::Error when a fit is running or no body is loaded
+void cancel_fit(AppState& s);
+void update_fit(AppState& s);  // once per frame
+bool fit_running(const AppState& s);
 
 // Persisted state <-> JSON text. from_json ignores unknown keys and keeps
 // defaults for missing or malformed ones (and says which in the log).

@@ -178,7 +178,7 @@ GuiResult run_gui(const GuiOptions& opt) {
     int counted = 0;
     bool counting = false;
     while (!window.should_close() && !s.quit) {
-      const bool idle_ok = opt.frames == 0 && !s.body_job.running() && s.turntable_deg_per_s <= 0.0f &&
+      const bool idle_ok = opt.frames == 0 && !s.body_job.running() && s.turntable_deg_per_s <= 0.0f && !fit_running(s) &&
                            !s.drape_worker.busy() && s.drape_worker.results().generation() == s.outfit.result_generation;
       if (idle_ok)
         glfwWaitEventsTimeout(0.05);  // nothing animates: redraw on input, at least 20 times a second
@@ -195,6 +195,7 @@ GuiResult run_gui(const GuiOptions& opt) {
 
       if (counting && opt.on_frame) guarded(s, "Frame hook", [&] { opt.on_frame(s, counted); });
       guarded(s, "Updating the body", [&] { update_body(s); });
+      guarded(s, "Updating the fit", [&] { update_fit(s); });
       guarded(s, "Updating the outfit", [&] { update_outfit(s); });
       if (s.turntable_deg_per_s > 0.0f)
         s.camera.yaw_deg = std::fmod(s.camera.yaw_deg + s.turntable_deg_per_s * std::min(s.frame_ms, 100.0f) * 1e-3f, 360.0f);
@@ -273,6 +274,8 @@ GuiResult run_gui(const GuiOptions& opt) {
     if (s.body) result.body_vertices = s.body->num_vertices();
     result.points = static_cast<int>(s.drape_points.size() / 3);
     s.body_job.wait();
+    s.fit.job.cancel();
+    s.fit.job.wait();
   }
   try {
     save_state(s);

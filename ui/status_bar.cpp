@@ -27,18 +27,31 @@ void draw_status_bar(AppState& s, float x, float y, float w, float h) {
   if (ImGui::SmallButton(s.log_open ? "Log v" : "Log ^")) s.log_open = !s.log_open;
   tooltip("Show or hide the log (shortcut: L)");
   ImGui::SameLine();
-  if (s.body_job.running()) {
-    const JobProgress p = s.body_job.progress();
-    ImGui::TextUnformatted((s.body_job.name() + "...").c_str());
+  for (Job* job : {&s.body_job, &s.fit.job}) {
+    if (!job->running()) continue;
+    const JobProgress p = job->progress();
+    ImGui::TextUnformatted((job->name() + "...").c_str());
     ImGui::SameLine();
     ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(120, 0));
     ImGui::SameLine();
+    if (p.eta_s >= 0) {
+      ImGui::Text("%.0f s left", p.eta_s);
+      ImGui::SameLine();
+    }
+    if (job == &s.fit.job && ImGui::SmallButton("Cancel")) cancel_fit(s);
+    if (job == &s.fit.job) ImGui::SameLine();
   }
   const LogLine last = s.log.last();
-  ImGui::TextColored(level_colour(last.level), "%s", last.text.c_str());
   char right[96];
   std::snprintf(right, sizeof(right), "%.2f ms  %.0f fps", s.frame_ms, s.frame_ms > 0 ? 1000.0f / s.frame_ms : 0.0f);
-  ImGui::SameLine(std::max(ImGui::GetCursorPosX() + 10, w - ImGui::CalcTextSize(right).x - 12));
+  const float right_x = w - ImGui::CalcTextSize(right).x - 12;
+  // The last log line is clipped before the frame time (the full line is in the log and its tooltip).
+  const ImVec2 p0 = ImGui::GetCursorScreenPos();
+  ImGui::PushClipRect(p0, ImVec2(x + right_x - 10, p0.y + ImGui::GetFrameHeight()), true);
+  ImGui::TextColored(level_colour(last.level), "%s", last.text.c_str());
+  ImGui::PopClipRect();
+  if (!last.text.empty()) tooltip(last.text.c_str());
+  ImGui::SameLine(right_x);
   ImGui::TextUnformatted(right);
   tooltip("CPU time per frame (smoothed) and the resulting frame rate");
   if (s.log_open) {

@@ -6,7 +6,11 @@ namespace pd::ui {
 
 const std::vector<WorkflowStep>& workflow_steps() {
   static const std::vector<WorkflowStep> steps = {
-      {"Input", "Open a fit session folder (photo, mask, keypoints, fitted body and outfit)", draw_session_panel},
+      {"Input", "Fit a photo (image, cloth mask, keypoints), or open a fit session folder",
+       [](AppState& s) {
+         draw_fit_panel(s);
+         draw_session_panel(s);
+       }},
       {"Mask", "Import or draw the clothing segmentation mask", {}},
       {"Keypoints", "Import (OpenPose JSON) or place 2D body keypoints", {}},
       {"Body", "The body model: the bundled default body or your own SMPL-format .npz", draw_body_panel},

@@ -1,0 +1,111 @@
+// Fit logic (no ImGui): pd::run_fit (core/fit/fit_session.h) as a pd::Job. The body fit's
+// and the outfit fit's states arrive through Snapshots and are shown as they come: the
+// posed body follows the body fit, the outfit points follow every outfit-fit iteration.
+#include <filesystem>
+
+#include "core/fit/fit_session.h"
+#include "core/util/error.h"
+#include "core/util/files.h"
+#include "ui/app_state.h"
+
+namespace pd::ui {
+
+struct FitChannels {
+  Snapshot<BodyFitState> body;
+  Snapshot<OutfitFitState> outfit;
+  unsigned long body_seen = 0, outfit_seen = 0;
+};
+
+bool fit_running(const AppState& s) { return s.fit.job.running(); }
+
+void start_fit(AppState& s) {
+  FitRun& f = s.fit;
+  if (f.job.running()) throw_error("fit", "a fit is already running");
+  if (!s.body) throw_error("fit", "no body model loaded yet");
+  FitRequest req;
+  req.image = f.image.empty() ? asset_path("samples/sample.png") : f.image;
+  req.mask = f.mask.empty() ? asset_path("samples/sample_mask.png") : f.mask;
+  req.keypoints = f.keypoints.empty() ? asset_path("samples/sample_keypoints.json") : f.keypoints;
+  for (const std::string* p : {&req.image, &req.mask, &req.keypoints})
+    if (!std::filesystem::exists(*p)) throw_error(*p, "file not found");
+  req.body_path = s.loaded_body_path;
+  req.model_path = s.outfit.model_path;
+  req.outfit_config = f.outfit_config;
+  const std::string out = f.out_dir.empty() ? (std::filesystem::path(state_dir()) / "last_fit").string() : f.out_dir;
+  f.channels = std::make_shared<FitChannels>();
+  f.body_loss.clear();
+  f.outfit_loss.clear();
+  f.outfit_updates = 0;
+  f.update_times.clear();
+  f.outfit_updates_per_s = 0.0;
+  f.body_stage = f.outfit_iteration = f.outfit_total = 0;
+  f.last_out_dir = out;
+  f.reported = false;
+  s.steps["Body"] = StepState::Running;
+  s.steps["Outfit"] = StepState::Stale;
+  log_info("fitting ", req.image, " (mask ", req.mask, ", keypoints ", req.keypoints, ") -> ", out);
+  std::shared_ptr<FitChannels> ch = f.channels;
+  f.job.start("fit", [req, out, ch](JobContext& ctx) {
+    const FitSession session = run_fit(req, &ctx, &ch->body, &ch->outfit);
+    ctx.check_cancelled();
+    save_session(out, session);
+  });
+}
+
+void cancel_fit(AppState& s) { s.fit.job.cancel(); }
+
+void update_fit(AppState& s) {
+  FitRun& f = s.fit;
+  if (!f.channels) return;
+  FitChannels& ch = *f.channels;
+  BodyFitState b;
+  if (ch.body.take_if_newer(ch.body_seen, b)) {
+    s.params = b.params;
+    s.preset.clear();
+    sync_euler_from_params(s);
+    s.pose_dirty = true;
+    f.body_stage = b.stage;
+    f.body_loss.push_back(static_cast<float>(b.loss));
+  }
+  OutfitFitState o;
+  if (ch.outfit.take_if_newer(ch.outfit_seen, o)) {
+    if (s.steps["Body"] == StepState::Running) s.steps["Body"] = StepState::Done;
+    s.steps["Outfit"] = StepState::Running;
+    if (!o.points.empty()) {
+      s.outfit.points = std::move(o.points);
+      ++s.outfit.points_version;
+    }
+    if (!o.code.empty()) s.outfit.code = o.code;  // shown on the sliders; no re-drape while fitting
+    f.outfit_iteration = o.iteration;
+    f.outfit_total = o.total;
+    f.outfit_loss.push_back(static_cast<float>(o.loss));
+    ++f.outfit_updates;
+    const auto now = std::chrono::steady_clock::now();
+    f.update_times.push_back(now);
+    while (f.update_times.size() > 2 && std::chrono::duration<double>(now - f.update_times.front()).count() > 2.0)
+      f.update_times.pop_front();
+    const double span = std::chrono::duration<double>(f.update_times.back() - f.update_times.front()).count();
+    f.outfit_updates_per_s = span > 0 ? (f.update_times.size() - 1) / span : 0.0;
+  }
+  if (f.reported || f.job.running()) return;
+  f.reported = true;
+  switch (f.job.state()) {
+    case Job::State::Done:
+      log_info("fit finished in ", f.job.elapsed_s(), " s; session ", f.last_out_dir);
+      s.steps["Body"] = StepState::Done;
+      s.steps["Outfit"] = StepState::Done;
+      guarded(s, "Opening the fitted session", [&] { open_session(s, f.last_out_dir); });
+      break;
+    case Job::State::Cancelled:
+      log_warning("fit cancelled");
+      s.steps["Body"] = s.steps["Outfit"] = StepState::Stale;
+      break;
+    case Job::State::Failed:
+      s.steps["Body"] = s.steps["Outfit"] = StepState::NotStarted;
+      report_error(s, "Fitting", f.job.error());
+      break;
+    default: break;
+  }
+}
+
+}  // namespace pd::ui

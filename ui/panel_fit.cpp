@@ -1,0 +1,56 @@
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
+#include <cfloat>
+#include <cstdio>
+
+#include "ui/panels.h"
+
+namespace pd::ui {
+
+void draw_fit_panel(AppState& s) {
+  FitRun& f = s.fit;
+  if (!ImGui::CollapsingHeader("Fit a photo", ImGuiTreeNodeFlags_DefaultOpen)) return;
+  const bool running = fit_running(s);
+  if (running) ImGui::BeginDisabled();
+  auto path_field = [](const char* id, const char* hint, std::string& value, const char* tip) {
+    ImGui::SetNextItemWidth(-1);
+    ImGui::InputTextWithHint(id, hint, &value);
+    tooltip(tip);
+  };
+  path_field("##image", "photo (default: the bundled sample)", f.image, "PNG/JPEG of a dressed person");
+  path_field("##mask", "cloth mask (default: the sample's)", f.mask,
+             "Cloth segmentation: binary PNG, a CIHP/LIP label map, or the paper's RGBA format");
+  path_field("##keypoints", "OpenPose keypoints JSON (default: the sample's)", f.keypoints,
+             "OpenPose BODY_25 or COCO-18 JSON of the same image");
+  path_field("##out", "session folder (default: <state dir>/last_fit)", f.out_dir,
+             "The fit session is written here at the end and then opened (photo, mask, keypoints, fit)");
+  if (ImGui::Button("Fit body + outfit")) guarded(s, "Starting the fit", [&] { start_fit(s); });
+  tooltip("Body fit (SMPLify-style: pose, shape, camera) then outfit-code fit to the mask, on a worker thread; "
+          "the body and the outfit points update live");
+  if (running) ImGui::EndDisabled();
+  if (running) {
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel")) cancel_fit(s);
+    const JobProgress p = s.fit.job.progress();
+    ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0), p.message.empty() ? nullptr : p.message.c_str());
+  }
+  if (!f.body_loss.empty()) {
+    char label[64];
+    std::snprintf(label, sizeof(label), "body %.3g", f.body_loss.back());
+    ImGui::PlotLines("##bodyloss", f.body_loss.data(), static_cast<int>(f.body_loss.size()), 0, label, FLT_MAX,
+                     FLT_MAX, ImVec2(-1, 50));
+    tooltip("Body-fit loss per published state (camera stage, then the four SMPLify stages)");
+  }
+  if (!f.outfit_loss.empty()) {
+    char label[64];
+    std::snprintf(label, sizeof(label), "outfit %.3g  (%d/%d)", f.outfit_loss.back(), f.outfit_iteration,
+                  f.outfit_total);
+    ImGui::PlotLines("##outfitloss", f.outfit_loss.data(), static_cast<int>(f.outfit_loss.size()), 0, label, FLT_MAX,
+                     FLT_MAX, ImVec2(-1, 50));
+    tooltip("Outfit-fit loss (2D Chamfer of the visible points to the mask) per iteration");
+    ImGui::TextDisabled("%ld outfit updates, %.1f/s", f.outfit_updates, f.outfit_updates_per_s);
+  }
+}
+
+}  // namespace pd::ui
