@@ -178,10 +178,14 @@ GuiResult run_gui(const GuiOptions& opt) {
     int counted = 0;
     bool counting = false;
     while (!window.should_close() && !s.quit) {
-      const bool idle_ok = opt.frames == 0 && !s.body_job.running() && s.turntable_deg_per_s <= 0.0f && !fit_running(s) &&
-                           !s.drape_worker.busy() && s.drape_worker.results().generation() == s.outfit.result_generation;
-      if (idle_ok)
-        glfwWaitEventsTimeout(0.05);  // nothing animates: redraw on input, at least 20 times a second
+      // Nothing animates: redraw on input, at least 20 times a second. While only background work
+      // runs (a fit, a drape) redraw at least 40 times a second: fast enough to show every result,
+      // and the CPU the UI would spend spinning goes to the work (this machine class has 2 cores).
+      const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f;
+      const bool background = fit_running(s) || s.drape_worker.busy() ||
+                              s.drape_worker.results().generation() != s.outfit.result_generation;
+      if (opt.frames == 0 && !animating)
+        glfwWaitEventsTimeout(background ? 0.025 : 0.05);
       else
         glfwPollEvents();
       if (!counting && opt.frames > 0) {
@@ -241,7 +245,7 @@ GuiResult run_gui(const GuiOptions& opt) {
       glViewport(0, 0, fbw, fbh);
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
 
-      const bool last = counting && counted + 1 >= opt.frames;
+      const bool last = counting && (counted + 1 >= opt.frames || s.quit);  // quit (e.g. a test hook) ends early
       if (last && (!opt.screenshot_path.empty() || opt.on_screenshot)) {
         glReadBuffer(GL_BACK);
         const render::RgbaImage shot = render::read_pixels(0, 0, fbw, fbh);
