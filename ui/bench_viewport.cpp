@@ -50,15 +50,20 @@ nlohmann::json frame_stats(const GuiResult& r, int warmup) {
           {"renderer", r.renderer},
           {"vsync", false}};
 }
-}  // namespace
-
-std::string bench_viewport_json(int width, int height, int frames, int warmup) {
-  if (frames < 1 || warmup < 0) throw_error("bench viewport", "frames must be >= 1 and warmup >= 0");
+// The window of a bench: warmup + frames counted frames, vsync off, no state file.
+GuiOptions bench_options(const char* name, int width, int height, int frames, int warmup) {
+  if (frames < 1 || warmup < 0) throw_error(name, "frames must be >= 1 and warmup >= 0");
   GuiOptions opt;
   opt.width = width;
   opt.height = height;
   opt.frames = warmup + frames;
   opt.vsync = false;
+  return opt;
+}
+}  // namespace
+
+std::string bench_viewport_json(int width, int height, int frames, int warmup) {
+  GuiOptions opt = bench_options("bench viewport", width, height, frames, warmup);
   opt.configure = [](AppState& s) {
     s.view.show_body = true;
     s.view.show_points = true;
@@ -76,12 +81,7 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
 }
 
 std::string bench_outfit_panel_json(int width, int height, int frames, int warmup, bool any_body) {
-  if (frames < 1 || warmup < 0) throw_error("bench outfit-panel", "frames must be >= 1 and warmup >= 0");
-  GuiOptions opt;
-  opt.width = width;
-  opt.height = height;
-  opt.frames = warmup + frames;
-  opt.vsync = false;
+  GuiOptions opt = bench_options("bench outfit-panel", width, height, frames, warmup);
   opt.configure = [any_body](AppState& s) {
     s.current_step = 4;  // the Outfit step's panel is drawn
     s.view.show_body = true;

@@ -1,9 +1,16 @@
 // Helpers shared by the GUI tests (they run the real loop in a GLFW window under xvfb-run).
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
+#include <vector>
+
+#include <unistd.h>
 
 #include "render/image.h"
+#include "ui/gui_app.h"
 
 namespace pd::ui::testing {
 
@@ -34,6 +41,36 @@ inline double changed_fraction(const render::RgbaImage& a, const render::RgbaIma
       ++n;
     }
   return n ? double(changed) / n : 0.0;
+}
+
+// Largest element-wise difference of two clouds (infinity when the sizes differ).
+inline double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
+  if (a.size() != b.size()) return INFINITY;
+  double m = 0;
+  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, double(std::abs(a[i] - b[i])));
+  return m;
+}
+
+// A fresh folder <tmp>/<name>_<pid>, removed with everything in it at scope exit.
+struct TempDir {
+  std::filesystem::path dir;
+  explicit TempDir(const std::string& name)
+      : dir(std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+  }
+  ~TempDir() { std::filesystem::remove_all(dir); }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+};
+
+// A GUI run of `frames` counted frames in a width x height window, no state file.
+inline GuiOptions window_options(int frames, int width, int height) {
+  GuiOptions opt;
+  opt.frames = frames;
+  opt.width = width;
+  opt.height = height;
+  return opt;
 }
 
 }  // namespace pd::ui::testing

@@ -17,6 +17,7 @@ namespace fs = std::filesystem;
 using namespace pd::ui;
 using pd::ui::testing::changed_fraction;
 using pd::ui::testing::have_display;
+using pd::ui::testing::window_options;
 
 namespace {
 
@@ -37,11 +38,10 @@ pd::TriMesh tube(int rings, int segments, float radius, float y0, float y1) {
 }
 
 struct TinyDataset {
-  fs::path dir;
+  pd::ui::testing::TempDir tmp;
+  fs::path dir = tmp.dir;
   int vertices = 0;
-  explicit TinyDataset(const std::string& name) {
-    dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir);
+  explicit TinyDataset(const std::string& name) : tmp(name) {
     pd::DatasetInfo info;
     info.split = "test";
     for (int o = 0; o < 2; ++o) {
@@ -66,16 +66,7 @@ struct TinyDataset {
     }
     pd::write_dataset_info(dir.string(), info);
   }
-  ~TinyDataset() { fs::remove_all(dir); }
 };
-
-GuiOptions base_options() {
-  GuiOptions opt;
-  opt.frames = 4;
-  opt.width = 1000;
-  opt.height = 700;
-  return opt;
-}
 
 }  // namespace
 
@@ -89,7 +80,7 @@ TEST(GuiDataset, OpensADatasetAndDrawsTheGarment) {
   };
   // The empty view: no dataset.
   pd::render::RgbaImage empty, shown;
-  GuiOptions opt = base_options();
+  GuiOptions opt = window_options(4, 1000, 700);
   opt.configure = configure_common;
   opt.on_screenshot = [&](const pd::render::RgbaImage& img) { empty = img; };
   run_gui(opt);

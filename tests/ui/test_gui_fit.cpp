@@ -16,23 +16,15 @@
 namespace fs = std::filesystem;
 using namespace pd::ui;
 using pd::ui::testing::have_display;
+using pd::ui::testing::window_options;
 
-namespace {
-struct TempDir {
-  fs::path dir;
-  explicit TempDir(const std::string& name) : dir(fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    // A short outfit schedule keeps the test fast (the full one takes about a minute).
-    std::ofstream(dir / "short.json") << R"({"starts": 2, "coarse_iterations": 8, "refine_iterations": 8, "eval_every": 4})";
-  }
-  ~TempDir() { fs::remove_all(dir); }
-};
-}  // namespace
+using pd::ui::testing::TempDir;
 
 TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   TempDir tmp("pd_gui_fit");
+  // A short outfit schedule keeps the test fast (the full one takes about a minute).
+  std::ofstream(tmp.dir / "short.json") << R"({"starts": 2, "coarse_iterations": 8, "refine_iterations": 8, "eval_every": 4})";
   GuiOptions opt;
   opt.frames = 6000;  // ends early (quit) once the session is open
   opt.width = 1000;
@@ -92,10 +84,7 @@ TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
 
 TEST(GuiFit, CancelStopsTheFitAndKeepsTheApp) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
-  GuiOptions opt;
-  opt.frames = 3000;
-  opt.width = 900;
-  opt.height = 640;
+  GuiOptions opt = window_options(3000, 900, 640);
   TempDir tmp("pd_gui_fit_cancel");
   opt.configure = [&](AppState& s) { s.fit.out_dir = (tmp.dir / "session").string(); };
   bool cancelled = false;

@@ -15,24 +15,15 @@
 
 using namespace pd::ui;
 using pd::ui::testing::have_display;
+using pd::ui::testing::max_abs_diff;
+using pd::ui::testing::window_options;
 
-namespace {
-double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
-  if (a.size() != b.size()) return INFINITY;
-  double m = 0;
-  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, double(std::abs(a[i] - b[i])));
-  return m;
-}
-}  // namespace
 
 TEST(GuiOutfit, CodeChangesRedrapeLiveOnTheWorker) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   const int frames = 160;
   std::vector<float> first_points, first_code, final_code;
-  GuiOptions opt;
-  opt.frames = frames;
-  opt.width = 1100;
-  opt.height = 760;
+  GuiOptions opt = window_options(frames, 1100, 760);
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_outfit.png");
   opt.configure = [](AppState& s) {
     s.current_step = 4;  // Outfit
@@ -101,10 +92,7 @@ TEST(GuiOutfit, CodeChangesRedrapeLiveOnTheWorker) {
 TEST(GuiOutfit, PoseChangeRedrapesTheSameCode) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   std::vector<float> before;
-  GuiOptions opt;
-  opt.frames = 60;
-  opt.width = 900;
-  opt.height = 640;
+  GuiOptions opt = window_options(60, 900, 640);
   opt.configure = [](AppState& s) { s.outfit.allow_other_body = true; };
   opt.on_frame = [&](AppState& s, int i) {
     if (i == 0) {
@@ -129,10 +117,7 @@ TEST(GuiOutfit, PoseChangeRedrapesTheSameCode) {
 
 TEST(GuiOutfit, MissingModelShowsTheErrorAndTheAppStaysUsable) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
-  GuiOptions opt;
-  opt.frames = 5;
-  opt.width = 900;
-  opt.height = 640;
+  GuiOptions opt = window_options(5, 900, 640);
   opt.configure = [](AppState& s) {
     s.current_step = 4;
     s.outfit.model_path = "/nonexistent/pd_model.pt";

@@ -22,17 +22,18 @@
 namespace fs = std::filesystem;
 using namespace pd::ui;
 using pd::ui::testing::have_display;
+using pd::ui::testing::max_abs_diff;
+using pd::ui::testing::window_options;
 
 namespace {
 
 constexpr int kW = 320, kH = 480;
 
 struct TinySession {
-  fs::path dir;
+  pd::ui::testing::TempDir tmp;
+  fs::path dir = tmp.dir;
   pd::FitSession session;
-  explicit TinySession(const std::string& name) {
-    dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir);
+  explicit TinySession(const std::string& name) : tmp(name) {
     fs::create_directories(dir / "inputs");
     // Photo: blue with a lighter box where the torso is; mask: that box.
     pd::ImageU8 img{kW, kH, 3, std::vector<uint8_t>(size_t(kW) * kH * 3)};
@@ -70,25 +71,15 @@ struct TinySession {
     s.reproj_px = 2.5;
     pd::save_session(dir.string(), s);
   }
-  ~TinySession() { fs::remove_all(dir); }
 };
 
-double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
-  if (a.size() != b.size()) return INFINITY;
-  double m = 0;
-  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, double(std::abs(a[i] - b[i])));
-  return m;
-}
 
 }  // namespace
 
 TEST(GuiSession, OpensThePhotoMaskKeypointsAndRetargetsLive) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   TinySession ts("pd_gui_session");
-  GuiOptions opt;
-  opt.frames = 60;
-  opt.width = 1000;
-  opt.height = 700;
+  GuiOptions opt = window_options(60, 1000, 700);
   opt.session_dir = ts.dir.string();
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_session.png");
   opt.configure = [](AppState& s) { s.outfit.allow_other_body = true; };
@@ -155,10 +146,7 @@ TEST(GuiSession, OpensThePhotoMaskKeypointsAndRetargetsLive) {
 TEST(GuiSession, ABadFolderIsAnErrorDialogAndTheAppStaysOpen) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   const std::string bad = (fs::temp_directory_path() / "pd_no_such_session").string();
-  GuiOptions opt;
-  opt.frames = 4;
-  opt.width = 900;
-  opt.height = 640;
+  GuiOptions opt = window_options(4, 900, 640);
   opt.session_dir = bad;
   bool checked = false;
   opt.on_exit = [&](AppState& s, Viewport&) {
