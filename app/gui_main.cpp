@@ -137,17 +137,20 @@ std::function<int()> add_gui_commands(Commands& c) {
 
   auto oa = std::make_shared<BenchArgs>();
   auto any_body = std::make_shared<bool>(false);
+  auto fps_cap = std::make_shared<double>(0.0);
   CLI::App* outfit = c.bench.add_subcommand(
       "outfit-panel", "Live re-drapes/s and frames/s of the Outfit step while a code slider moves (needs a display)");
   outfit->add_option("--size", oa->size, "Window size WIDTHxHEIGHT");
   outfit->add_option("--frames", oa->frames, "Timed frames")->check(CLI::PositiveNumber);
   outfit->add_option("--warmup", oa->warmup, "Untimed frames first")->check(CLI::NonNegativeNumber);
   outfit->add_flag("--any-body", *any_body, "Load the draping model without checking it was trained for the body");
+  outfit->add_option("--fps-cap", *fps_cap, "Pace the frames at this rate, as a display's vsync would (0 = unpaced)")
+      ->check(CLI::NonNegativeNumber);
   outfit->add_flag("--json", oa->json, "Print one JSON object (default: a summary line)");
-  outfit->callback([oa, any_body] {
+  outfit->callback([oa, any_body, fps_cap] {
     int w = 0, h = 0;
     parse_size("bench outfit-panel: --size", oa->size, w, h);
-    const std::string j = ui::bench_outfit_panel_json(w, h, oa->frames, oa->warmup, *any_body);
+    const std::string j = ui::bench_outfit_panel_json(w, h, oa->frames, oa->warmup, *any_body, *fps_cap);
     if (oa->json) {
       std::printf("%s\n", j.c_str());
     } else {

@@ -1,6 +1,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <thread>
@@ -80,7 +81,7 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
   return j.dump(2);
 }
 
-std::string bench_outfit_panel_json(int width, int height, int frames, int warmup, bool any_body) {
+std::string bench_outfit_panel_json(int width, int height, int frames, int warmup, bool any_body, double fps_cap) {
   GuiOptions opt = bench_options("bench outfit-panel", width, height, frames, warmup);
   opt.configure = [any_body](AppState& s) {
     s.current_step = 4;  // the Outfit step's panel is drawn
@@ -92,7 +93,11 @@ std::string bench_outfit_panel_json(int width, int height, int frames, int warmu
   double sustained_ms = 0.0, last_ms = 0.0;
   std::string model_error;
   // Every frame moves code slider z0 (a triangle wave over [-1, 1]), as a user dragging it.
+  std::chrono::steady_clock::time_point frame_start{};
   opt.on_frame = [&](AppState& s, int i) {
+    // A display's refresh (vsync) paces a real window; xvfb has none, so --fps-cap paces it here.
+    if (fps_cap > 0 && i > 0) std::this_thread::sleep_until(frame_start + std::chrono::duration<double>(1.0 / fps_cap));
+    frame_start = std::chrono::steady_clock::now();
     if (i == warmup) completed0 = s.drape_worker.completed(), superseded0 = s.drape_worker.superseded();
     if (static_cast<int>(s.outfit.code.size()) != s.outfit.model.code_dim) return;
     std::vector<float> c = s.outfit.code;
@@ -121,6 +126,7 @@ std::string bench_outfit_panel_json(int width, int height, int frames, int warmu
   j["sustained_ms_per_drape"] = sustained_ms;
   j["last_drape_ms"] = last_ms;
   j["model_body_check"] = !any_body;
+  j["fps_cap"] = fps_cap;
   return j.dump(2);
 }
 

@@ -54,8 +54,9 @@ std::string bench_viewport_json(int width = 1280, int height = 720, int frames =
 // user dragging it), vsync off. Returns one JSON object: the frame statistics of bench viewport
 // plus drapes finished, requests superseded (coalesced), drapes/s over the timed frames, the
 // sustained ms per back-to-back drape and the last drape's ms. `any_body`: load the model
-// without the body-fingerprint check.
+// without the body-fingerprint check. `fps_cap` > 0 paces the frames as a display's refresh would
+// (xvfb has no vsync; an unpaced UI competes with the drape thread for the CPU).
 std::string bench_outfit_panel_json(int width = 1280, int height = 720, int frames = 300, int warmup = 30,
-                                    bool any_body = false);
+                                    bool any_body = false, double fps_cap = 0.0);
 
 }  // namespace pd::ui
