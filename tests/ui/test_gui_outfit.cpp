@@ -7,6 +7,8 @@
 #include <cmath>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "render/scene.h"
 #include "tests/ui/gui_test_util.h"
 #include "ui/app_state.h"
@@ -139,4 +141,16 @@ TEST(GuiOutfit, MissingModelShowsTheErrorAndTheAppStaysUsable) {
   EXPECT_TRUE(r.body_loaded);
   EXPECT_EQ(r.points, 8192);
   EXPECT_EQ(r.frame_ms.size(), 5u);
+}
+
+TEST(GuiOutfit, BenchOutfitPanelMeasuresDrapesWhileASliderMoves) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
+  const auto j = nlohmann::json::parse(bench_outfit_panel_json(800, 600, 60, 5, /*any_body=*/true, /*fps_cap=*/60));
+  EXPECT_EQ(j.at("benchmark"), "outfit-panel");
+  EXPECT_EQ(j.at("frames").get<int>(), 60);
+  EXPECT_GE(j.at("drapes").get<long>(), 2);
+  EXPECT_GT(j.at("drapes_per_s").get<double>(), 0.0);
+  EXPECT_GT(j.at("last_drape_ms").get<double>(), 0.0);
+  EXPECT_GT(j.at("fps_median").get<double>(), 0.0);
+  EXPECT_LE(j.at("fps_median").get<double>(), 61.0) << "--fps-cap 60 paces the frames";
 }
