@@ -10,6 +10,7 @@
 #include "core/util/error.h"
 #include "ui/app_state.h"
 #include "ui/gui_app.h"
+#include "ui/panels.h"
 #include "ui/viewport.h"
 
 namespace pd::ui {
@@ -84,7 +85,7 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
 std::string bench_outfit_panel_json(int width, int height, int frames, int warmup, bool any_body, double fps_cap) {
   GuiOptions opt = bench_options("bench outfit-panel", width, height, frames, warmup);
   opt.configure = [any_body](AppState& s) {
-    s.current_step = 4;  // the Outfit step's panel is drawn
+    s.current_step = step_index("Outfit");  // its panel is drawn
     s.view.show_body = true;
     s.view.show_outfit = true;
     s.outfit.allow_other_body = any_body;

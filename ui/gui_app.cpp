@@ -155,9 +155,9 @@ GuiResult run_gui(const GuiOptions& opt) {
     ImGuiGuard imgui(window.handle());
     Viewport viewport;
     if (!opt.dataset_dir.empty()) {
-      s.current_step = 9;  // Dataset
+      s.current_step = step_index("Dataset");
       open_dataset(s, opt.dataset_dir);  // an error is shown in the panel and the status line
-    } else if (s.current_step == 9 && !s.dataset.folder.empty()) {
+    } else if (s.current_step == step_index("Dataset") && !s.dataset.folder.empty()) {
       open_dataset(s, s.dataset.folder);  // reopen the last dataset when the app starts on that step
     }
     if (!opt.session_dir.empty())

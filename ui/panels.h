@@ -18,6 +18,8 @@ struct WorkflowStep {
 
 // The numbered workflow (left panel), in order.
 const std::vector<WorkflowStep>& workflow_steps();
+// Index of the step called `name` in workflow_steps() (pd::Error for an unknown name).
+int step_index(const std::string& name);
 
 void draw_step_list(AppState& s);    // steps.cpp: left panel content
 void draw_body_panel(AppState& s);   // panel_body.cpp: body model file and its facts

@@ -6,6 +6,7 @@
 #include "core/fit/fit_session.h"
 #include "core/util/error.h"
 #include "ui/app_state.h"
+#include "ui/panels.h"
 
 namespace pd::ui {
 namespace {
@@ -124,7 +125,7 @@ void open_session(AppState& s, const std::string& dir) {
   s.view.image_view = true;
   s.view.show_outfit = true;
   s.steps["Input"] = StepState::Done;
-  s.current_step = 0;
+  s.current_step = step_index("Input");
   log_info("fit session ", dir, ": ", s.session.image_width, "x", s.session.image_height, " image, ",
            s.session.keypoints_px.size() / 3, " keypoints, ", s.session.fitted_points.size() / 3, " outfit points");
 }

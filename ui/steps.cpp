@@ -1,5 +1,6 @@
 #include <imgui.h>
 
+#include "core/util/error.h"
 #include "ui/panels.h"
 
 namespace pd::ui {
@@ -28,6 +29,13 @@ const std::vector<WorkflowStep>& workflow_steps() {
        draw_dataset_panel},
   };
   return steps;
+}
+
+int step_index(const std::string& name) {
+  const auto& steps = workflow_steps();
+  for (size_t i = 0; i < steps.size(); ++i)
+    if (steps[i].name == name) return static_cast<int>(i);
+  throw_error("workflow step", "no step named '" + name + "'");
 }
 
 const char* step_state_name(StepState st) {
