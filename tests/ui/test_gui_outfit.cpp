@@ -42,6 +42,7 @@ TEST(GuiOutfit, CodeChangesRedrapeLiveOnTheWorker) {
       std::vector<float> c = s.outfit.code;
       c[0] = -0.9f + 1.8f * i / (frames / 2);
       set_outfit_code(s, c);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the drag lasts >= 0.4 s however fast frames are
     } else if (i == frames / 2) {
       // Release the slider on a training outfit (a dress when the model has one), else a hand-set code.
       const auto& classes = s.outfit.model.training_classes;
@@ -148,7 +149,12 @@ TEST(GuiOutfit, BenchOutfitPanelMeasuresDrapesWhileASliderMoves) {
   const auto j = nlohmann::json::parse(bench_outfit_panel_json(800, 600, 60, 5, /*any_body=*/true, /*fps_cap=*/60));
   EXPECT_EQ(j.at("benchmark"), "outfit-panel");
   EXPECT_EQ(j.at("frames").get<int>(), 60);
-  EXPECT_GE(j.at("drapes").get<long>(), 2);
+  // Every frame moved the slider: each request was either draped or coalesced into a later one
+  // (give or take the one still running at the end and one from the warm-up). How many drapes
+  // fit into the second depends on the machine's load, so only >= 1 is required.
+  const long drapes = j.at("drapes").get<long>(), superseded = j.at("superseded_requests").get<long>();
+  EXPECT_GE(drapes, 1);
+  EXPECT_NEAR(double(drapes + superseded), 60.0, 2.0);
   EXPECT_GT(j.at("drapes_per_s").get<double>(), 0.0);
   EXPECT_GT(j.at("last_drape_ms").get<double>(), 0.0);
   EXPECT_GT(j.at("fps_median").get<double>(), 0.0);
