@@ -11,6 +11,7 @@
 #include "core/drape/ops.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "core/util/json.h"
 
 namespace pd {
 namespace {
@@ -36,12 +37,7 @@ torch::Tensor rotation_from_axis_angle(const torch::Tensor& aa) {
 }  // namespace
 
 DrapeConfig parse_drape_config(const std::string& text, const std::string& where) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const std::exception& e) {
-    throw_error(where, std::string("not valid JSON: ") + e.what());
-  }
+  json j = parse_json(text, where);
   DrapeConfig c;
   c.json = text;
   auto get_int = [&](const json& o, const char* key, int def, int lo) {

@@ -14,6 +14,7 @@
 #include "core/util/files.h"
 #include "core/util/job.h"
 #include "core/util/log.h"
+#include "core/util/json.h"
 
 namespace pd {
 namespace {
@@ -58,12 +59,7 @@ std::vector<std::vector<int64_t>> rows_by_outfit(const DrapeData& d) {
 
 DrapeTrainOptions parse_train_options(const std::string& config_json, const std::string& where) {
   DrapeTrainOptions o;
-  json j;
-  try {
-    j = json::parse(config_json);
-  } catch (const std::exception& e) {
-    throw_error(where, std::string("not valid JSON: ") + e.what());
-  }
+  json j = parse_json(config_json, where);
   if (!j.contains("train")) return o;
   const json& t = j["train"];
   if (!t.is_object()) throw_error(where + ": field 'train'", "expected an object");

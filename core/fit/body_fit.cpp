@@ -16,6 +16,7 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/log.h"
+#include "core/util/json.h"
 
 namespace pd {
 
@@ -33,16 +34,6 @@ std::string normalise_name(std::string s) {
   if (out.rfind("l", 0) == 0 && out.rfind("left", 0) != 0 && out.size() > 1) out = "left" + out.substr(1);
   if (out.rfind("r", 0) == 0 && out.rfind("right", 0) != 0 && out.size() > 1) out = "right" + out.substr(1);
   return out;
-}
-
-template <class T>
-void read_opt(const nlohmann::json& j, const char* key, T& value, const std::string& where) {
-  if (!j.contains(key)) return;
-  try {
-    value = j.at(key).get<T>();
-  } catch (const std::exception& e) {
-    throw_error(where + ": key '" + key + "'", std::string("wrong type: ") + e.what());
-  }
 }
 
 torch::Tensor gmof(const torch::Tensor& sq, double rho) {
@@ -278,12 +269,7 @@ BodyFitOptions load_body_fit_options(const std::string& path_in) {
   std::string path = path_in.empty() ? asset_path("configs/fit_body.json") : path_in;
   BodyFitOptions o;
   if (path_in.empty() && !std::filesystem::exists(path)) return o;
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw_error(path, std::string("not valid JSON: ") + e.what());
-  }
+  nlohmann::json j = parse_json(read_file(path), path);
   read_opt(j, "focal", o.focal, path);
   read_opt(j, "rho", o.rho, path);
   read_opt(j, "zero_weight_keypoints", o.zero_weight_keypoints, path);

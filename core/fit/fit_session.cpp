@@ -12,6 +12,7 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/log.h"
+#include "core/util/json.h"
 
 namespace fs = std::filesystem;
 
@@ -249,12 +250,7 @@ void save_session(const std::string& dir, const FitSession& s) {
 
 FitSession load_session(const std::string& dir) {
   std::string path = dir + "/session.json";
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw_error(path, std::string("not valid JSON: ") + e.what());
-  }
+  nlohmann::json j = parse_json(read_file(path), path);
   FitSession s;
   std::string field;
   try {

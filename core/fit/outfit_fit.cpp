@@ -10,20 +10,11 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/log.h"
+#include "core/util/json.h"
 
 namespace pd {
 
 namespace {
-
-template <class T>
-void read_opt(const nlohmann::json& j, const char* key, T& value, const std::string& where) {
-  if (!j.contains(key)) return;
-  try {
-    value = j.at(key).get<T>();
-  } catch (const std::exception& e) {
-    throw_error(where + ": key '" + key + "'", std::string("wrong type: ") + e.what());
-  }
-}
 
 // For every pixel, the linear index (y*w+x) of the nearest "seed" pixel (seed[i] != 0).
 // Uses OpenCV's labelled distance transform (each seed pixel its own label).
@@ -91,12 +82,7 @@ OutfitFitOptions load_outfit_fit_options(const std::string& path_in) {
   std::string path = path_in.empty() ? asset_path("configs/fit_outfit.json") : path_in;
   OutfitFitOptions o;
   if (path_in.empty() && !std::filesystem::exists(path)) return o;
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw_error(path, std::string("not valid JSON: ") + e.what());
-  }
+  nlohmann::json j = parse_json(read_file(path), path);
   read_opt(j, "starts", o.starts, path);
   read_opt(j, "coarse_iterations", o.coarse_iterations, path);
   read_opt(j, "refine_iterations", o.refine_iterations, path);

@@ -6,6 +6,7 @@
 
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "core/util/json.h"
 
 namespace pd {
 
@@ -38,12 +39,7 @@ std::array<float, 4> PersonKeypoints::bbox(float min_conf) const {
 }
 
 std::vector<PersonKeypoints> parse_openpose_json(const std::string& text, const std::string& where) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    throw_error(where, std::string("not valid JSON: ") + e.what());
-  }
+  nlohmann::json j = parse_json(text, where);
   if (!j.is_object() || !j.contains("people") || !j["people"].is_array())
     throw_error(where, "expected an OpenPose JSON object with a \"people\" array");
   std::vector<PersonKeypoints> people;

@@ -1,0 +1,32 @@
+// JSON helpers shared by every config/session reader: parse with an error that
+// names the file, and optional typed keys whose wrong type names the key.
+#pragma once
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "core/util/error.h"
+
+namespace pd {
+
+// Parses `text`; a syntax error is pd::Error("<where>: not valid JSON: ...").
+inline nlohmann::json parse_json(const std::string& text, const std::string& where) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    throw_error(where, std::string("not valid JSON: ") + e.what());
+  }
+}
+
+// Sets `value` from j[key] when the key exists; a wrong type is a pd::Error naming the key.
+template <class T>
+void read_opt(const nlohmann::json& j, const char* key, T& value, const std::string& where) {
+  if (!j.contains(key)) return;
+  try {
+    value = j.at(key).get<T>();
+  } catch (const std::exception& e) {
+    throw_error(where + ": key '" + key + "'", std::string("wrong type: ") + e.what());
+  }
+}
+
+}  // namespace pd
