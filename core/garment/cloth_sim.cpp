@@ -379,7 +379,9 @@ float ClothSim::limit_strain(float max_strain, int iterations) {
   // Phase 2: where the body holds cloth stretched (a fold pinched between two
   // body parts), strain wins over collision: a few millimetres of local
   // penetration instead of a torn-looking edge.
-  for (int it = 0; it < iterations && max_stretch() > max_strain; it += 8) {
+  // Gauss-Seidel on inequalities alone always converges; slow cases (a long
+  // stretched band) get up to 8x the sweeps, checked every 8.
+  for (int it = 0; it < 8 * iterations && max_stretch() > max_strain; it += 8) {
     p_ = x_;
     for (int k = 0; k < 8; ++k) solve_distance(edges_, rest_len_, 0.0f, 1.0f, upper);
     x_ = p_;

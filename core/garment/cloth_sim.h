@@ -44,7 +44,7 @@ class ClothSim {
   // edge longer than (1 + max_strain) x rest, interleaved with collision
   // projection, until no edge exceeds the limit or `iterations` sweeps ran;
   // then, where the body still holds an edge stretched, strain-only sweeps
-  // (up to `iterations`). Returns the final max_stretch().
+  // (up to 8 x `iterations`). Returns the final max_stretch().
   float limit_strain(float max_strain, int iterations);
 
   void pin(int vertex, bool pinned = true);
