@@ -13,6 +13,7 @@
 
 #include "core/body/body.h"
 #include "core/garment/dataset_io.h"
+#include "core/io/keypoints.h"
 #include "core/util/job.h"
 #include "core/util/log.h"
 #include "render/camera.h"
@@ -110,7 +111,67 @@ struct SessionView {
   double mask_iou = 0, reproj_px = 0;
   bool show_image = true, show_mask = true, show_keypoints = true;
   float mask_alpha = 0.45f;
-  unsigned long version = 0;  // incremented when a session is opened
+  std::vector<float> keypoint_lines_world;  // skeleton between the keypoints (2 vertices per line; photo inputs)
+  int selected_keypoint = -1;               // index into keypoints_px drawn highlighted (-1: none)
+  unsigned long version = 0;  // incremented when a session is opened or a photo loaded (everything re-uploads)
+  unsigned long mask_version = 0, keypoints_version = 0;  // only the mask / the keypoints changed
+};
+
+// A binary mask the UI edits (rows top to bottom, 0/1); torch-free twin of pd::Mask.
+struct MaskImage {
+  int width = 0, height = 0;
+  std::vector<uint8_t> data;
+  bool empty() const { return data.empty(); }
+  size_t count() const;  // pixels set
+};
+
+enum class MaskTool : int { Box = 0, Foreground = 1, Background = 2 };
+
+// The fit's inputs as the user edits them (ui/photo.cpp): the photo (file, folder entry or video
+// frame), the cloth mask (import, GrabCut, strokes, undo) and the keypoints (import, drag, undo).
+// Shown through s.session's image/mask/keypoint fields; start_fit uses the current mask/keypoints.
+struct PhotoInputs {
+  // photo
+  bool attempted = false;          // the Input/Mask/Keypoints steps load the inputs once, lazily
+  std::string source;              // what was chosen: an image, an image folder or a video
+  std::string image_file;          // the image file shown (the folder's entry; the video itself)
+  std::vector<std::string> folder; // image folder: its images (sorted)
+  int frame = 0, frame_count = 1;  // folder index or video frame, and how many there are
+  bool is_video = false;
+  int width = 0, height = 0;
+  std::vector<uint8_t> rgb;        // width*height*3
+  std::string error;               // last photo error (shown in the Input panel)
+  // mask
+  MaskImage mask;                  // the current cloth mask (empty: none)
+  std::string mask_source;         // file it came from ("" = drawn / none)
+  bool mask_edited = false;        // changed since it was imported (GrabCut, strokes)
+  int mask_format = 0;             // pd::MaskFormat as int: 0 auto, 1 binary, 2 labels, 3 rgba
+  std::vector<int> mask_classes = {5, 6, 7, 9, 10, 12};  // label-map ids that are cloth
+  std::string mask_error;          // last mask error (shown in the Mask panel)
+  std::deque<MaskImage> mask_undo; // previous masks, newest last (at most kMaskUndo)
+  MaskTool tool = MaskTool::Box;
+  int brush_px = 8;
+  std::array<int, 4> box{0, 0, 0, 0};  // the box being dragged / last GrabCut box (image px)
+  bool box_dragging = false, stroking = false;
+  std::array<int, 2> stroke_last{0, 0};
+  std::vector<std::array<int, 3>> strokes;  // x, y, foreground? of painted stroke points (GrabCut re-run)
+  Snapshot<MaskImage> grabcut_result;  // before grabcut_job: outlives its thread
+  unsigned long grabcut_seen = 0;
+  bool grabcut_reported = true;
+  Job grabcut_job;
+  // keypoints
+  std::vector<PersonKeypoints> people;  // all people of the imported file (edits go to `person`)
+  int person = 0;
+  std::string keypoints_source;
+  bool keypoints_edited = false;
+  std::string keypoints_error;
+  std::deque<std::array<Keypoint, kBody25Count>> keypoint_undo;
+  int dragging = -1;               // keypoint being dragged (-1: none)
+  int selected = -1;               // last picked keypoint (panel: confidence 0 / re-place)
+  bool placing = false;            // the next click places `selected`
+  std::string save_mask_path, save_keypoints_path;  // panel fields
+  unsigned long shown_session = 0; // s.session.version the overlays were last pushed into
+  static constexpr size_t kMaskUndo = 8, kKeypointUndo = 32;
 };
 
 struct LogLine {
@@ -174,6 +235,7 @@ struct AppState {
   DatasetBrowser dataset;   // Dataset step (folder persisted)
   SessionView session;      // --session DIR
   FitRun fit;               // Input step: fit a photo
+  PhotoInputs photo;        // Input/Mask/Keypoints: the photo, its mask and keypoints being edited
   DrapeWorker drape_worker; // declared last: its thread stops before the state above goes
 
   AppState() = default;
@@ -244,6 +306,46 @@ void start_fit(AppState& s);   // throws pd::Error when a fit is running or no b
 void cancel_fit(AppState& s);
 void update_fit(AppState& s);  // once per frame
 bool fit_running(const AppState& s);
+
+// ---- Photo inputs (ui/photo.cpp). Every function that can fail returns false and leaves the
+// previous photo/mask/keypoints in place; the error (naming the file and the expectation) goes to
+// s.photo.error / mask_error / keypoints_error and the log. Coordinates are image pixels.
+bool load_photo(AppState& s, const std::string& path, int frame = 0);  // image, image folder or video
+bool set_photo_frame(AppState& s, int frame);                          // folder entry / video frame
+// The fit's inputs from s.fit (empty = the bundled sample): photo, mask, keypoints.
+void load_photo_inputs(AppState& s);
+bool import_mask(AppState& s, const std::string& path);  // with photo.mask_format / mask_classes
+bool save_mask_file(AppState& s, const std::string& path);  // 0/255 PNG, atomic
+void set_mask(AppState& s, MaskImage m);  // the previous mask goes onto the undo stack
+bool undo_mask(AppState& s);
+// GrabCut as a job: from `box` (x0, y0, x1, y1), or box all zero: re-run on the current mask
+// with the painted strokes.
+bool start_grabcut(AppState& s, std::array<int, 4> box);
+bool grabcut_running(const AppState& s);
+void mask_stroke_begin(AppState& s, int x, int y, bool foreground);  // paints (brush_px), undoable
+void mask_stroke_to(AppState& s, int x, int y);
+void mask_stroke_end(AppState& s);
+// Mouse on the image in the Mask step (the current tool): press, drag, release.
+void mask_tool_press(AppState& s, float x, float y);
+void mask_tool_drag(AppState& s, float x, float y);
+void mask_tool_release(AppState& s, float x, float y);
+bool import_keypoints(AppState& s, const std::string& path);  // picks the largest person
+bool select_person(AppState& s, int index);
+bool save_keypoints_file(AppState& s, const std::string& path);  // OpenPose JSON, all people, atomic
+PersonKeypoints* current_person(AppState& s);  // nullptr when none imported
+// Nearest keypoint (confidence > 0) within radius_px of (x, y), else -1.
+int keypoint_at(const AppState& s, float x, float y, float radius_px);
+// Mouse on the image in the Keypoints step: press picks (or places the selected missing one),
+// drag moves, release ends the drag (one undo step).
+void keypoint_press(AppState& s, float x, float y, float radius_px);
+void keypoint_drag(AppState& s, float x, float y);
+void keypoint_release(AppState& s);
+void set_keypoint(AppState& s, int index, float x, float y, float confidence);  // undoable
+bool undo_keypoints(AppState& s);
+void update_photo(AppState& s);  // once per frame: lazy load, GrabCut results
+bool is_photo_step(int step);    // Input, Mask or Keypoints
+// BODY_25 skeleton edges (pairs of keypoint indices).
+const std::vector<std::array<int, 2>>& body25_edges();
 
 // Persisted state <-> JSON text. from_json ignores unknown keys and keeps
 // defaults for missing or malformed ones (and says which in the log).

@@ -26,12 +26,30 @@ void start_fit(AppState& s) {
   req.image = f.image.empty() ? asset_path("samples/sample.png") : f.image;
   req.mask = f.mask.empty() ? asset_path("samples/sample_mask.png") : f.mask;
   req.keypoints = f.keypoints.empty() ? asset_path("samples/sample_keypoints.json") : f.keypoints;
+  const std::string out = f.out_dir.empty() ? (std::filesystem::path(state_dir()) / "last_fit").string() : f.out_dir;
+  // The photo, mask and keypoints as the Input/Mask/Keypoints steps hold them now: the current
+  // mask and person are written to <out>/edited_inputs/ and fitted from there.
+  const PhotoInputs& ph = s.photo;
+  if (!ph.rgb.empty()) {
+    req.image = ph.is_video ? ph.source : ph.image_file;
+    req.frame = ph.is_video ? ph.frame : 0;
+    const std::string edited = (std::filesystem::path(out) / "edited_inputs").string();
+    if (!ph.mask.empty()) {
+      req.mask = edited + "/mask.png";
+      save_mask(req.mask, Mask{ph.mask.width, ph.mask.height, ph.mask.data});  // atomic
+      req.mask_options.format = MaskFormat::Binary;
+    }
+    if (!ph.people.empty()) {
+      req.keypoints = edited + "/keypoints.json";
+      write_openpose(req.keypoints, {ph.people[ph.person]});  // atomic
+      req.person = 0;
+    }
+  }
   for (const std::string* p : {&req.image, &req.mask, &req.keypoints})
     if (!std::filesystem::exists(*p)) throw_error(*p, "file not found");
   req.body_path = s.loaded_body_path;
   req.model_path = s.outfit.model_path;
   req.outfit_config = f.outfit_config;
-  const std::string out = f.out_dir.empty() ? (std::filesystem::path(state_dir()) / "last_fit").string() : f.out_dir;
   f.channels = std::make_shared<FitChannels>();
   f.body_loss.clear();
   f.outfit_loss.clear();

@@ -138,7 +138,13 @@ GuiResult run_gui(const GuiOptions& opt) {
   AppState s;
   LogSinkGuard sink(s);
   s.state_file = opt.state_file;
+  // First launch (no saved UI state, or an empty file): the Input step with the bundled sample
+  // photo, mask and keypoints, ready for "Fit a photo". Later launches restore the saved step.
+  std::error_code ec;
+  const bool first_launch = !s.state_file.empty() && (!std::filesystem::exists(s.state_file, ec) ||
+                                                      std::filesystem::file_size(s.state_file, ec) == 0);
   load_state(s);
+  if (first_launch) s.current_step = step_index("Input");
   if (opt.width > 0 && opt.height > 0) {
     s.window_width = opt.width;
     s.window_height = opt.height;
@@ -200,6 +206,7 @@ GuiResult run_gui(const GuiOptions& opt) {
       if (counting && opt.on_frame) guarded(s, "Frame hook", [&] { opt.on_frame(s, counted); });
       guarded(s, "Updating the body", [&] { update_body(s); });
       guarded(s, "Updating the fit", [&] { update_fit(s); });
+      guarded(s, "Updating the photo inputs", [&] { update_photo(s); });
       guarded(s, "Updating the outfit", [&] { update_outfit(s); });
       if (s.turntable_deg_per_s > 0.0f)
         s.camera.yaw_deg = std::fmod(s.camera.yaw_deg + s.turntable_deg_per_s * std::min(s.frame_ms, 100.0f) * 1e-3f, 360.0f);

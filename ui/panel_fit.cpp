@@ -18,11 +18,7 @@ void draw_fit_panel(AppState& s) {
     ImGui::InputTextWithHint(id, hint, &value);
     tooltip(tip);
   };
-  path_field("##image", "photo (default: the bundled sample)", f.image, "PNG/JPEG of a dressed person");
-  path_field("##mask", "cloth mask (default: the sample's)", f.mask,
-             "Cloth segmentation: binary PNG, a CIHP/LIP label map, or the paper's RGBA format");
-  path_field("##keypoints", "OpenPose keypoints JSON (default: the sample's)", f.keypoints,
-             "OpenPose BODY_25 or COCO-18 JSON of the same image");
+  draw_photo_inputs(s);
   path_field("##out", "session folder (default: <state dir>/last_fit)", f.out_dir,
              "The fit session is written here at the end and then opened (photo, mask, keypoints, fit)");
   if (ImGui::Button("Fit body + outfit")) guarded(s, "Starting the fit", [&] { start_fit(s); });

@@ -31,6 +31,9 @@ void draw_outfit_panel(AppState& s); // panel_outfit.cpp: outfit code sliders, r
 void draw_dataset_panel(AppState& s); // panel_dataset.cpp: garment dataset browser
 void draw_session_panel(AppState& s); // panel_session.cpp: fit session (photo, mask, keypoints)
 void draw_fit_panel(AppState& s);     // panel_fit.cpp: fit a photo (body, then outfit) as a job
+void draw_photo_inputs(AppState& s);  // panel_photo.cpp: photo (file/folder/video frame), mask and keypoints files
+void draw_mask_panel(AppState& s);      // panel_photo.cpp: mask import, overlay, GrabCut box + strokes, undo, save
+void draw_keypoints_panel(AppState& s); // panel_photo.cpp: OpenPose import, person, drag/missing/re-place, undo, save
 void draw_menu_bar(AppState& s);     // menu_bar.cpp
 void draw_status_bar(AppState& s, float x, float y, float w, float h);  // status_bar.cpp: status + log
 void draw_dialogs(AppState& s);      // dialogs.cpp: error modal, about, help, open body

@@ -12,8 +12,8 @@ const std::vector<WorkflowStep>& workflow_steps() {
          draw_fit_panel(s);
          draw_session_panel(s);
        }},
-      {"Mask", "Import or draw the clothing segmentation mask", {}},
-      {"Keypoints", "Import (OpenPose JSON) or place 2D body keypoints", {}},
+      {"Mask", "Import or draw the clothing segmentation mask (GrabCut from a box, brush strokes)", draw_mask_panel},
+      {"Keypoints", "Import (OpenPose JSON), drag or place 2D body keypoints", draw_keypoints_panel},
       {"Body", "The body model: the bundled default body or your own SMPL-format .npz", draw_body_panel},
       {"Outfit", "The outfit code: sliders, random and training outfits; re-draped live on the posed body",
        draw_outfit_panel},

@@ -7,6 +7,7 @@
 
 #include "render/body_view.h"
 #include "render/framebuffer.h"
+#include "ui/panels.h"
 
 namespace pd::ui {
 
@@ -45,23 +46,36 @@ void Viewport::sync(AppState& s, const Rect& r) {
     sc.garment.set_geometry(f.vertices, render::vertex_normals(f.vertices, faces));
     sc.garment_points.set_points(f.points);
   }
-  if (session_version_ != s.session.version) {
-    session_version_ = s.session.version;
-    const SessionView& sv = s.session;
+  const SessionView& sv = s.session;
+  const bool all = session_version_ != sv.version;
+  if (all) {
+    session_version_ = sv.version;
     if (!sv.image_rgba.empty()) {
       sc.backdrop.set_image(sv.image_width, sv.image_height, sv.image_rgba);
       sc.backdrop.camera = sv.camera;
     }
+  }
+  if (all || mask_version_ != sv.mask_version) {
+    mask_version_ = sv.mask_version;
     if (!sv.mask_rgba.empty()) {
       sc.mask.set_image(sv.image_width, sv.image_height, sv.mask_rgba);
       sc.mask.camera = sv.camera;
     }
+  }
+  if (all || keypoints_version_ != sv.keypoints_version) {
+    keypoints_version_ = sv.keypoints_version;
     std::vector<float> rgb;
     for (size_t i = 0; i < sv.keypoints_world.size() / 3; ++i) {
       const float c = sv.keypoints_px.size() > i * 3 + 2 ? sv.keypoints_px[i * 3 + 2] : 1.0f;
-      rgb.insert(rgb.end(), {1.0f, 0.25f + 0.6f * (1.0f - c), 0.9f});  // magenta, paler when less confident
+      if (static_cast<int>(i) == sv.selected_keypoint)
+        rgb.insert(rgb.end(), {1.0f, 1.0f, 0.2f});  // the picked one: yellow
+      else
+        rgb.insert(rgb.end(), {1.0f, 0.25f + 0.6f * (1.0f - c), 0.9f});  // magenta, paler when less confident
     }
     sc.keypoints.set_points(sv.keypoints_world, rgb);
+    std::vector<float> line_rgb;
+    for (size_t i = 0; i < sv.keypoint_lines_world.size() / 3; ++i) line_rgb.insert(line_rgb.end(), {0.3f, 0.9f, 1.0f});
+    sc.keypoints.set_lines(sv.keypoint_lines_world, line_rgb);
   }
   const ViewOptions& v = s.view;
   const bool has_image = !s.session.image_rgba.empty();
@@ -96,8 +110,59 @@ render::PinholeCamera Viewport::view_camera(const AppState& s, int w, int h) con
   return image_view(s) ? scene_.backdrop.camera : s.camera.pinhole(w, h);
 }
 
+glm::vec2 Viewport::window_to_image(const render::PinholeCamera& c, const Rect& r, float wx, float wy) {
+  glm::vec4 rect;
+  c.fit_to_viewport(std::max(1, int(std::lround(r.w))), std::max(1, int(std::lround(r.h))), &rect);
+  const float sx = (rect.z - rect.x) / c.width, sy = (rect.w - rect.y) / c.height;
+  return {(wx - r.x - rect.x) / sx - 0.5f, (wy - r.y - rect.y) / sy - 0.5f};
+}
+
+glm::vec2 Viewport::image_to_window(const render::PinholeCamera& c, const Rect& r, float u, float v) {
+  glm::vec4 rect;
+  c.fit_to_viewport(std::max(1, int(std::lround(r.w))), std::max(1, int(std::lround(r.h))), &rect);
+  const float sx = (rect.z - rect.x) / c.width, sy = (rect.w - rect.y) / c.height;
+  return {r.x + rect.x + (u + 0.5f) * sx, r.y + rect.y + (v + 0.5f) * sy};
+}
+
+void Viewport::handle_photo_input(AppState& s, const Rect& r) {
+  PhotoInputs& p = s.photo;
+  const bool mask_step = s.current_step == step_index("Mask");
+  const bool kp_step = s.current_step == step_index("Keypoints");
+  if ((!mask_step && !kp_step) || p.rgb.empty() || s.session.image_width != p.width) return;
+  const render::PinholeCamera& c = scene_.backdrop.camera;
+  ImGuiIO& io = ImGui::GetIO();
+  const bool over = r.contains(io.MousePos.x, io.MousePos.y) && !io.WantCaptureMouse;
+  const glm::vec2 uv = window_to_image(c, r, io.MousePos.x, io.MousePos.y);
+  const float px_per_window = c.width / std::max(1.0f, image_to_window(c, r, float(c.width), 0).x -
+                                                          image_to_window(c, r, 0, 0).x);
+  ImDrawList* dl = ImGui::GetForegroundDrawList();
+  if (over && ImGui::IsMouseClicked(0)) {
+    dragging_ = true;
+    if (mask_step) mask_tool_press(s, uv.x, uv.y);
+    else keypoint_press(s, uv.x, uv.y, 10.0f * px_per_window);
+  } else if (dragging_ && ImGui::IsMouseDown(0)) {
+    if (mask_step) mask_tool_drag(s, uv.x, uv.y);
+    else keypoint_drag(s, uv.x, uv.y);
+  } else if (dragging_) {
+    dragging_ = false;
+    if (mask_step) mask_tool_release(s, uv.x, uv.y);
+    else keypoint_release(s);
+  }
+  if (mask_step && p.box_dragging) {
+    const glm::vec2 a = image_to_window(c, r, float(p.box[0]), float(p.box[1]));
+    const glm::vec2 b = image_to_window(c, r, float(p.box[2]), float(p.box[3]));
+    dl->AddRect(ImVec2(a.x, a.y), ImVec2(b.x, b.y), IM_COL32(255, 220, 60, 255), 0.0f, 0, 2.0f);
+  } else if (mask_step && over && p.tool != MaskTool::Box) {
+    dl->AddCircle(io.MousePos, p.brush_px / px_per_window,
+                  p.tool == MaskTool::Foreground ? IM_COL32(60, 230, 100, 255) : IM_COL32(240, 80, 80, 255), 32, 1.5f);
+  }
+}
+
 void Viewport::handle_input(AppState& s, const Rect& r) {
-  if (image_view(s)) return;  // the session camera is fixed
+  if (image_view(s)) {  // the session camera is fixed; the mouse edits the photo's inputs
+    handle_photo_input(s, r);
+    return;
+  }
   ImGuiIO& io = ImGui::GetIO();
   const bool over = r.contains(io.MousePos.x, io.MousePos.y) && !io.WantCaptureMouse;
   const bool any_down = ImGui::IsMouseDown(0) || ImGui::IsMouseDown(1) || ImGui::IsMouseDown(2);

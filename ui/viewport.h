@@ -26,12 +26,19 @@ class Viewport {
   // True when the view looks through the session camera (a session photo is open and
   // View > "Image view" is on); orbit/pan/zoom are off then.
   static bool image_view(const AppState& s);
+  // Window coordinates -> image pixels of the backdrop's camera letterboxed into `r` (pixel
+  // centres at integers), and back.
+  static glm::vec2 window_to_image(const render::PinholeCamera& c, const Rect& r, float wx, float wy);
+  static glm::vec2 image_to_window(const render::PinholeCamera& c, const Rect& r, float u, float v);
 
  private:
   render::Scene scene_;
   const Body* body_ = nullptr;
   unsigned long pose_version_ = ~0ul;
   unsigned long outfit_version_ = ~0ul, dataset_version_ = ~0ul, session_version_ = ~0ul;
+  unsigned long mask_version_ = ~0ul, keypoints_version_ = ~0ul;
+  // Image view in the Mask / Keypoints step: the mouse edits the mask / keypoints (image pixels).
+  void handle_photo_input(AppState& s, const Rect& r);
   render::PinholeCamera view_camera(const AppState& s, int w, int h) const;
   bool dragging_ = false;
 };

@@ -35,7 +35,7 @@ TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
     s.fit.outfit_config = (tmp.dir / "short.json").string();
     s.fit.out_dir = (tmp.dir / "session").string();
   };
-  long clouds_while_running = 0, body_updates_while_running = 0;
+  long clouds_while_running = 0, body_updates_while_running = 0, photo_frames_while_running = 0;
   unsigned long last_points = 0, last_pose = 0;
   std::vector<double> frame_ms_while_running;
   std::chrono::steady_clock::time_point t_prev;
@@ -48,6 +48,8 @@ TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
     } else if (fit_running(s)) {
       frame_ms_while_running.push_back(std::chrono::duration<double, std::milli>(now - t_prev).count());
       clouds_while_running += s.outfit.points_version != last_points;
+      // The Input step shows the photo through the working camera during the whole fit.
+      photo_frames_while_running += Viewport::image_view(s) && s.session.image_width == 600 && s.session.show_image;
       body_updates_while_running += s.pose_version != last_pose;
       last_points = s.outfit.points_version;
       last_pose = s.pose_version;
@@ -64,6 +66,7 @@ TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
     EXPECT_EQ(s.session.dir, (tmp.dir / "session").string());
     EXPECT_TRUE(fs::exists(tmp.dir / "session" / "session.json"));
     EXPECT_GE(clouds_while_running, 8) << "the outfit cloud did not update while fitting";
+    EXPECT_EQ(photo_frames_while_running, long(frame_ms_while_running.size())) << "the photo was not shown while fitting";
     EXPECT_GE(body_updates_while_running, 1) << "the body did not follow the body fit";
     EXPECT_GE(s.fit.outfit_loss.size(), 16u);
     EXPECT_FALSE(s.fit.body_loss.empty());
