@@ -404,6 +404,7 @@ void mask_tool_release(AppState& s, float x, float y) {
     p.box_dragging = false;
     start_grabcut(s, p.box);
   } else if (p.stroking) {
+    mask_stroke_to(s, static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
     mask_stroke_end(s);
   }
 }
