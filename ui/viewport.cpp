@@ -95,12 +95,15 @@ void Viewport::sync(AppState& s, const Rect& r) {
   sc.garment_points.size_px = std::max(1.0f, v.point_size_px - 1.0f);
   sc.garment_points.coloring = render::PointColoring::Uniform;
   sc.garment_points.color = {0.10f, 0.30f, 0.55f};
-  sc.body.visible = v.show_body && body_;
+  // Mask / Keypoints in the image view: the photo alone is edited (no body, outfit or skeleton over it).
+  const bool editing = image_view(s) && (s.current_step == step_index("Mask") || s.current_step == step_index("Keypoints"));
+  if (editing) sc.outfit.visible = sc.garment.visible = sc.garment_points.visible = false;
+  sc.body.visible = v.show_body && body_ && !editing;
   sc.body.color_by_part = v.color_body_by_part;
-  sc.points.visible = v.show_points && body_;
+  sc.points.visible = v.show_points && body_ && !editing;
   sc.points.size_px = v.point_size_px;
   sc.points.coloring = v.point_coloring;
-  sc.overlay.visible = v.show_skeleton && body_;
+  sc.overlay.visible = v.show_skeleton && body_ && !editing;
   sc.background = {v.background[0], v.background[1], v.background[2]};
 }
 

@@ -305,6 +305,7 @@ TEST(GuiPhoto, KeypointsDragUndoMissingSaveAndTheFitUsesThem) {
     EXPECT_FLOAT_EQ(p->points[kWrist].x, wrist0.x + 40);
     EXPECT_FLOAT_EQ(p->points[kWrist].y, wrist0.y + 25);
     EXPECT_TRUE(v.scene().keypoints.visible);
+    EXPECT_FALSE(v.scene().body.visible) << "the body covers the photo while the keypoints are edited";
     // The shown keypoint moved too: it projects onto its new pixel through the working camera.
     bool found = false;
     for (size_t k = 0; k < s.session.keypoints_px.size() / 3; ++k)
