@@ -158,5 +158,7 @@ TEST(GuiOutfit, BenchOutfitPanelMeasuresDrapesWhileASliderMoves) {
   EXPECT_GT(j.at("drapes_per_s").get<double>(), 0.0);
   EXPECT_GT(j.at("last_drape_ms").get<double>(), 0.0);
   EXPECT_GT(j.at("fps_median").get<double>(), 0.0);
-  EXPECT_LE(j.at("fps_median").get<double>(), 61.0) << "--fps-cap 60 paces the frames";
+  EXPECT_EQ(j.at("fps_cap").get<double>(), 60.0);
+  // Pacing sleeps to the next 1/60 s from each frame start; timer slack can put the median a little above.
+  EXPECT_LE(j.at("fps_median").get<double>(), 66.0) << "--fps-cap 60 paces the frames";
 }
