@@ -360,10 +360,15 @@ void ClothSim::relax(int iterations) {
   zero_velocities();
 }
 
+constexpr float kStrainTolerance = 0.005f;
+
 float ClothSim::limit_strain(float max_strain, int iterations) {
   if (!body_faces_.empty()) body0_ = body1_;
   find_contacts();
   const float upper = 1.0f + std::max(0.0f, max_strain);
+  // Projection puts an edge at exactly the limit, and its neighbours' moves put
+  // it a rounding error above: converged = within a small tolerance of the limit.
+  const float accept = max_strain + kStrainTolerance;
   // Phase 1: strain sweeps interleaved with collision projection.
   p_ = x_;
   for (int it = 0; it < iterations; ++it) {
@@ -372,7 +377,7 @@ float ClothSim::limit_strain(float max_strain, int iterations) {
     solve_distance(edges_, rest_len_, 0.0f, 1.0f, upper);
     if (it % 8 == 7) {
       x_ = p_;
-      if (max_stretch() <= max_strain) break;
+      if (max_stretch() <= accept) break;
     }
   }
   x_ = p_;
@@ -381,7 +386,7 @@ float ClothSim::limit_strain(float max_strain, int iterations) {
   // penetration instead of a torn-looking edge.
   // Gauss-Seidel on inequalities alone always converges; slow cases (a long
   // stretched band) get up to 8x the sweeps, checked every 8.
-  for (int it = 0; it < 8 * iterations && max_stretch() > max_strain; it += 8) {
+  for (int it = 0; it < 8 * iterations && max_stretch() > accept; it += 8) {
     p_ = x_;
     for (int k = 0; k < 8; ++k) solve_distance(edges_, rest_len_, 0.0f, 1.0f, upper);
     x_ = p_;

@@ -42,7 +42,7 @@ class ClothSim {
   void relax(int iterations);
   // Strain limiting (Provot 1995) to end a settle: sweeps that shorten every
   // edge longer than (1 + max_strain) x rest, interleaved with collision
-  // projection, until no edge exceeds the limit or `iterations` sweeps ran;
+  // projection, until no edge exceeds the limit (+ 0.005) or `iterations` sweeps ran;
   // then, where the body still holds an edge stretched, strain-only sweeps
   // (up to 8 x `iterations`). Returns the final max_stretch().
   float limit_strain(float max_strain, int iterations);
