@@ -255,12 +255,21 @@ struct KeysFn : public torch::autograd::Function<KeysFn> {
     // grad_k (B,N,3): zero on axes the head drops.
     torch::Tensor gk = torch::zeros({p.size(0), p.size(1), 3}, p.options());
     gk.narrow(2, 0, dim).copy_(grads[0] * (1 - th * th) * (0.5 * static_cast<double>(G - 1)));
-    torch::Tensor q = p + s_t * delta;
-    torch::Tensor gA = torch::einsum("bni,bnj->ij", {gk, q});
-    torch::Tensor gb = gk.sum(at::IntArrayRef{0, 1});
-    torch::Tensor gq = torch::matmul(gk, A);  // A^T grad_k per point
-    torch::Tensor gs = (gq * delta).sum().view({1});
-    return {gq, gq * s_t, gs, gA, gb, torch::Tensor(), torch::Tensor()};
+    // Only what is asked for: with a frozen network (the outfit fit) only delta
+    // needs a gradient; p is the body, s, A and b are parameters.
+    torch::Tensor gA, gb, gs, gp, gd;
+    if (ctx->needs_input_grad(3)) {
+      torch::Tensor q = p + s_t * delta;
+      gA = torch::einsum("bni,bnj->ij", {gk, q});
+    }
+    if (ctx->needs_input_grad(4)) gb = gk.sum(at::IntArrayRef{0, 1});
+    if (ctx->needs_input_grad(0) || ctx->needs_input_grad(1) || ctx->needs_input_grad(2)) {
+      torch::Tensor gq = torch::matmul(gk, A);  // A^T grad_k per point
+      if (ctx->needs_input_grad(2)) gs = (gq * delta).sum().view({1});
+      if (ctx->needs_input_grad(1)) gd = gq * s_t;
+      if (ctx->needs_input_grad(0)) gp = gq;
+    }
+    return {gp, gd, gs, gA, gb, torch::Tensor(), torch::Tensor()};
   }
 };
 
@@ -275,26 +284,41 @@ void column_moments(const float* x, int64_t N, int64_t C, double* mean, double* 
 }
 
 // Sums over rows of g and g*xhat, xhat = (x - mean) * rstd; g = grad (masked by y > 0 when relu).
-void adain_grad_sums(const float* x, const float* y, const float* gy, int64_t N, int64_t C, const float* mean,
-                     const float* rstd, bool relu, double* sum_g, double* sum_gx) {
+// Raw __restrict pointers and the relu test hoisted out of the channel loop: with
+// std::vector accumulators and the test inside, GCC left this loop scalar.
+void adain_grad_sums(const float* x, const float* y, const float* gy, int64_t N, int64_t C, const float* mean_in,
+                     const float* rstd_in, bool relu, double* sum_g, double* sum_gx) {
   const int nt = at::get_num_threads();
   std::vector<double> part(static_cast<size_t>(nt) * 2 * C, 0.0);
   at::parallel_for(0, N, std::max<int64_t>(256, (N + nt - 1) / nt), [&](int64_t b, int64_t e) {
-    std::vector<float> ag(C), ax(C);
+    std::vector<float> acc(2 * C);
+    float* __restrict ag = acc.data();
+    float* __restrict ax = acc.data() + C;
+    const float* __restrict mean = mean_in;
+    const float* __restrict rstd = rstd_in;
     double* dst = part.data() + static_cast<size_t>(at::get_thread_num()) * 2 * C;
     for (int64_t n0 = b; n0 < e; n0 += 256) {
       const int64_t n1 = std::min(e, n0 + 256);
-      std::fill(ag.begin(), ag.end(), 0.0f);
-      std::fill(ax.begin(), ax.end(), 0.0f);
+      std::fill(acc.begin(), acc.end(), 0.0f);
       for (int64_t n = n0; n < n1; ++n) {
-        const float* xr = x + n * C;
-        const float* yr = y + n * C;
-        const float* gr = gy + n * C;
+        const float* __restrict xr = x + n * C;
+        const float* __restrict yr = y + n * C;
+        const float* __restrict gr = gy + n * C;
+        if (relu) {
 #pragma omp simd
-        for (int64_t c = 0; c < C; ++c) {
-          const float g = (!relu || yr[c] > 0.0f) ? gr[c] : 0.0f;
-          ag[c] += g;
-          ax[c] += g * (xr[c] - mean[c]) * rstd[c];
+          for (int64_t c = 0; c < C; ++c) {
+            const float gv = gr[c], yv = yr[c];  // both loaded: a select, not a branch
+            const float g = yv > 0.0f ? gv : 0.0f;
+            ag[c] += g;
+            ax[c] += g * (xr[c] - mean[c]) * rstd[c];
+          }
+        } else {
+#pragma omp simd
+          for (int64_t c = 0; c < C; ++c) {
+            const float g = gr[c];
+            ag[c] += g;
+            ax[c] += g * (xr[c] - mean[c]) * rstd[c];
+          }
         }
       }
       for (int64_t c = 0; c < C; ++c) {
@@ -366,21 +390,27 @@ struct AdaInFn : public torch::autograd::Function<AdaInFn> {
     torch::Tensor x = s[0], gamma = s[1], stats = s[2], y = s[3];
     torch::Tensor gy = grads[0].contiguous();
     const int64_t B = x.size(0), N = x.size(1), C = x.size(2);
-    torch::Tensor gx = torch::empty_like(x);
+    // The outfit fit differentiates by the code only: x of the stem's AdaIN (body
+    // points times a frozen weight) needs no gradient, so that pass is skipped.
+    const bool need_x = ctx->needs_input_grad(0);
+    const bool need_gamma = ctx->needs_input_grad(1), need_beta = ctx->needs_input_grad(2);
+    torch::Tensor gx = need_x ? torch::empty_like(x) : torch::Tensor();
     torch::Tensor ggamma = torch::empty({B, C}, x.options());
     torch::Tensor gbeta = torch::empty({B, C}, x.options());
     std::vector<double> sg(C), sgx(C);
-    std::vector<float> k1(C), k2(C), k3(C);
+    std::vector<float> kbuf(3 * C);
     for (int64_t b = 0; b < B; ++b) {
       const float* xp = x[b].data_ptr<float>();
       const float* yp = y[b].data_ptr<float>();
       const float* gp = gy[b].data_ptr<float>();
       const float* st = stats[b].data_ptr<float>();
       const float* gam = gamma[b].data_ptr<float>();
-      float* gxp = gx[b].data_ptr<float>();
       adain_grad_sums(xp, yp, gp, N, C, st, st + C, relu, sg.data(), sgx.data());
       float* ggp = ggamma[b].data_ptr<float>();
       float* gbp = gbeta[b].data_ptr<float>();
+      float* __restrict k1 = kbuf.data();
+      float* __restrict k2 = kbuf.data() + C;
+      float* __restrict k3 = kbuf.data() + 2 * C;
       for (int64_t c = 0; c < C; ++c) {
         ggp[c] = static_cast<float>(sgx[c]);
         gbp[c] = static_cast<float>(sg[c]);
@@ -389,22 +419,33 @@ struct AdaInFn : public torch::autograd::Function<AdaInFn> {
         k2[c] = static_cast<float>(sg[c] / N);
         k3[c] = static_cast<float>(sgx[c] / N) * st[C + c];
       }
-      const float* mean = st;
+      if (!need_x) continue;
+      float* gxp = gx[b].data_ptr<float>();
       at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
+        const float* __restrict mean = st;
+        const float* __restrict K1 = kbuf.data();
+        const float* __restrict K2 = K1 + C;
+        const float* __restrict K3 = K1 + 2 * C;
         for (int64_t n = n0; n < n1; ++n) {
-          const float* xr = xp + n * C;
-          const float* yr = yp + n * C;
-          const float* gr = gp + n * C;
-          float* o = gxp + n * C;
+          const float* __restrict xr = xp + n * C;
+          const float* __restrict yr = yp + n * C;
+          const float* __restrict gr = gp + n * C;
+          float* __restrict o = gxp + n * C;
+          if (relu) {
 #pragma omp simd
-          for (int64_t c = 0; c < C; ++c) {
-            const float g = (!relu || yr[c] > 0.0f) ? gr[c] : 0.0f;
-            o[c] = k1[c] * (g - k2[c] - (xr[c] - mean[c]) * k3[c]);
+            for (int64_t c = 0; c < C; ++c) {
+              const float gv = gr[c], yv = yr[c];
+              const float g = yv > 0.0f ? gv : 0.0f;
+              o[c] = K1[c] * (g - K2[c] - (xr[c] - mean[c]) * K3[c]);
+            }
+          } else {
+#pragma omp simd
+            for (int64_t c = 0; c < C; ++c) o[c] = K1[c] * (gr[c] - K2[c] - (xr[c] - mean[c]) * K3[c]);
           }
         }
       });
     }
-    return {gx, ggamma, gbeta, torch::Tensor()};
+    return {gx, need_gamma ? ggamma : torch::Tensor(), need_beta ? gbeta : torch::Tensor(), torch::Tensor()};
   }
 };
 

@@ -232,6 +232,11 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
   double best_loss = std::numeric_limits<double>::infinity();
   torch::Tensor best_code = codes.detach()[0].clone();
   int it_global = 0;
+  // Where the iterations' time goes (logged at the end): drape forward, loss
+  // (projection, visibility, Chamfer), backward, Adam step.
+  using clk = std::chrono::steady_clock;
+  double t_fwd = 0, t_loss = 0, t_bwd = 0, t_step = 0;
+  auto since = [](clk::time_point a) { return std::chrono::duration<double>(clk::now() - a).count(); };
 
   auto run_phase = [&](torch::Tensor& z, int iterations, bool refining) {
     torch::optim::Adam adam({z}, torch::optim::AdamOptions(opt.lr * std::pow(opt.lr_decay, it_global))
@@ -240,7 +245,10 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
     for (int it = 0; it < iterations; ++it, ++it_global) {
       if (ctx) ctx->check_cancelled();
       adam.zero_grad();
+      auto ta = clk::now();
       auto clouds = drape(z);  // (T,N,3)
+      t_fwd += since(ta);
+      ta = clk::now();
       if (clouds.dim() != 3 || clouds.size(0) != z.size(0) || clouds.size(2) != 3)
         throw_error("fit_outfit_code", "draping function must return (T,N,3)");
       std::vector<double> losses(z.size(0));
@@ -253,6 +261,7 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
         losses[t] = l.item<double>();
         total_loss = total_loss + l;
       }
+      t_loss += since(ta);
       int64_t bi = std::min_element(losses.begin(), losses.end()) - losses.begin();
       bool check = (it_global % opt.eval_every == 0) || it == iterations - 1;
       if (check && losses[bi] < best_loss) {
@@ -272,8 +281,12 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
         snapshot->publish(std::move(s));
       }
       if (ctx) ctx->report(it_global, total, losses[bi], refining ? "refine" : cat(z.size(0), " starts"));
+      ta = clk::now();
       total_loss.backward();
+      t_bwd += since(ta);
+      ta = clk::now();
       adam.step();
+      t_step += since(ta);
       for (auto& g : adam.param_groups())
         static_cast<torch::optim::AdamOptions&>(g.options()).lr(opt.lr * std::pow(opt.lr_decay, it_global + 1));
     }
@@ -304,6 +317,8 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
   double radius = opt.splat_radius_px * cam.width / 256.0;
   res.mask_iou = mask_iou(splat_points_mask(res.points, res.visible, cam, radius), mask);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log_info("outfit fit: ", it_global, " iterations in ", res.seconds, " s: drape forward ", t_fwd, " s, loss ", t_loss,
+           " s, backward ", t_bwd, " s, Adam ", t_step, " s");
   if (snapshot) {
     OutfitFitState s;
     s.points = res.points;
