@@ -34,6 +34,17 @@ torch::Tensor rotation_from_axis_angle(const torch::Tensor& aa) {
   return I + s * K + (1 - c) * torch::bmm(K, K);
 }
 
+// Point-wise linear map x (B,N,C) -> (B,N,K) = x w^T as a 1x1 convolution of the
+// point-major features seen as a channels-last (B,C,1,N) image: oneDNN runs it
+// (forward and input gradient) faster than the BLAS matmul, and without a
+// weight gradient when the weight is frozen.
+torch::Tensor pointwise(const torch::Tensor& x, const torch::Tensor& w) {
+  const int64_t B = x.size(0), N = x.size(1), C = x.size(2), K = w.size(0);
+  torch::Tensor img = x.contiguous().view({B, 1, N, C}).permute({0, 3, 1, 2});
+  torch::Tensor y = torch::conv2d(img, w.view({K, C, 1, 1}).contiguous(at::MemoryFormat::ChannelsLast));
+  return y.permute({0, 2, 3, 1}).reshape({B, N, K});
+}
+
 }  // namespace
 
 DrapeConfig parse_drape_config(const std::string& text, const std::string& where) {
@@ -156,13 +167,13 @@ int64_t DrapeNetImpl::num_parameters() const {
   return n;
 }
 
-torch::Tensor DrapeNetImpl::head_forward(Head& h, const torch::Tensor& kv, const torch::Tensor& p,
-                                         const torch::Tensor& ab) {
+torch::Tensor DrapeNetImpl::head_forward(Head& h, const torch::Tensor& delta_raw, const torch::Tensor& values,
+                                         const torch::Tensor& p, const torch::Tensor& ab) {
   const int f = h.spec.features, G = h.spec.grid, D = h.spec.dim;
-  const int64_t B = kv.size(0);
+  const int64_t B = values.size(0);
   const int T = adain_total_;
-  torch::Tensor delta = kv.narrow(2, h.kv_offset, 3) + h.delta_b;
-  torch::Tensor v = kv.narrow(2, h.kv_offset + 3, f);
+  torch::Tensor delta = delta_raw + h.delta_b;
+  torch::Tensor v = values;
   torch::Tensor g = drape_ops::grid_keys(p, delta, h.offset_scale, h.key_w, h.key_b, D, G);  // (B,N,D)
   v = drape_ops::adain(v, ab.narrow(1, h.adain_values, f), ab.narrow(1, T + h.adain_values, f), false);
   const bool grad = torch::GradMode::is_enabled() && g.requires_grad();
@@ -196,16 +207,22 @@ torch::Tensor DrapeNetImpl::forward(const torch::Tensor& points, const torch::Te
   torch::Tensor x = drape_ops::adain(torch::matmul(p, stem_w_.t()), ab.narrow(1, adain_stem_, C),
                                      ab.narrow(1, T + adain_stem_, C), true);
   for (Block& b : blocks_) {
-    torch::Tensor kv = torch::matmul(x, b.kv_w.t());  // (B,N,sum(3+f))
+    torch::Tensor kv = pointwise(x, b.kv_w);  // (B,N,sum(3+f))
+    // One split into every head's key offsets and values: its backward assembles
+    // kv's gradient in one concatenation (a narrow per piece would zero-fill and
+    // add a full (B,N,sum(3+f)) tensor each).
+    std::vector<int64_t> sizes;
+    for (const Head& h : b.heads) sizes.insert(sizes.end(), {3, h.spec.features});
+    std::vector<torch::Tensor> parts = kv.split_with_sizes(sizes, 2);
     std::vector<torch::Tensor> hs;
-    for (Head& h : b.heads) hs.push_back(head_forward(h, kv, p, ab));
+    for (size_t i = 0; i < b.heads.size(); ++i) hs.push_back(head_forward(b.heads[i], parts[2 * i], parts[2 * i + 1], p, ab));
     torch::Tensor u = hs.size() == 1 ? hs[0] : torch::cat(hs, 2);
-    u = drape_ops::adain(torch::matmul(u, b.union_w.t()), ab.narrow(1, b.adain_union, C),
+    u = drape_ops::adain(pointwise(u, b.union_w), ab.narrow(1, b.adain_union, C),
                          ab.narrow(1, T + b.adain_union, C), true);
     x = x + u;
   }
   const int H = config_.output_hidden;
-  torch::Tensor o = drape_ops::adain(torch::matmul(x, out1_w_.t()), ab.narrow(1, adain_out_, H),
+  torch::Tensor o = drape_ops::adain(pointwise(x, out1_w_), ab.narrow(1, adain_out_, H),
                                      ab.narrow(1, T + adain_out_, H), true);
   o = torch::nn::functional::linear(o, out2_w_, out2_b_);
   return config_.output_residual ? p + o : o;

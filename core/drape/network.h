@@ -73,7 +73,8 @@ class DrapeNetImpl : public torch::nn::Module {
     torch::Tensor union_w;  // (C, sum f)
     int adain_union = 0;
   };
-  torch::Tensor head_forward(Head& h, const torch::Tensor& kv, const torch::Tensor& p, const torch::Tensor& ab);
+  torch::Tensor head_forward(Head& h, const torch::Tensor& delta_raw, const torch::Tensor& values, const torch::Tensor& p,
+                             const torch::Tensor& ab);
   torch::Tensor forward_infer(const torch::Tensor& p, const torch::Tensor& ab);  // fused, no autograd
   int add_adain(int channels);
 
