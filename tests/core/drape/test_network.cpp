@@ -108,6 +108,33 @@ TEST(DrapeNetwork, ShippedConfigsParse) {
 }  // namespace
 
 namespace {
+// The outfit fit differentiates by the codes with every parameter frozen; the ops
+// then skip the gradients nobody asks for (AdaIN input of the stem, key-transform
+// parameters). The code gradient must equal the one of a full backward (a skip
+// keyed to the wrong input would drop a term in the frozen case only).
+TEST(DrapeNetwork, CodeOnlyGradientEqualsFullBackward) {
+  torch::manual_seed(7);
+  pd::DrapeNet net(tiny_config());
+  {
+    torch::NoGradGuard ng;  // non-zero key offsets, so the keys carry code gradient too
+    for (auto& kv : net->named_parameters())
+      if (kv.key().find("offset_scale") != std::string::npos) kv.value().fill_(0.3);
+  }
+  torch::Tensor p = body_like_cloud(2, 3000);
+  torch::Tensor w = torch::randn({2, 3000, 3});
+  torch::Tensor codes0 = torch::randn({2, 8}) * 0.4;
+  auto code_grad = [&](bool params_need_grad) {
+    for (auto& q : net->parameters()) q.set_requires_grad(params_need_grad);
+    torch::Tensor z = codes0.clone().set_requires_grad(true);
+    (net->forward(p, z) * w).sum().backward();
+    return z.grad().clone();
+  };
+  torch::Tensor full = code_grad(true);
+  torch::Tensor frozen = code_grad(false);
+  ASSERT_GT(full.abs().max().item<float>(), 0.0f);
+  EXPECT_LT((full - frozen).abs().max().item<float>(), 1e-5f * (1.0f + full.abs().max().item<float>()));
+}
+
 TEST(DrapeNetwork, FusedInferenceMatchesDifferentiablePath) {
   torch::manual_seed(5);
   pd::DrapeConfig c = tiny_config();
