@@ -18,18 +18,11 @@ const int kMirrorPairs[][2] = {{1, 2}, {4, 5}, {7, 8}, {10, 11}, {13, 14}, {16, 
 }  // namespace
 
 torch::Tensor PosePrior::operator()(const torch::Tensor& body_pose) const {
-  // The mixture evaluated at the pose and at its mirror: the same as adding the
-  // mirrored copy of every component (x' = P x for a signed permutation P gives
-  // mean P mu, precision factor P L), so the prior is exactly left/right
-  // symmetric whatever EM converged to.
-  auto both = torch::cat({body_pose, mirror_pose(body_pose)}, 0);
-  // d (2N,K,69) -> y = L^T d: y_j = sum_i L_ij d_i.
-  auto d = both.unsqueeze(1) - means.unsqueeze(0);
+  // d (N,K,69) -> y = L^T d: y_j = sum_i L_ij d_i.
+  auto d = body_pose.unsqueeze(1) - means.unsqueeze(0);
   auto y = torch::einsum("nki,kij->nkj", {d, prec_chol});
-  auto q = 0.5 * y.pow(2).sum(-1) + constants.unsqueeze(0);  // (2N,K)
-  auto best = std::get<0>(q.min(1));
-  const int64_t n = body_pose.size(0);
-  return torch::minimum(best.slice(0, 0, n), best.slice(0, n));
+  auto q = 0.5 * y.pow(2).sum(-1) + constants.unsqueeze(0);  // (N,K)
+  return std::get<0>(q.min(1));
 }
 
 torch::Tensor mirror_pose(const torch::Tensor& pose) {
@@ -124,6 +117,16 @@ PosePrior fit_pose_prior(const torch::Tensor& poses_in, int K, double reg, int i
   auto c = -w.log() + 0.5 * logdet;
   prior.constants = (c - c.min()).to(torch::kFloat32);
   prior.weights = w.to(torch::kFloat32);
+  // Add the left/right mirror of every component so the prior is exactly
+  // symmetric whatever EM converged to: for the mirror x' = P x (P a signed
+  // permutation, P = P^T = P^-1) the component has mean P mu and precision
+  // factor P L. Weights are shared with the original (halved), so the
+  // constants are unchanged after the shift.
+  auto mirrored_cols = mirror_pose(prior.prec_chol.transpose(1, 2).reshape({K * D, D})).reshape({K, D, D});
+  prior.means = torch::cat({prior.means, mirror_pose(prior.means)}, 0).contiguous();
+  prior.prec_chol = torch::cat({prior.prec_chol, mirrored_cols.transpose(1, 2)}, 0).contiguous();
+  prior.constants = torch::cat({prior.constants, prior.constants}, 0);
+  prior.weights = torch::cat({prior.weights, prior.weights}, 0) * 0.5f;
   return prior;
 }
 

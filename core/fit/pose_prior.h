@@ -28,13 +28,13 @@ struct PosePrior {
   torch::Tensor weights;    // (K)
 
   // Max-mixture negative log-likelihood (up to a constant), >= 0:
-  // min_k 0.5 |L_k^T (x - mu_k)|^2 + c_k, also minimised over the mirror of x
-  // (mirror-symmetric by construction). body_pose (N,69) -> (N). Differentiable.
+  // min_k 0.5 |L_k^T (x - mu_k)|^2 + c_k. body_pose (N,69) -> (N). Differentiable.
   torch::Tensor operator()(const torch::Tensor& body_pose) const;
   bool defined() const { return means.defined(); }
 };
 
-// EM with k-means++ initialisation. poses (M,69).
+// EM with k-means++ initialisation. poses (M,69). The result holds the K fitted
+// components and their left/right mirrors (2K): exactly mirror-symmetric.
 PosePrior fit_pose_prior(const torch::Tensor& poses, int components, double covariance_reg, int iterations,
                          uint64_t seed);
 // The training poses described above: (M,69).
