@@ -132,6 +132,9 @@ void add_drape_commands(Commands& c) {
     s->add_option("--paper-repeats", o->paper_repeats, "Timed forwards of the paper-size model")->capture_default_str();
     s->add_option("--points", o->points, "Points per forward")->capture_default_str();
     s->add_flag("--backward", o->backward, "Also time forward+backward");
+    s->add_option("--code-grad", o->code_grad_batch,
+                  "Also time the outfit fit's step (frozen weights, gradient w.r.t. this many codes)");
+    s->add_option("--profile", o->profile, "With --code-grad: write a chrome://tracing profile of one step here");
     s->add_flag("--json", *json, "Print one JSON object");
     s->callback([o, json] {
       nlohmann::json j = bench_drape(*o);

@@ -2,6 +2,7 @@
 #include "core/drape/bench.h"
 
 #include <torch/torch.h>
+#include <torch/csrc/autograd/profiler_legacy.h>
 
 #include <algorithm>
 #include <chrono>
@@ -65,6 +66,43 @@ Timing time_net(DrapeNet& net, int n, int repeats, bool backward) {
   return {median(fwd), median(fwd_cpu), median(fb)};
 }
 
+// The outfit fit's step: weights frozen, codes (B,d) require grad, a scalar
+// loss on the output, backward to the codes. Median ms per step.
+struct CodeGradTiming {
+  double step = 0, forward = 0;  // median ms per step and of its forward part
+};
+
+CodeGradTiming time_code_grad(DrapeNet& net, int n, int batch, int repeats, const std::string& profile) {
+  std::vector<bool> had;
+  for (auto& q : net->parameters()) had.push_back(q.requires_grad()), q.set_requires_grad(false);
+  torch::Tensor p = bench_cloud(n).expand({batch, -1, -1}).contiguous();
+  torch::Tensor target = p + 0.02;
+  double fwd_ms = 0;
+  auto step = [&] {
+    torch::Tensor z = (torch::randn({batch, net->config().code_dim}) * 0.3).set_requires_grad(true);
+    auto t0 = std::chrono::steady_clock::now();
+    torch::Tensor o = net->forward(p, z);
+    fwd_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    (o - target).pow(2).sum().backward();
+    return z.grad().abs().sum().item<double>();
+  };
+  step();  // warm-up
+  std::vector<double> t, f;
+  for (int i = 0; i < repeats; ++i) {
+    auto t0 = std::chrono::steady_clock::now();
+    step();
+    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    f.push_back(fwd_ms);
+  }
+  if (!profile.empty()) {
+    torch::autograd::profiler::RecordProfile guard(profile);
+    step();
+  }
+  size_t i = 0;
+  for (auto& q : net->parameters()) q.set_requires_grad(had[i++]);
+  return {median(t), median(f)};
+}
+
 }  // namespace
 
 nlohmann::json bench_drape(const DrapeBenchOptions& opt) {
@@ -93,6 +131,18 @@ nlohmann::json bench_drape(const DrapeBenchOptions& opt) {
   if (opt.backward) {
     out["ms_forward_backward" + suffix] = a.fb;
     out["paper_ms_forward_backward" + suffix] = b.fb;
+  }
+  if (!opt.profile.empty()) {  // one inference forward of the shipped model
+    torch::NoGradGuard ng;
+    torch::Tensor p = bench_cloud(opt.points), z = torch::randn({1, shipped->config().code_dim}) * 0.3;
+    torch::autograd::profiler::RecordProfile guard(opt.profile + ".forward.json");
+    shipped->forward(p, z);
+  }
+  if (opt.code_grad_batch > 0) {
+    const std::string key = "ms_code_grad_b" + std::to_string(opt.code_grad_batch) + suffix;
+    CodeGradTiming c = time_code_grad(shipped, opt.points, opt.code_grad_batch, std::max(3, opt.repeats / 2), opt.profile);
+    out[key] = c.step;
+    out[key + "_forward"] = c.forward;
   }
   out["config"] = shipped->config().name;
   out["parameters"] = shipped->num_parameters();

@@ -13,6 +13,10 @@ struct DrapeBenchOptions {
   int repeats = 20;
   int paper_repeats = 5;
   bool backward = false;     // also time forward+backward (training step without the optimiser)
+  int code_grad_batch = 0;   // > 0: also time the outfit fit's step: frozen weights, gradient of
+                             // a loss on the output w.r.t. this many codes (shipped model only)
+  std::string profile;       // write chrome://tracing profiles of one code-gradient step here and
+                             // of one inference forward to <profile>.forward.json
 };
 
 // {"ms_forward_8192", "paper_ms_forward_8192", "ratio", "threads", ...} (medians).

@@ -203,7 +203,10 @@ torch::Tensor DrapeNetImpl::forward(const torch::Tensor& points, const torch::Te
   torch::Tensor s = project_to_unit_ball(codes.to(torch::kFloat32));
   for (size_t i = 0; i < mlp_w_.size(); ++i) s = torch::relu(torch::nn::functional::linear(s, mlp_w_[i], mlp_b_[i]));
   torch::Tensor ab = torch::nn::functional::linear(s, adain_w_, adain_b_);  // (B, 2T): gammas then betas
-  if (!torch::GradMode::is_enabled() && !force_autograd_path_) return forward_infer(p, ab);
+  if (!force_autograd_path_) {
+    if (!torch::GradMode::is_enabled()) return forward_infer(p, ab);
+    if (ab.requires_grad() && !p.requires_grad() && weights_frozen()) return forward_code_grad(p, ab);
+  }
   torch::Tensor x = drape_ops::adain(torch::matmul(p, stem_w_.t()), ab.narrow(1, adain_stem_, C),
                                      ab.narrow(1, T + adain_stem_, C), true);
   for (Block& b : blocks_) {

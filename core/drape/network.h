@@ -48,13 +48,21 @@ class DrapeNetImpl : public torch::nn::Module {
 
   // points (B,N,3) canonical-frame body points, codes (B,d) (projected into the
   // unit ball here) -> (B,N,3) canonical-frame outfit points. With grad mode off
-  // it runs the fused inference kernels (same result, fewer passes over memory).
+  // it runs the fused inference kernels (same result, fewer passes over memory);
+  // with every weight frozen and constant points (the outfit-code fit), a fused
+  // forward with a hand-written backward to the codes.
   torch::Tensor forward(const torch::Tensor& points, const torch::Tensor& codes);
 
   const DrapeConfig& config() const { return config_; }
   int64_t num_parameters() const;
-  // Tests: run the differentiable path even with grad mode off.
+  // Tests: run the differentiable (autograd) path even with grad mode off, or
+  // with frozen weights instead of the fused code-gradient path.
   void set_force_autograd_path(bool on) { force_autograd_path_ = on; }
+  // True when no parameter requires a gradient (the outfit-code fit freezes them).
+  bool weights_frozen() const;
+  // Fused path for gradients w.r.t. the codes only (network_code_grad.cpp).
+  struct CodeGrad;
+  friend struct CodeGrad;
 
  private:
   // Biases that an instance norm follows are omitted (it cancels them).
@@ -76,6 +84,7 @@ class DrapeNetImpl : public torch::nn::Module {
   torch::Tensor head_forward(Head& h, const torch::Tensor& delta_raw, const torch::Tensor& values, const torch::Tensor& p,
                              const torch::Tensor& ab);
   torch::Tensor forward_infer(const torch::Tensor& p, const torch::Tensor& ab);  // fused, no autograd
+  torch::Tensor forward_code_grad(const torch::Tensor& p, const torch::Tensor& ab);  // fused, d/d ab only
   int add_adain(int channels);
 
   DrapeConfig config_;

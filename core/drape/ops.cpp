@@ -1,6 +1,7 @@
 // Fused CPU operators (see ops.h). Kernels work on raw float pointers and are
 // parallelised with at::parallel_for (this file is compiled with OpenMP).
 #include "core/drape/ops.h"
+#include "core/drape/kernels.h"
 
 #include <ATen/Parallel.h>
 #include <ATen/record_function.h>
@@ -12,7 +13,7 @@
 #include "core/util/error.h"
 
 namespace pd::drape_ops {
-namespace {
+namespace kernels {
 
 using torch::autograd::AutogradContext;
 using torch::autograd::tensor_list;
@@ -28,7 +29,7 @@ void check_float3(const torch::Tensor& t, const char* name, int64_t last) {
 // Bilinear/trilinear taps of one point at grid coordinates g[0..dim): cell
 // indices and weights of the 2^dim corners (coordinates clamped to the grid),
 // and with `dw` the weights' derivatives by each coordinate (2^dim x dim).
-inline void point_taps(const float* g, int dim, int G, int32_t* idx, float* w, float* dw) {
+void point_taps(const float* g, int dim, int G, int32_t* idx, float* w, float* dw) {
   const int T = 1 << dim;
   int i0[3];
   float t[3];
@@ -502,7 +503,9 @@ void adain_affine(const double* mean, const double* var, const float* gamma, con
   }
 }
 
-}  // namespace
+}  // namespace kernels
+
+using namespace kernels;
 
 torch::Tensor head_splat_infer(const torch::Tensor& kv_in, int64_t off, int64_t f, const torch::Tensor& p_in,
                                const torch::Tensor& delta_b, const torch::Tensor& s_t, const torch::Tensor& A_in,

@@ -108,10 +108,11 @@ TEST(DrapeNetwork, ShippedConfigsParse) {
 }  // namespace
 
 namespace {
-// The outfit fit differentiates by the codes with every parameter frozen; the ops
-// then skip the gradients nobody asks for (AdaIN input of the stem, key-transform
-// parameters). The code gradient must equal the one of a full backward (a skip
-// keyed to the wrong input would drop a term in the frozen case only).
+// The outfit fit differentiates by the codes with every parameter frozen. The
+// network then runs its fused code-gradient path (a hand-written backward); the
+// autograd path with frozen weights skips the gradients nobody asks for. Both
+// must give the code gradient of a full backward (a skip keyed to the wrong
+// input would drop a term in the frozen case only), and the same output.
 TEST(DrapeNetwork, CodeOnlyGradientEqualsFullBackward) {
   torch::manual_seed(7);
   pd::DrapeNet net(tiny_config());
@@ -120,19 +121,34 @@ TEST(DrapeNetwork, CodeOnlyGradientEqualsFullBackward) {
     for (auto& kv : net->named_parameters())
       if (kv.key().find("offset_scale") != std::string::npos) kv.value().fill_(0.3);
   }
-  torch::Tensor p = body_like_cloud(2, 3000);
-  torch::Tensor w = torch::randn({2, 3000, 3});
-  torch::Tensor codes0 = torch::randn({2, 8}) * 0.4;
-  auto code_grad = [&](bool params_need_grad) {
-    for (auto& q : net->parameters()) q.set_requires_grad(params_need_grad);
-    torch::Tensor z = codes0.clone().set_requires_grad(true);
-    (net->forward(p, z) * w).sum().backward();
-    return z.grad().clone();
-  };
-  torch::Tensor full = code_grad(true);
-  torch::Tensor frozen = code_grad(false);
-  ASSERT_GT(full.abs().max().item<float>(), 0.0f);
-  EXPECT_LT((full - frozen).abs().max().item<float>(), 1e-5f * (1.0f + full.abs().max().item<float>()));
+  // B = 3 runs the samples on separate threads; N > 4096 takes the splat's
+  // multi-threaded branch when a single sample runs.
+  for (int64_t B : {1, 3}) {
+    SCOPED_TRACE("batch " + std::to_string(B));
+    torch::Tensor p = body_like_cloud(B, 5000);
+    torch::Tensor w = torch::randn({B, 5000, 3});
+    torch::Tensor codes0 = torch::randn({B, 8}) * 0.4;
+    torch::Tensor out_full, out_fused;
+    auto code_grad = [&](bool params_need_grad, bool force_autograd, torch::Tensor* out) {
+      for (auto& q : net->parameters()) q.set_requires_grad(params_need_grad);
+      net->set_force_autograd_path(force_autograd);
+      torch::Tensor z = codes0.clone().set_requires_grad(true);
+      torch::Tensor o = net->forward(p, z);
+      (o * w).sum().backward();
+      net->set_force_autograd_path(false);
+      if (out) *out = o.detach();
+      return z.grad().clone();
+    };
+    torch::Tensor full = code_grad(true, false, &out_full);
+    torch::Tensor frozen = code_grad(false, true, nullptr);
+    torch::Tensor fused = code_grad(false, false, &out_fused);
+    const float scale = 1.0f + full.abs().max().item<float>();
+    ASSERT_GT(full.abs().max().item<float>(), 0.0f);
+    EXPECT_LT((full - frozen).abs().max().item<float>(), 1e-5f * scale);
+    EXPECT_LT((full - fused).abs().max().item<float>(), 1e-4f * scale);
+    EXPECT_LT((out_full - out_fused).abs().max().item<float>(), 1e-4f);
+  }
+  for (auto& q : net->parameters()) q.set_requires_grad(true);
 }
 
 TEST(DrapeNetwork, FusedInferenceMatchesDifferentiablePath) {
