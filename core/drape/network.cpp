@@ -5,6 +5,8 @@
 
 #include <torch/torch.h>
 
+#include <omp.h>
+
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -44,6 +46,18 @@ torch::Tensor pointwise(const torch::Tensor& x, const torch::Tensor& w) {
   torch::Tensor y = torch::conv2d(img, w.view({K, C, 1, 1}).contiguous(at::MemoryFormat::ChannelsLast));
   return y.permute({0, 2, 3, 1}).reshape({B, N, K});
 }
+
+// Runs the calling thread's OpenMP / BLAS / oneDNN work on that thread only
+// (the thread count is a per-thread OpenMP setting). One 8192-point forward is
+// a chain of ~150 short kernels: on two cores, waking a second thread for each
+// costs more than it saves, and it takes the core the UI thread is drawing on.
+struct SerialScope {
+  int saved = omp_get_max_threads();
+  SerialScope() { omp_set_num_threads(1); }
+  ~SerialScope() { omp_set_num_threads(saved); }
+};
+
+constexpr int64_t kSerialInferencePoints = 16384;  // single forwards up to this many points run serially
 
 }  // namespace
 
@@ -204,7 +218,11 @@ torch::Tensor DrapeNetImpl::forward(const torch::Tensor& points, const torch::Te
   for (size_t i = 0; i < mlp_w_.size(); ++i) s = torch::relu(torch::nn::functional::linear(s, mlp_w_[i], mlp_b_[i]));
   torch::Tensor ab = torch::nn::functional::linear(s, adain_w_, adain_b_);  // (B, 2T): gammas then betas
   if (!force_autograd_path_) {
-    if (!torch::GradMode::is_enabled()) return forward_infer(p, ab);
+    if (!torch::GradMode::is_enabled()) {
+      if (p.size(0) * p.size(1) > kSerialInferencePoints) return forward_infer(p, ab);
+      SerialScope serial;
+      return forward_infer(p, ab);
+    }
     if (ab.requires_grad() && !p.requires_grad() && weights_frozen()) return forward_code_grad(p, ab);
   }
   torch::Tensor x = drape_ops::adain(torch::matmul(p, stem_w_.t()), ab.narrow(1, adain_stem_, C),
