@@ -164,6 +164,33 @@ std::function<int()> add_gui_commands(Commands& c) {
     }
   });
 
+  auto fl = std::make_shared<BenchArgs>();
+  auto fl_cap = std::make_shared<double>(60.0);
+  auto fl_cfg = std::make_shared<std::string>();
+  CLI::App* fit_live = c.bench.add_subcommand(
+      "fit-live", "Outfit cloud updates/s and frames/s while the GUI fits the bundled sample (needs a display)");
+  fit_live->add_option("--size", fl->size, "Window size WIDTHxHEIGHT");
+  fit_live->add_option("--fps-cap", *fl_cap, "Pace the frames at this rate, as a display's vsync would (0 = unpaced)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  fit_live->add_option("--outfit-config", *fl_cfg, "Outfit-fit config (default: the full schedule)");
+  fit_live->add_flag("--json", fl->json, "Print one JSON object (default: a summary line)");
+  fit_live->callback([fl, fl_cap, fl_cfg] {
+    int w = 0, h = 0;
+    parse_size("bench fit-live: --size", fl->size, w, h);
+    const std::string j = ui::bench_fit_live_json(w, h, *fl_cap, *fl_cfg);
+    if (fl->json) {
+      std::printf("%s\n", j.c_str());
+    } else {
+      auto p = nlohmann::json::parse(j);
+      std::printf("fit live %dx%d: %.1f outfit updates/s over %.1f s, median %.1f ms/frame (%.0f fps), fit %.1f s [%s]\n",
+                  p["width"].get<int>(), p["height"].get<int>(), p["outfit_updates_per_s"].get<double>(),
+                  p["outfit_phase_seconds"].get<double>(), p["outfit_median_frame_ms"].get<double>(),
+                  p["outfit_fps_median"].get<double>(), p["fit_seconds"].get<double>(),
+                  p["renderer"].get<std::string>().c_str());
+    }
+  });
+
   return [gui] {
     ui::GuiOptions opt;
     opt.frames = gui->frames;

@@ -131,4 +131,71 @@ std::string bench_outfit_panel_json(int width, int height, int frames, int warmu
   return j.dump(2);
 }
 
+std::string bench_fit_live_json(int width, int height, double fps_cap, const std::string& outfit_config) {
+  GuiOptions opt = bench_options("bench fit-live", width, height, 100000, 0);  // ends when the fit does
+  opt.configure = [&](AppState& s) {
+    s.current_step = step_index("Input");
+    if (!outfit_config.empty()) s.fit.outfit_config = outfit_config;
+  };
+  using clk = std::chrono::steady_clock;
+  clk::time_point frame_start{}, first_update{}, last_update{}, fit_start{};
+  std::vector<double> frame_ms;  // frames drawn while the outfit code is being fitted
+  unsigned long last_points = 0;
+  long updates = 0;
+  bool started = false;
+  double fit_seconds = 0.0;
+  std::string error;
+  opt.on_frame = [&](AppState& s, int i) {
+    if (fps_cap > 0 && i > 0) std::this_thread::sleep_until(frame_start + std::chrono::duration<double>(1.0 / fps_cap));
+    const clk::time_point now = clk::now();
+    const bool outfit_phase = fit_running(s) && s.steps["Outfit"] == StepState::Running;
+    if (outfit_phase && updates > 0) frame_ms.push_back(std::chrono::duration<double, std::milli>(now - frame_start).count());
+    frame_start = now;
+    if (!started) {
+      start_fit(s);
+      started = true;
+      fit_start = now;
+      last_points = s.outfit.points_version;
+      return;
+    }
+    if (outfit_phase && s.outfit.points_version != last_points) {
+      if (updates == 0) first_update = now;
+      last_update = now;
+      ++updates;
+    }
+    last_points = s.outfit.points_version;
+    if (!fit_running(s)) {
+      fit_seconds = std::chrono::duration<double>(now - fit_start).count();
+      if (s.fit.job.state() != Job::State::Done) error = s.modal_message.empty() ? "the fit did not finish" : s.modal_message;
+      s.quit = true;
+    }
+  };
+  const GuiResult r = run_gui(opt);
+  if (!r.body_loaded) throw_error("bench fit-live", "the body model did not load (see the log above)");
+  if (!error.empty()) throw_error("bench fit-live", error);
+  if (frame_ms.empty() || updates < 2) throw_error("bench fit-live", "no outfit updates were shown while fitting");
+  std::vector<double> sorted = frame_ms;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  const double p95 = sorted[std::min(sorted.size() - 1, static_cast<size_t>(0.95 * sorted.size()))];
+  const double span = std::chrono::duration<double>(last_update - first_update).count();
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) < 1) load[0] = -1;
+  nlohmann::json j{{"benchmark", "fit-live"},
+                   {"width", r.framebuffer_width},
+                   {"height", r.framebuffer_height},
+                   {"fps_cap", fps_cap},
+                   {"outfit_frames", frame_ms.size()},
+                   {"outfit_median_frame_ms", median},
+                   {"outfit_p95_frame_ms", p95},
+                   {"outfit_fps_median", 1000.0 / median},
+                   {"outfit_updates", updates},
+                   {"outfit_updates_per_s", span > 0 ? (updates - 1) / span : 0.0},
+                   {"outfit_phase_seconds", span},
+                   {"fit_seconds", fit_seconds},
+                   {"load_average_1min", load[0]},
+                   {"renderer", r.renderer}};
+  return j.dump(2);
+}
+
 }  // namespace pd::ui

@@ -59,4 +59,11 @@ std::string bench_viewport_json(int width = 1280, int height = 720, int frames =
 std::string bench_outfit_panel_json(int width = 1280, int height = 720, int frames = 300, int warmup = 30,
                                     bool any_body = false, double fps_cap = 0.0);
 
+// `pointdrape bench fit-live`: the Input step fits the bundled sample (body fit, then the outfit
+// fit with `outfit_config`, default the full schedule) as the GUI does, frames paced at `fps_cap`.
+// Returns one JSON object: frame statistics while the outfit code is being fitted, the outfit
+// cloud updates shown and their rate over that phase, and the fit's seconds.
+std::string bench_fit_live_json(int width = 1280, int height = 720, double fps_cap = 60.0,
+                                const std::string& outfit_config = "");
+
 }  // namespace pd::ui
