@@ -75,7 +75,9 @@ void taps_kernel(const float* g, int64_t count, int dim, int G, int32_t* idx, fl
 // out (cells,f) += sum_n sum_t w[n,t] v[n,:] at idx[n,t], for one batch item.
 void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, int64_t cells,
                   float* out) {
-  const int nt = at::get_num_threads();
+  // Inside a parallel region (the code-gradient path runs one sample per thread)
+  // the loop below would run inline: skip the per-thread partial grids.
+  const int nt = at::in_parallel_region() ? 1 : at::get_num_threads();
   const int64_t gsz = cells * f;
   if (nt <= 1 || N < 4096) {
     for (int64_t n = 0; n < N; ++n) {
