@@ -3,6 +3,8 @@
 // its loop with at::parallel_for, so inside a parallel region it runs serially.
 // Layout as in ops.h: point-major rows, channels-last grids.
 #pragma once
+#include <torch/types.h>
+
 #include <cstdint>
 
 namespace pd::drape_ops::kernels {
@@ -25,5 +27,20 @@ void strided_moments(const float* x, int64_t ld, int64_t N, int64_t C, double* m
 // AdaIN as y = x * scale + shift from the moments (instance norm eps 1e-5).
 void adain_affine(const double* mean, const double* var, const float* gamma, const float* beta, int64_t C, float* scale,
                   float* shift);
+
+enum class Out { kPlain, kRelu, kAddRelu };  // y = a, y = relu(a), y += relu(a)
+
+// AdaIN forward over N rows of C columns (row strides ldx, ldy), a = x scale + shift.
+// Returns (4,C) float32 = mean, rstd, scale, shift: the backward recomputes the
+// ReLU mask from x (a > 0) instead of reading the output back.
+torch::Tensor adain_fwd(const float* x, int64_t ldx, int64_t N, int64_t C, const float* gamma, const float* beta,
+                        Out mode, float* y, int64_t ldy);
+
+// AdaIN backward of adain_fwd (relu: the kRelu / kAddRelu modes): dgamma = sum g xhat,
+// dbeta = sum g, and when gx is not null gx = rstd (1 + gamma) (g - dbeta/N - xhat dgamma/N)
+// (row stride ldo), g = gy masked by the ReLU. Sums are taken over fixed 512-row chunks.
+void adain_bwd(const float* x, int64_t ldx, const float* gy, int64_t ldg, int64_t N, int64_t C,
+               const torch::Tensor& stats, const float* gamma, bool relu, float* dgamma, float* dbeta, float* gx,
+               int64_t ldo);
 
 }  // namespace pd::drape_ops::kernels

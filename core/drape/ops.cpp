@@ -281,66 +281,6 @@ constexpr float kNormEps = 1e-5f;
 
 void strided_moments(const float* x, int64_t ld, int64_t N, int64_t C, double* mean, double* var);
 
-// Column mean and biased variance of x (N,C) in one pass (strided_moments below).
-void column_moments(const float* x, int64_t N, int64_t C, double* mean, double* var) {
-  strided_moments(x, C, N, C, mean, var);
-}
-
-// Sums over rows of g and g*xhat, xhat = (x - mean) * rstd; g = grad (masked by y > 0 when relu).
-// Raw __restrict pointers and the relu test hoisted out of the channel loop: with
-// std::vector accumulators and the test inside, GCC left this loop scalar.
-void adain_grad_sums(const float* x, const float* y, const float* gy, int64_t N, int64_t C, const float* mean_in,
-                     const float* rstd_in, bool relu, double* sum_g, double* sum_gx) {
-  const int nt = at::get_num_threads();
-  std::vector<double> part(static_cast<size_t>(nt) * 2 * C, 0.0);
-  at::parallel_for(0, N, std::max<int64_t>(256, (N + nt - 1) / nt), [&](int64_t b, int64_t e) {
-    std::vector<float> acc(2 * C);
-    float* __restrict ag = acc.data();
-    float* __restrict ax = acc.data() + C;
-    const float* __restrict mean = mean_in;
-    const float* __restrict rstd = rstd_in;
-    double* dst = part.data() + static_cast<size_t>(at::get_thread_num()) * 2 * C;
-    for (int64_t n0 = b; n0 < e; n0 += 256) {
-      const int64_t n1 = std::min(e, n0 + 256);
-      std::fill(acc.begin(), acc.end(), 0.0f);
-      for (int64_t n = n0; n < n1; ++n) {
-        const float* __restrict xr = x + n * C;
-        const float* __restrict yr = y + n * C;
-        const float* __restrict gr = gy + n * C;
-        if (relu) {
-#pragma omp simd
-          for (int64_t c = 0; c < C; ++c) {
-            const float gv = gr[c], yv = yr[c];  // both loaded: a select, not a branch
-            const float g = yv > 0.0f ? gv : 0.0f;
-            ag[c] += g;
-            ax[c] += g * (xr[c] - mean[c]) * rstd[c];
-          }
-        } else {
-#pragma omp simd
-          for (int64_t c = 0; c < C; ++c) {
-            const float g = gr[c];
-            ag[c] += g;
-            ax[c] += g * (xr[c] - mean[c]) * rstd[c];
-          }
-        }
-      }
-      for (int64_t c = 0; c < C; ++c) {
-        dst[c] += ag[c];
-        dst[C + c] += ax[c];
-      }
-    }
-  });
-  for (int64_t c = 0; c < C; ++c) {
-    double a = 0, bsum = 0;
-    for (int t = 0; t < nt; ++t) {
-      a += part[static_cast<size_t>(t) * 2 * C + c];
-      bsum += part[static_cast<size_t>(t) * 2 * C + C + c];
-    }
-    sum_g[c] = a;
-    sum_gx[c] = bsum;
-  }
-}
-
 struct AdaInFn : public torch::autograd::Function<AdaInFn> {
   static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& x_in, const torch::Tensor& gamma_in,
                                const torch::Tensor& beta_in, bool relu) {
@@ -348,49 +288,19 @@ struct AdaInFn : public torch::autograd::Function<AdaInFn> {
     torch::Tensor gamma = gamma_in.contiguous(), beta = beta_in.contiguous();
     const int64_t B = x.size(0), N = x.size(1), C = x.size(2);
     torch::Tensor y = torch::empty_like(x);
-    torch::Tensor stats = torch::empty({B, 2, C}, x.options());  // mean, rstd
-    std::vector<double> tmp(C), var(C);
-    std::vector<float> meanf(C), scale(C), shift(C);
-    for (int64_t b = 0; b < B; ++b) {
-      const float* xp = x[b].data_ptr<float>();
-      float* yp = y[b].data_ptr<float>();
-      float* st = stats[b].data_ptr<float>();
-      const float* gp = gamma[b].data_ptr<float>();
-      const float* bp = beta[b].data_ptr<float>();
-      column_moments(xp, N, C, tmp.data(), var.data());
-      for (int64_t c = 0; c < C; ++c) meanf[c] = static_cast<float>(tmp[c]);
-      for (int64_t c = 0; c < C; ++c) {
-        const float rstd = static_cast<float>(1.0 / std::sqrt(var[c] + kNormEps));
-        st[c] = meanf[c];
-        st[C + c] = rstd;
-        scale[c] = rstd * (1.0f + gp[c]);
-        shift[c] = bp[c] - meanf[c] * scale[c];
-      }
-      const float* sc = scale.data();
-      const float* sh = shift.data();
-      at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
-        for (int64_t n = n0; n < n1; ++n) {
-          const float* xr = xp + n * C;
-          float* yr = yp + n * C;
-          if (relu) {
-#pragma omp simd
-            for (int64_t c = 0; c < C; ++c) yr[c] = std::max(xr[c] * sc[c] + sh[c], 0.0f);
-          } else {
-#pragma omp simd
-            for (int64_t c = 0; c < C; ++c) yr[c] = xr[c] * sc[c] + sh[c];
-          }
-        }
-      });
-    }
+    std::vector<torch::Tensor> stats;  // per batch item (4,C): mean, rstd, scale, shift
+    for (int64_t b = 0; b < B; ++b)
+      stats.push_back(adain_fwd(x[b].data_ptr<float>(), C, N, C, gamma[b].data_ptr<float>(), beta[b].data_ptr<float>(),
+                                relu ? Out::kRelu : Out::kPlain, y[b].data_ptr<float>(), C));
     ctx->saved_data["relu"] = relu;
-    ctx->save_for_backward({x, gamma, stats, y});
+    ctx->save_for_backward({x, gamma, torch::stack(stats)});
     return y;
   }
 
   static tensor_list backward(AutogradContext* ctx, tensor_list grads) {
     auto s = ctx->get_saved_variables();
     const bool relu = ctx->saved_data["relu"].toBool();
-    torch::Tensor x = s[0], gamma = s[1], stats = s[2], y = s[3];
+    torch::Tensor x = s[0], gamma = s[1], stats = s[2];
     torch::Tensor gy = grads[0].contiguous();
     const int64_t B = x.size(0), N = x.size(1), C = x.size(2);
     // The outfit fit differentiates by the code only: x of the stem's AdaIN (body
@@ -400,54 +310,9 @@ struct AdaInFn : public torch::autograd::Function<AdaInFn> {
     torch::Tensor gx = need_x ? torch::empty_like(x) : torch::Tensor();
     torch::Tensor ggamma = torch::empty({B, C}, x.options());
     torch::Tensor gbeta = torch::empty({B, C}, x.options());
-    std::vector<double> sg(C), sgx(C);
-    std::vector<float> kbuf(3 * C);
-    for (int64_t b = 0; b < B; ++b) {
-      const float* xp = x[b].data_ptr<float>();
-      const float* yp = y[b].data_ptr<float>();
-      const float* gp = gy[b].data_ptr<float>();
-      const float* st = stats[b].data_ptr<float>();
-      const float* gam = gamma[b].data_ptr<float>();
-      adain_grad_sums(xp, yp, gp, N, C, st, st + C, relu, sg.data(), sgx.data());
-      float* ggp = ggamma[b].data_ptr<float>();
-      float* gbp = gbeta[b].data_ptr<float>();
-      float* __restrict k1 = kbuf.data();
-      float* __restrict k2 = kbuf.data() + C;
-      float* __restrict k3 = kbuf.data() + 2 * C;
-      for (int64_t c = 0; c < C; ++c) {
-        ggp[c] = static_cast<float>(sgx[c]);
-        gbp[c] = static_cast<float>(sg[c]);
-        // gx = a * (g - sg/N - xhat * sgx/N), a = rstd (1 + gamma), xhat = (x - mean) rstd
-        k1[c] = st[C + c] * (1.0f + gam[c]);
-        k2[c] = static_cast<float>(sg[c] / N);
-        k3[c] = static_cast<float>(sgx[c] / N) * st[C + c];
-      }
-      if (!need_x) continue;
-      float* gxp = gx[b].data_ptr<float>();
-      at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
-        const float* __restrict mean = st;
-        const float* __restrict K1 = kbuf.data();
-        const float* __restrict K2 = K1 + C;
-        const float* __restrict K3 = K1 + 2 * C;
-        for (int64_t n = n0; n < n1; ++n) {
-          const float* __restrict xr = xp + n * C;
-          const float* __restrict yr = yp + n * C;
-          const float* __restrict gr = gp + n * C;
-          float* __restrict o = gxp + n * C;
-          if (relu) {
-#pragma omp simd
-            for (int64_t c = 0; c < C; ++c) {
-              const float gv = gr[c], yv = yr[c];
-              const float g = yv > 0.0f ? gv : 0.0f;
-              o[c] = K1[c] * (g - K2[c] - (xr[c] - mean[c]) * K3[c]);
-            }
-          } else {
-#pragma omp simd
-            for (int64_t c = 0; c < C; ++c) o[c] = K1[c] * (gr[c] - K2[c] - (xr[c] - mean[c]) * K3[c]);
-          }
-        }
-      });
-    }
+    for (int64_t b = 0; b < B; ++b)
+      adain_bwd(x[b].data_ptr<float>(), C, gy[b].data_ptr<float>(), C, N, C, stats[b], gamma[b].data_ptr<float>(), relu,
+                ggamma[b].data_ptr<float>(), gbeta[b].data_ptr<float>(), need_x ? gx[b].data_ptr<float>() : nullptr, C);
     return {gx, need_gamma ? ggamma : torch::Tensor(), need_beta ? gbeta : torch::Tensor(), torch::Tensor()};
   }
 };
@@ -503,6 +368,114 @@ void adain_affine(const double* mean, const double* var, const float* gamma, con
     scale[c] = rstd * (1.0f + gamma[c]);
     shift[c] = beta[c] - static_cast<float>(mean[c]) * scale[c];
   }
+}
+
+constexpr int64_t kChunk = 512;  // rows per partial sum (fixed, so sums do not depend on the thread count)
+
+// AdaIN forward (kernels.h).
+torch::Tensor adain_fwd(const float* x, int64_t ldx, int64_t N, int64_t C, const float* gamma, const float* beta,
+                        Out mode, float* y, int64_t ldy) {
+  std::vector<double> mean(C), var(C);
+  strided_moments(x, ldx, N, C, mean.data(), var.data());
+  torch::Tensor st = torch::empty({4, C}, torch::kFloat32);
+  float* sp = st.data_ptr<float>();
+  adain_affine(mean.data(), var.data(), gamma, beta, C, sp + 2 * C, sp + 3 * C);
+  for (int64_t c = 0; c < C; ++c) {
+    sp[c] = static_cast<float>(mean[c]);
+    sp[C + c] = static_cast<float>(1.0 / std::sqrt(var[c] + kNormEps));
+  }
+  const float* __restrict sc = sp + 2 * C;
+  const float* __restrict sh = sp + 3 * C;
+  at::parallel_for(0, N, 1024, [&](int64_t n0, int64_t n1) {
+    for (int64_t n = n0; n < n1; ++n) {
+      const float* __restrict xr = x + n * ldx;
+      float* __restrict yr = y + n * ldy;
+      if (mode == Out::kRelu) {
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) yr[c] = std::max(xr[c] * sc[c] + sh[c], 0.0f);
+      } else if (mode == Out::kAddRelu) {
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) yr[c] += std::max(xr[c] * sc[c] + sh[c], 0.0f);
+      } else {
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) yr[c] = xr[c] * sc[c] + sh[c];
+      }
+    }
+  });
+  return st;
+}
+
+// AdaIN backward (kernels.h), the ReLU mask recomputed from x.
+void adain_bwd(const float* x, int64_t ldx, const float* gy, int64_t ldg, int64_t N, int64_t C,
+               const torch::Tensor& stats, const float* gamma, bool relu, float* dgamma, float* dbeta, float* gx,
+               int64_t ldo) {
+  const float* __restrict mean = stats.data_ptr<float>();
+  const float* __restrict rstd = mean + C;
+  const float* __restrict sc = mean + 2 * C;
+  const float* __restrict sh = mean + 3 * C;
+  const int64_t chunks = (N + kChunk - 1) / kChunk;
+  std::vector<float> part(static_cast<size_t>(chunks) * 2 * C, 0.0f);
+  at::parallel_for(0, chunks, 1, [&](int64_t c0, int64_t c1) {
+    for (int64_t ch = c0; ch < c1; ++ch) {
+      float* __restrict ag = part.data() + static_cast<size_t>(ch) * 2 * C;
+      float* __restrict ax = ag + C;
+      for (int64_t n = ch * kChunk; n < std::min(N, (ch + 1) * kChunk); ++n) {
+        const float* __restrict xr = x + n * ldx;
+        const float* __restrict gr = gy + n * ldg;
+        if (relu) {
+#pragma omp simd
+          for (int64_t c = 0; c < C; ++c) {
+            const float xv = xr[c], gv = gr[c];
+            const float g = xv * sc[c] + sh[c] > 0.0f ? gv : 0.0f;
+            ag[c] += g;
+            ax[c] += g * (xv - mean[c]) * rstd[c];
+          }
+        } else {
+#pragma omp simd
+          for (int64_t c = 0; c < C; ++c) {
+            ag[c] += gr[c];
+            ax[c] += gr[c] * (xr[c] - mean[c]) * rstd[c];
+          }
+        }
+      }
+    }
+  });
+  std::vector<double> sg(C, 0.0), sgx(C, 0.0);
+  for (int64_t ch = 0; ch < chunks; ++ch)
+    for (int64_t c = 0; c < C; ++c) {
+      sg[c] += part[static_cast<size_t>(ch) * 2 * C + c];
+      sgx[c] += part[static_cast<size_t>(ch) * 2 * C + C + c];
+    }
+  std::vector<float> k1(C), k2(C), k3(C);
+  for (int64_t c = 0; c < C; ++c) {
+    dgamma[c] = static_cast<float>(sgx[c]);
+    dbeta[c] = static_cast<float>(sg[c]);
+    k1[c] = rstd[c] * (1.0f + gamma[c]);
+    k2[c] = static_cast<float>(sg[c] / N);
+    k3[c] = static_cast<float>(sgx[c] / N) * rstd[c];
+  }
+  if (!gx) return;
+  const float* __restrict K1 = k1.data();
+  const float* __restrict K2 = k2.data();
+  const float* __restrict K3 = k3.data();
+  at::parallel_for(0, N, 1024, [&](int64_t n0, int64_t n1) {
+    for (int64_t n = n0; n < n1; ++n) {
+      const float* __restrict xr = x + n * ldx;
+      const float* __restrict gr = gy + n * ldg;
+      float* __restrict o = gx + n * ldo;
+      if (relu) {
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) {
+          const float xv = xr[c], gv = gr[c];
+          const float g = xv * sc[c] + sh[c] > 0.0f ? gv : 0.0f;
+          o[c] = K1[c] * (g - K2[c] - (xv - mean[c]) * K3[c]);
+        }
+      } else {
+#pragma omp simd
+        for (int64_t c = 0; c < C; ++c) o[c] = K1[c] * (gr[c] - K2[c] - (xr[c] - mean[c]) * K3[c]);
+      }
+    }
+  });
 }
 
 }  // namespace kernels
