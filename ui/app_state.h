@@ -85,6 +85,7 @@ struct FitRun {
   std::string outfit_config;           // "" = assets/configs/fit_outfit.json (tests: a short schedule)
   std::vector<float> body_loss, outfit_loss;  // one entry per published state (loss plots)
   int body_stage = 0, outfit_iteration = 0, outfit_total = 0;
+  bool outfit_refining = false;        // the fit is in its refinement phase (one code)
   long outfit_updates = 0;             // outfit clouds shown during the running fit
   std::deque<std::chrono::steady_clock::time_point> update_times;  // for updates/s
   double outfit_updates_per_s = 0.0;

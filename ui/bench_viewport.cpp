@@ -142,6 +142,9 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
   std::vector<double> frame_ms;  // frames drawn while the outfit code is being fitted
   unsigned long last_points = 0;
   long updates = 0;
+  // Per phase (0 = the parallel starts, 1 = refinement): updates and first/last time shown.
+  long phase_updates[2] = {0, 0};
+  clk::time_point phase_first[2]{}, phase_last[2]{};
   bool started = false;
   double fit_seconds = 0.0;
   std::string error;
@@ -162,6 +165,9 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
       if (updates == 0) first_update = now;
       last_update = now;
       ++updates;
+      const int ph = s.fit.outfit_refining ? 1 : 0;
+      if (phase_updates[ph]++ == 0) phase_first[ph] = now;
+      phase_last[ph] = now;
     }
     last_points = s.outfit.points_version;
     if (!fit_running(s)) {
@@ -181,6 +187,10 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
   const double span = std::chrono::duration<double>(last_update - first_update).count();
   double load[3] = {0, 0, 0};
   if (getloadavg(load, 3) < 1) load[0] = -1;
+  auto phase_rate = [&](int ph) {
+    const double sp = std::chrono::duration<double>(phase_last[ph] - phase_first[ph]).count();
+    return phase_updates[ph] > 1 && sp > 0 ? (phase_updates[ph] - 1) / sp : 0.0;
+  };
   nlohmann::json j{{"benchmark", "fit-live"},
                    {"width", r.framebuffer_width},
                    {"height", r.framebuffer_height},
@@ -192,6 +202,10 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
                    {"outfit_updates", updates},
                    {"outfit_updates_per_s", span > 0 ? (updates - 1) / span : 0.0},
                    {"outfit_phase_seconds", span},
+                   {"starts_phase_updates", phase_updates[0]},
+                   {"starts_phase_updates_per_s", phase_rate(0)},
+                   {"refine_phase_updates", phase_updates[1]},
+                   {"refine_phase_updates_per_s", phase_rate(1)},
                    {"fit_seconds", fit_seconds},
                    {"load_average_1min", load[0]},
                    {"renderer", r.renderer}};

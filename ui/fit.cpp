@@ -95,6 +95,7 @@ void update_fit(AppState& s) {
     }
     if (!o.code.empty()) s.outfit.code = o.code;  // shown on the sliders; no re-drape while fitting
     f.outfit_iteration = o.iteration;
+    f.outfit_refining = o.refining;
     f.outfit_total = o.total;
     f.outfit_loss.push_back(static_cast<float>(o.loss));
     ++f.outfit_updates;
