@@ -134,6 +134,7 @@ void add_drape_commands(Commands& c) {
     s->add_flag("--backward", o->backward, "Also time forward+backward");
     s->add_option("--code-grad", o->code_grad_batch,
                   "Also time the outfit fit's step (frozen weights, gradient w.r.t. this many codes)");
+    s->add_option("--code-grad-repeats", o->code_grad_repeats, "Timed code-gradient steps")->capture_default_str();
     s->add_option("--profile", o->profile, "With --code-grad: write a chrome://tracing profile of one step here");
     s->add_flag("--json", *json, "Print one JSON object");
     s->callback([o, json] {

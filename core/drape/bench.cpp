@@ -140,7 +140,7 @@ nlohmann::json bench_drape(const DrapeBenchOptions& opt) {
   }
   if (opt.code_grad_batch > 0) {
     const std::string key = "ms_code_grad_b" + std::to_string(opt.code_grad_batch) + suffix;
-    CodeGradTiming c = time_code_grad(shipped, opt.points, opt.code_grad_batch, std::max(3, opt.repeats / 2), opt.profile);
+    CodeGradTiming c = time_code_grad(shipped, opt.points, opt.code_grad_batch, std::max(1, opt.code_grad_repeats), opt.profile);
     out[key] = c.step;
     out[key + "_forward"] = c.forward;
   }

@@ -15,6 +15,7 @@ struct DrapeBenchOptions {
   bool backward = false;     // also time forward+backward (training step without the optimiser)
   int code_grad_batch = 0;   // > 0: also time the outfit fit's step: frozen weights, gradient of
                              // a loss on the output w.r.t. this many codes (shipped model only)
+  int code_grad_repeats = 10;  // timed code-gradient steps
   std::string profile;       // write chrome://tracing profiles of one code-gradient step here and
                              // of one inference forward to <profile>.forward.json
 };

@@ -22,6 +22,13 @@ void slice_kernel(const float* grid, const int32_t* idx, const float* w, int64_t
 void key_grad_kernel(const float* grid, const float* pv, const int32_t* idx, const float* dw, int64_t N, int T,
                      int dim, int64_t f, float* grad_g);
 
+// Fused backward passes of slice / splat: splat v into out (as splat_kernel) or slice grid
+// into out (as slice_kernel), and grad_g as key_grad_kernel against `other` / pv, in one pass.
+void splat_key_grad_kernel(const float* v, const float* other, const int32_t* idx, const float* w, const float* dw,
+                           int64_t N, int T, int dim, int64_t f, int64_t cells, float* out, float* grad_g);
+void slice_key_grad_kernel(const float* grid, const float* pv, const int32_t* idx, const float* w, const float* dw,
+                           int64_t N, int T, int dim, int64_t f, float* out, float* grad_g);
+
 // Column mean and biased variance of N rows (row stride ld) of C columns.
 void strided_moments(const float* x, int64_t ld, int64_t N, int64_t C, double* mean, double* var);
 // AdaIN as y = x * scale + shift from the moments (instance norm eps 1e-5).

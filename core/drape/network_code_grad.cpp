@@ -208,13 +208,13 @@ struct DrapeNetImpl::CodeGrad {
         adain_bwd(y.data_ptr<float>(), f, gU.data_ptr<float>() + col, F, N, f, sy,
                   ab + h.adain_out, true, gab + h.adain_out, gab + T + h.adain_out, gy.data_ptr<float>(), f);
         torch::Tensor gconv = torch::zeros({cells, f}, torch::kFloat32);
-        splat_kernel(gy.data_ptr<float>(), ip, wp, N, TT, f, cells, gconv.data_ptr<float>());
         torch::Tensor gk = empty2(N, D), gk2 = empty2(N, D);
-        key_grad_kernel(conv.data_ptr<float>(), gy.data_ptr<float>(), ip, dwp, N, TT, D, f, gk.data_ptr<float>());
+        splat_key_grad_kernel(gy.data_ptr<float>(), conv.data_ptr<float>(), ip, wp, dwp, N, TT, D, f, cells,
+                              gconv.data_ptr<float>(), gk.data_ptr<float>());
         torch::Tensor ggrid = grid_conv(gconv, W.conv_adj[bi][hi], D, G, f).contiguous();
         torch::Tensor gvn = empty2(N, f);
-        slice_kernel(ggrid.data_ptr<float>(), ip, wp, N, TT, f, gvn.data_ptr<float>());
-        key_grad_kernel(ggrid.data_ptr<float>(), vn.data_ptr<float>(), ip, dwp, N, TT, D, f, gk2.data_ptr<float>());
+        slice_key_grad_kernel(ggrid.data_ptr<float>(), vn.data_ptr<float>(), ip, wp, dwp, N, TT, D, f,
+                              gvn.data_ptr<float>(), gk2.data_ptr<float>());
         const float* kvp = kv.data_ptr<float>();
         float* gkvp = gkv.data_ptr<float>();
         adain_bwd(kvp + off + 3, K, gvn.data_ptr<float>(), f, N, f, sv, ab + h.adain_values, false,

@@ -114,6 +114,76 @@ void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N,
   });
 }
 
+// splat_kernel of v plus, per point, grad_g (N,dim) = sum_t dw[n,t,:] <other[idx[n,t]], v[n]>
+// (the backward of a slice: gradient to the sliced grid and to the keys in one pass).
+void splat_key_grad_kernel(const float* v, const float* other, const int32_t* idx, const float* w, const float* dw,
+                           int64_t N, int T, int dim, int64_t f, int64_t cells, float* out, float* grad_g) {
+  const int nt = at::in_parallel_region() ? 1 : at::get_num_threads();
+  const int64_t gsz = cells * f;
+  std::vector<float> partial(nt > 1 && N >= 4096 ? static_cast<size_t>(nt - 1) * gsz : 0, 0.0f);
+  auto run = [&](int64_t b, int64_t e, float* base) {
+    for (int64_t n = b; n < e; ++n) {
+      const float* __restrict vn = v + n * f;
+      float acc[3] = {0, 0, 0};
+      for (int k = 0; k < T; ++k) {
+        const int64_t cell = static_cast<int64_t>(idx[n * T + k]) * f;
+        float* __restrict dst = base + cell;
+        const float* __restrict src = other + cell;
+        const float wk = w[n * T + k];
+        float dot = 0.0f;
+#pragma omp simd reduction(+ : dot)
+        for (int64_t c = 0; c < f; ++c) {
+          dst[c] += wk * vn[c];
+          dot += src[c] * vn[c];
+        }
+        for (int d = 0; d < dim; ++d) acc[d] += dw[(n * T + k) * dim + d] * dot;
+      }
+      for (int d = 0; d < dim; ++d) grad_g[n * dim + d] = acc[d];
+    }
+  };
+  if (partial.empty()) {
+    run(0, N, out);
+    return;
+  }
+  at::parallel_for(0, N, (N + nt - 1) / nt, [&](int64_t b, int64_t e) {
+    const int tid = at::get_thread_num();
+    run(b, e, tid == 0 ? out : partial.data() + static_cast<size_t>(tid - 1) * gsz);
+  });
+  at::parallel_for(0, gsz, 16384, [&](int64_t b, int64_t e) {
+    for (int t = 0; t < nt - 1; ++t) {
+      const float* src = partial.data() + static_cast<size_t>(t) * gsz;
+#pragma omp simd
+      for (int64_t i = b; i < e; ++i) out[i] += src[i];
+    }
+  });
+}
+
+// slice_kernel of grid plus, per point, grad_g (N,dim) = sum_t dw[n,t,:] <grid[idx[n,t]], pv[n]>
+// (the backward of a splat: gradient to the splatted values and to the keys in one gather).
+void slice_key_grad_kernel(const float* grid, const float* pv, const int32_t* idx, const float* w, const float* dw,
+                           int64_t N, int T, int dim, int64_t f, float* out, float* grad_g) {
+  at::parallel_for(0, N, 512, [&](int64_t b, int64_t e) {
+    for (int64_t n = b; n < e; ++n) {
+      float* __restrict o = out + n * f;
+      const float* __restrict p = pv + n * f;
+      float acc[3] = {0, 0, 0};
+      for (int64_t c = 0; c < f; ++c) o[c] = 0.0f;
+      for (int k = 0; k < T; ++k) {
+        const float* __restrict src = grid + static_cast<int64_t>(idx[n * T + k]) * f;
+        const float wk = w[n * T + k];
+        float dot = 0.0f;
+#pragma omp simd reduction(+ : dot)
+        for (int64_t c = 0; c < f; ++c) {
+          o[c] += wk * src[c];
+          dot += src[c] * p[c];
+        }
+        for (int d = 0; d < dim; ++d) acc[d] += dw[(n * T + k) * dim + d] * dot;
+      }
+      for (int d = 0; d < dim; ++d) grad_g[n * dim + d] = acc[d];
+    }
+  });
+}
+
 // out (N,f) = sum_t w[n,t] grid[idx[n,t],:].
 void slice_kernel(const float* grid, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, float* out) {
   at::parallel_for(0, N, 512, [&](int64_t b, int64_t e) {
