@@ -251,7 +251,8 @@ struct CodeGradFn : public torch::autograd::Function<CodeGradFn> {
   static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& ab_in, const torch::Tensor& p_in,
                                DrapeNetImpl* net) {
     RECORD_FUNCTION("pd::drape_code_grad_forward", std::vector<c10::IValue>());
-    torch::Tensor ab = ab_in.contiguous(), p = p_in.contiguous();
+    // Plain data from here on: the per-sample threads do not inherit the grad mode.
+    torch::Tensor ab = ab_in.detach().contiguous(), p = p_in.detach().contiguous();
     const int64_t B = p.size(0), N = p.size(1);
     const auto W = DrapeNetImpl::CodeGrad::weights(*net);
     torch::Tensor out = torch::empty({B, N, 3}, torch::kFloat32);
