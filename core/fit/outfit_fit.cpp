@@ -1,5 +1,7 @@
 #include "core/fit/outfit_fit.h"
 
+#include <ATen/Parallel.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -238,53 +240,93 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
   double t_fwd = 0, t_loss = 0, t_bwd = 0, t_step = 0;
   auto since = [](clk::time_point a) { return std::chrono::duration<double>(clk::now() - a).count(); };
 
-  auto run_phase = [&](torch::Tensor& z, int iterations, bool refining) {
-    torch::optim::Adam adam({z}, torch::optim::AdamOptions(opt.lr * std::pow(opt.lr_decay, it_global))
-                                     .betas({opt.beta1, opt.beta2})
-                                     .eps(opt.eps));
+  // One iteration of a group of starts: drape, loss of each start, backward. With two or more
+  // starts and threads the starts are split into two groups that run this on their own thread
+  // (the drape kernels then run serially inside each), so a thread goes from its forward to its
+  // backward without waiting for the other and the per-start losses run in parallel too.
+  struct GroupStep {
+    torch::Tensor clouds;  // (T_g,N,3), detached
+    std::vector<double> losses;
+    std::vector<std::vector<uint8_t>> vis;
+    double fwd = 0, loss = 0, bwd = 0;
+  };
+  auto group_step = [&](const torch::Tensor& z) {
+    torch::AutoGradMode on(true);  // worker threads do not inherit the caller's grad mode
+    GroupStep g;
+    auto ta = clk::now();
+    auto clouds = drape(z);  // (T_g,N,3)
+    g.fwd = since(ta);
+    ta = clk::now();
+    if (clouds.dim() != 3 || clouds.size(0) != z.size(0) || clouds.size(2) != 3)
+      throw_error("fit_outfit_code", "draping function must return (T,N,3)");
+    g.losses.resize(z.size(0));
+    g.vis.resize(z.size(0));
+    torch::Tensor total_loss = torch::zeros({});
+    for (int64_t t = 0; t < z.size(0); ++t) {
+      auto uvz = project_points(clouds[t], cam);
+      g.vis[t] = visibility_of(uvz, depth, opt.visibility_tolerance);
+      auto l = chamfer(uvz.slice(1, 0, 2), g.vis[t]);
+      g.losses[t] = l.item<double>();
+      total_loss = total_loss + l;
+    }
+    g.loss = since(ta);
+    ta = clk::now();
+    total_loss.backward();
+    g.bwd = since(ta);
+    g.clouds = clouds.detach();
+    return g;
+  };
+
+  auto run_phase = [&](std::vector<torch::Tensor>& zs, int iterations, bool refining) {
+    torch::optim::Adam adam(zs, torch::optim::AdamOptions(opt.lr * std::pow(opt.lr_decay, it_global))
+                                    .betas({opt.beta1, opt.beta2})
+                                    .eps(opt.eps));
+    int64_t T = 0;
+    for (const auto& z : zs) T += z.size(0);
     for (int it = 0; it < iterations; ++it, ++it_global) {
       if (ctx) ctx->check_cancelled();
       adam.zero_grad();
-      auto ta = clk::now();
-      auto clouds = drape(z);  // (T,N,3)
-      t_fwd += since(ta);
-      ta = clk::now();
-      if (clouds.dim() != 3 || clouds.size(0) != z.size(0) || clouds.size(2) != 3)
-        throw_error("fit_outfit_code", "draping function must return (T,N,3)");
-      std::vector<double> losses(z.size(0));
-      torch::Tensor total_loss = torch::zeros({});
-      std::vector<std::vector<uint8_t>> vis(z.size(0));
-      for (int64_t t = 0; t < z.size(0); ++t) {
-        auto uvz = project_points(clouds[t], cam);
-        vis[t] = visibility_of(uvz, depth, opt.visibility_tolerance);
-        auto l = chamfer(uvz.slice(1, 0, 2), vis[t]);
-        losses[t] = l.item<double>();
-        total_loss = total_loss + l;
+      std::vector<GroupStep> steps(zs.size());
+      if (zs.size() == 1) {
+        steps[0] = group_step(zs[0]);
+      } else {
+        at::parallel_for(0, static_cast<int64_t>(zs.size()), 1, [&](int64_t g0, int64_t g1) {
+          for (int64_t g = g0; g < g1; ++g) steps[g] = group_step(zs[g]);
+        });
       }
-      t_loss += since(ta);
-      int64_t bi = std::min_element(losses.begin(), losses.end()) - losses.begin();
+      // Flatten the groups' starts (start t = group g, row r).
+      std::vector<double> losses;
+      std::vector<std::pair<size_t, int64_t>> where;
+      for (size_t g = 0; g < steps.size(); ++g)
+        for (int64_t r = 0; r < static_cast<int64_t>(steps[g].losses.size()); ++r) {
+          losses.push_back(steps[g].losses[r]);
+          where.push_back({g, r});
+        }
+      t_fwd += steps[0].fwd;  // the first group's thread (the others run alongside)
+      t_loss += steps[0].loss;
+      t_bwd += steps[0].bwd;
+      const size_t bi = std::min_element(losses.begin(), losses.end()) - losses.begin();
+      const auto [bg, br] = where[bi];
+      const torch::Tensor zb = project_ball(zs[bg].detach()[br]);
       bool check = (it_global % opt.eval_every == 0) || it == iterations - 1;
       if (check && losses[bi] < best_loss) {
         best_loss = losses[bi];
-        best_code = project_ball(z.detach()[bi]).clone();
+        best_code = zb.clone();
       }
       res.loss_curve.push_back(losses[bi]);
       if (snapshot) {
         OutfitFitState s;
-        s.points = to_vector(clouds[bi]);
-        s.visible = vis[bi];
-        s.code = to_vector(project_ball(z.detach()[bi]));
+        s.points = to_vector(steps[bg].clouds[br]);
+        s.visible = steps[bg].vis[br];
+        s.code = to_vector(zb);
         s.iteration = it_global;
         s.total = total;
         s.loss = losses[bi];
         s.refining = refining;
         snapshot->publish(std::move(s));
       }
-      if (ctx) ctx->report(it_global, total, losses[bi], refining ? "refine" : cat(z.size(0), " starts"));
-      ta = clk::now();
-      total_loss.backward();
-      t_bwd += since(ta);
-      ta = clk::now();
+      if (ctx) ctx->report(it_global, total, losses[bi], refining ? "refine" : cat(T, " starts"));
+      auto ta = clk::now();
       adam.step();
       t_step += since(ta);
       for (auto& g : adam.param_groups())
@@ -292,10 +334,22 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
     }
   };
 
-  run_phase(codes, opt.coarse_iterations, false);
+  // The starts as one or two leaf groups (two when there are two threads to run them).
+  std::vector<torch::Tensor> groups;
+  if (opt.starts >= 2 && at::get_num_threads() >= 2 && !at::in_parallel_region()) {
+    const int64_t h = (opt.starts + 1) / 2;
+    groups.push_back(codes.detach().narrow(0, 0, h).clone().set_requires_grad(true));
+    groups.push_back(codes.detach().narrow(0, h, opt.starts - h).clone().set_requires_grad(true));
+  } else {
+    groups.push_back(codes);
+  }
+  run_phase(groups, opt.coarse_iterations, false);
   if (opt.refine_iterations > 0) {
-    auto z = average_codes_slerp(codes.detach()).unsqueeze(0).clone().set_requires_grad(true);
-    run_phase(z, opt.refine_iterations, true);
+    std::vector<torch::Tensor> parts;
+    for (const auto& g : groups) parts.push_back(g.detach());
+    std::vector<torch::Tensor> refine{average_codes_slerp(torch::cat(parts, 0)).unsqueeze(0).clone().set_requires_grad(true)};
+    run_phase(refine, opt.refine_iterations, true);
+    const torch::Tensor& z = refine[0];
     // Final state of the refined code.
     torch::NoGradGuard ng;
     auto cloud = drape(z.detach())[0];
