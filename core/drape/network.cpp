@@ -218,12 +218,15 @@ torch::Tensor DrapeNetImpl::forward(const torch::Tensor& points, const torch::Te
   for (size_t i = 0; i < mlp_w_.size(); ++i) s = torch::relu(torch::nn::functional::linear(s, mlp_w_[i], mlp_b_[i]));
   torch::Tensor ab = torch::nn::functional::linear(s, adain_w_, adain_b_);  // (B, 2T): gammas then betas
   if (!force_autograd_path_) {
-    if (!torch::GradMode::is_enabled()) {
+    const bool grad = torch::GradMode::is_enabled();
+    if (!grad || (!p.requires_grad() && weights_frozen())) {
+      // Only the codes can need a gradient: the fused code-gradient path, or
+      // when nothing needs one the fused inference path.
+      if (grad && ab.requires_grad()) return forward_code_grad(p, ab);
       if (p.size(0) * p.size(1) > kSerialInferencePoints) return forward_infer(p, ab);
       SerialScope serial;
       return forward_infer(p, ab);
     }
-    if (ab.requires_grad() && !p.requires_grad() && weights_frozen()) return forward_code_grad(p, ab);
   }
   torch::Tensor x = drape_ops::adain(torch::matmul(p, stem_w_.t()), ab.narrow(1, adain_stem_, C),
                                      ab.narrow(1, T + adain_stem_, C), true);
