@@ -64,6 +64,18 @@ void Framebuffer::bind() {
   glViewport(0, 0, width_, height_);
 }
 
+void Framebuffer::blit_to_default(int x, int y) {
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
+  if (samples_ > 1) {  // resolve into the single-sample target first
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo_);
+    glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo_);
+  }
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+  glBlitFramebuffer(0, 0, width_, height_, x, y, x + width_, y + height_, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
 RgbaImage Framebuffer::read() {
   if (samples_ > 1) {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);

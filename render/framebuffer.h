@@ -14,6 +14,9 @@ class Framebuffer {
   Framebuffer& operator=(const Framebuffer&) = delete;
   void bind();  // binds for drawing and sets the viewport to the full target
   RgbaImage read();
+  // Copies the colour (single-sample targets) to the default framebuffer at (x, y)
+  // (GL convention) and leaves the default framebuffer bound.
+  void blit_to_default(int x, int y);
   int width() const { return width_; }
   int height() const { return height_; }
 

@@ -43,6 +43,7 @@ void set_palette(ShaderProgram& p) {
 
 // ------------------------------------------------------------------ mesh
 void MeshLayer::set_geometry(const std::vector<float>& positions, const std::vector<float>& normals) {
+  ++version_;
   if (positions.size() % 3 != 0 || normals.size() != positions.size())
     throw_error("MeshLayer::set_geometry", "expected positions and normals of equal size V*3, got " +
                                                std::to_string(positions.size()) + " and " +
@@ -104,6 +105,7 @@ void MeshLayer::update_orientation() {
 }
 
 void MeshLayer::set_faces(const std::vector<unsigned>& faces) {
+  ++version_;
   if (faces.size() % 3 != 0) throw_error("MeshLayer::set_faces", "expected F*3 indices");
   indices_.set(faces);
   num_indices_ = faces.size();
@@ -111,7 +113,10 @@ void MeshLayer::set_faces(const std::vector<unsigned>& faces) {
   orientation_stale_ = true;
 }
 
-void MeshLayer::set_parts(const std::vector<int>& parts) { parts_.set(parts); }
+void MeshLayer::set_parts(const std::vector<int>& parts) {
+  ++version_;
+  parts_.set(parts);
+}
 
 void MeshLayer::draw(const DrawContext& dc) {
   if (!visible || empty()) return;
@@ -159,12 +164,14 @@ void MeshLayer::draw(const DrawContext& dc) {
 
 // ------------------------------------------------------------------ points
 void PointLayer::set_points(const std::vector<float>& xyz) {
+  ++version_;
   if (xyz.size() % 3 != 0) throw_error("PointLayer::set_points", "expected N*3 floats");
   positions_.set(xyz);
   count_ = xyz.size() / 3;
 }
 
 void PointLayer::set_parts(const std::vector<int>& parts) {
+  ++version_;
   parts_.set(parts);
   parts_count_ = parts.size();
 }
@@ -206,6 +213,7 @@ void PointLayer::draw(const DrawContext& dc) {
 
 // ------------------------------------------------------------------ image backdrop
 void ImageLayer::set_image(int width, int height, std::vector<uint8_t> rgba) {
+  ++version_;
   if (width <= 0 || height <= 0 || rgba.size() != static_cast<size_t>(width) * height * 4)
     throw_error("ImageLayer::set_image", "expected width*height*4 RGBA bytes");
   texture_.set(width, height, std::move(rgba));
@@ -239,6 +247,7 @@ void ImageLayer::draw(const glm::vec4& r, int viewport_w, int viewport_h) {
 
 // ------------------------------------------------------------------ overlay
 void OverlayLayer::set_points(const std::vector<float>& xyz, const std::vector<float>& rgb) {
+  ++version_;
   if (xyz.size() % 3 != 0 || rgb.size() != xyz.size())
     throw_error("OverlayLayer::set_points", "expected N*3 positions and N*3 colours");
   point_xyz_.set(xyz);
@@ -247,6 +256,7 @@ void OverlayLayer::set_points(const std::vector<float>& xyz, const std::vector<f
 }
 
 void OverlayLayer::set_lines(const std::vector<float>& xyz, const std::vector<float>& rgb) {
+  ++version_;
   if (xyz.size() % 6 != 0 || rgb.size() != xyz.size())
     throw_error("OverlayLayer::set_lines", "expected 2 vertices (6 floats) per line and one colour per vertex");
   line_xyz_.set(xyz);

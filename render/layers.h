@@ -1,6 +1,7 @@
 // Scene layers. Each keeps its data in managed GpuBuffers (set_* marks dirty,
 // draw uploads when dirty) and draws with one shader program.
 #pragma once
+#include <cstdint>
 #include <glm/glm.hpp>
 
 #include <array>
@@ -28,6 +29,8 @@ const std::array<glm::vec3, 12>& part_palette();
 // Shaded triangle mesh (the body).
 class MeshLayer {
  public:
+  // Bumped by every set_*: with the public fields it decides whether a cached frame is stale.
+  uint64_t content_version() const { return version_; }
   // positions, normals: V*3; faces: F*3 vertex indices.
   void set_geometry(const std::vector<float>& positions, const std::vector<float>& normals);
   void set_faces(const std::vector<unsigned>& faces);
@@ -46,6 +49,7 @@ class MeshLayer {
   int orientation() const { return orientation_; }
 
  private:
+  uint64_t version_ = 0;
   void update_orientation();
   GpuBuffer positions_, normals_, parts_, indices_{GL_ELEMENT_ARRAY_BUFFER};
   VertexArray vao_;
@@ -69,6 +73,8 @@ enum class PointColoring : int { Uniform = 0, Index = 1, Part = 2 };
 // Point cloud drawn as round screen-space splats of a fixed pixel size.
 class PointLayer {
  public:
+  // Bumped by every set_*: with the public fields it decides whether a cached frame is stale.
+  uint64_t content_version() const { return version_; }
   void set_points(const std::vector<float>& xyz);  // N*3
   void set_parts(const std::vector<int>& parts);   // N labels (colour by part)
   void draw(const DrawContext& dc);
@@ -83,6 +89,7 @@ class PointLayer {
   GpuBuffer& position_buffer() { return positions_; }
 
  private:
+  uint64_t version_ = 0;
   GpuBuffer positions_, parts_;
   VertexArray vao_;
   std::unique_ptr<ShaderProgram> program_;
@@ -94,6 +101,8 @@ class PointLayer {
 // the SAME camera (ImageLayer::camera fitted to the viewport) so they line up.
 class ImageLayer {
  public:
+  // Bumped by every set_*: with the public fields it decides whether a cached frame is stale.
+  uint64_t content_version() const { return version_; }
   void set_image(int width, int height, std::vector<uint8_t> rgba);  // rows top to bottom
   bool empty() const { return texture_.empty(); }
   // Draws the image into the rectangle (x0, y0, x1, y1) (pixel edges, y down) of a viewport.
@@ -104,6 +113,7 @@ class ImageLayer {
   PinholeCamera camera;  // the camera the photo was taken with (width/height = image size)
 
  private:
+  uint64_t version_ = 0;
   GpuTexture texture_;
   GpuBuffer quad_;
   VertexArray vao_;
@@ -113,6 +123,8 @@ class ImageLayer {
 // Overlay lines and points with per-vertex colours (joints, skeleton, keypoints), drawn on top.
 class OverlayLayer {
  public:
+  // Bumped by every set_*: with the public fields it decides whether a cached frame is stale.
+  uint64_t content_version() const { return version_; }
   void set_points(const std::vector<float>& xyz, const std::vector<float>& rgb);  // N*3 each
   void set_lines(const std::vector<float>& xyz, const std::vector<float>& rgb);   // 2 vertices per line
   void draw(const DrawContext& dc);
@@ -123,6 +135,7 @@ class OverlayLayer {
   float line_width_px = 2.0f;
 
  private:
+  uint64_t version_ = 0;
   GpuBuffer point_xyz_, point_rgb_, line_xyz_, line_rgb_;
   VertexArray point_vao_, line_vao_;
   std::unique_ptr<ShaderProgram> program_;

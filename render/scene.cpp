@@ -1,5 +1,7 @@
 #include "render/scene.h"
 
+#include "render/framebuffer.h"
+
 namespace pd::render {
 
 void Scene::draw(const PinholeCamera& camera, int x, int y, int w, int h, bool clear) {
@@ -33,5 +35,67 @@ void Scene::draw(const PinholeCamera& camera, int x, int y, int w, int h, bool c
 }
 
 void Scene::draw_image_view(int x, int y, int w, int h, bool clear) { draw(backdrop.camera, x, y, w, h, clear); }
+
+namespace {
+
+// FNV-1a over the bytes of plain values.
+struct Hasher {
+  uint64_t h = 1469598103934665603ull;
+  template <class T>
+  Hasher& add(const T& v) {
+    const auto* p = reinterpret_cast<const unsigned char*>(&v);
+    for (size_t i = 0; i < sizeof(T); ++i) h = (h ^ p[i]) * 1099511628211ull;
+    return *this;
+  }
+  Hasher& camera(const PinholeCamera& c) {
+    return add(c.width).add(c.height).add(c.fx).add(c.fy).add(c.cx).add(c.cy).add(c.R).add(c.t);
+  }
+};
+
+}  // namespace
+
+uint64_t Scene::key(const PinholeCamera& camera, int w, int h) const {
+  Hasher k;
+  k.camera(camera).add(w).add(h).add(background);
+  for (const ImageLayer* l : {&backdrop, &mask}) k.add(l->content_version()).add(l->visible).add(l->opacity).camera(l->camera);
+  for (const MeshLayer* l : {&body, &garment})
+    k.add(l->content_version()).add(l->visible).add(l->color_by_part).add(l->cull_back_faces).add(l->color);
+  for (const PointLayer* l : {&points, &outfit, &garment_points})
+    k.add(l->content_version()).add(l->visible).add(l->size_px).add(l->shaded).add(l->lift_m).add(l->coloring).add(l->color);
+  for (const OverlayLayer* l : {&overlay, &keypoints})
+    k.add(l->content_version()).add(l->visible).add(l->on_top).add(l->point_size_px).add(l->line_width_px);
+  return k.h;
+}
+
+struct FrameCache::Target {
+  std::unique_ptr<Framebuffer> fb;
+};
+
+FrameCache::FrameCache() : target_(std::make_unique<Target>()) {}
+FrameCache::~FrameCache() = default;
+
+void FrameCache::draw(Scene& s, const PinholeCamera& camera, int x, int y, int w, int h) {
+  if (w <= 0 || h <= 0) return;
+  if (!enabled) {
+    s.draw(camera, x, y, w, h, true);
+    ++rendered_;
+    return;
+  }
+  const uint64_t k = s.key(camera, w, h);
+  if (!target_->fb || target_->fb->width() != w || target_->fb->height() != h) {
+    target_->fb = std::make_unique<Framebuffer>(w, h, 1);
+    valid_ = false;
+  }
+  if (!valid_ || k != key_) {
+    target_->fb->bind();
+    s.draw(camera, 0, 0, w, h, true);
+    key_ = k;
+    valid_ = true;
+    ++rendered_;
+  } else {
+    ++reused_;
+  }
+  target_->fb->blit_to_default(x, y);
+}
 
 }  // namespace pd::render

@@ -4,6 +4,9 @@
 #pragma once
 #include <glm/glm.hpp>
 
+#include <cstdint>
+#include <memory>
+
 #include "render/layers.h"
 
 namespace pd::render {
@@ -26,6 +29,35 @@ struct Scene {
   void draw(const PinholeCamera& camera, int x, int y, int w, int h, bool clear = true);
   // Draws with the backdrop's own camera (the photo's view), letterboxed.
   void draw_image_view(int x, int y, int w, int h, bool clear = true);
+
+  // A hash of everything draw() depends on: the layers' contents (content_version) and
+  // public fields, the background, the camera and the viewport size. Equal keys draw
+  // equal pixels.
+  uint64_t key(const PinholeCamera& camera, int w, int h) const;
+};
+
+// The last frame of a scene, kept in an offscreen target: draw() re-renders only when
+// the scene's key changed and otherwise copies the kept pixels (a fit updates the
+// outfit ~10 times a second while the window redraws 40-60 times; on a software
+// rasteriser the copy costs a fraction of the render, and the CPU goes to the fit).
+class FrameCache {
+ public:
+  FrameCache();
+  ~FrameCache();
+  // Draws `scene` through `camera` into the viewport (x, y, w, h) of the default
+  // framebuffer (GL convention, from the bottom-left), cleared to its background.
+  void draw(Scene& scene, const PinholeCamera& camera, int x, int y, int w, int h);
+  void invalidate() { valid_ = false; }
+  long rendered() const { return rendered_; }  // frames drawn from the scene
+  long reused() const { return reused_; }      // frames copied from the kept pixels
+  bool enabled = true;                         // off: every frame is rendered (for tests)
+
+ private:
+  struct Target;
+  std::unique_ptr<Target> target_;
+  uint64_t key_ = 0;
+  bool valid_ = false;
+  long rendered_ = 0, reused_ = 0;
 };
 
 }  // namespace pd::render

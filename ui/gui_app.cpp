@@ -160,6 +160,7 @@ GuiResult run_gui(const GuiOptions& opt) {
   {
     ImGuiGuard imgui(window.handle());
     Viewport viewport;
+    viewport.frame_cache().enabled = opt.frame_cache;
     if (!opt.dataset_dir.empty()) {
       s.current_step = step_index("Dataset");
       open_dataset(s, opt.dataset_dir);  // an error is shown in the panel and the status line

@@ -20,6 +20,8 @@ struct GuiOptions {
   int width = 0, height = 0;    // > 0: window size (else the saved one)
   bool vsync = true;
   bool visible = true;
+  bool frame_cache = true;      // keep the viewport's last frame and re-render only on change
+
   std::string state_file;       // UI state JSON loaded at start and saved at exit; "" = none
   std::function<void(AppState&)> configure;  // applied after the state is loaded (tests, bench)
   double body_timeout_s = 120;  // frames mode: stop waiting for the body (and the first drape) after this

@@ -187,7 +187,7 @@ void Viewport::draw(AppState& s, const Rect& r, float sx, float sy, int fb_heigh
   const int h = static_cast<int>(std::lround(r.h * sy));
   const int y = fb_height - static_cast<int>(std::lround(r.y * sy)) - h;  // GL: from the bottom
   if (w <= 0 || h <= 0) return;
-  scene_.draw(view_camera(s, w, h), x, y, w, h, /*clear=*/false);  // the window was cleared in its colour
+  frame_cache_.draw(scene_, view_camera(s, w, h), x, y, w, h);  // re-rendered only when something changed
   if (!s.save_view_path.empty()) {
     const std::string path = s.save_view_path;
     s.save_view_path.clear();

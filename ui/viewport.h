@@ -23,6 +23,8 @@ class Viewport {
   // Renders the current view offscreen at width x height (MSAA) - the Render step's "Render PNG".
   render::RgbaImage render_offscreen(AppState& s, int width, int height, int samples = 4);
   render::Scene& scene() { return scene_; }
+  // The kept last frame: the scene is re-rendered only when its key changes (tests switch it off).
+  render::FrameCache& frame_cache() { return frame_cache_; }
   // True when the view looks through the session camera (a session photo is open and
   // View > "Image view" is on); orbit/pan/zoom are off then.
   static bool image_view(const AppState& s);
@@ -33,6 +35,7 @@ class Viewport {
 
  private:
   render::Scene scene_;
+  render::FrameCache frame_cache_;
   const Body* body_ = nullptr;
   unsigned long pose_version_ = ~0ul;
   unsigned long outfit_version_ = ~0ul, dataset_version_ = ~0ul, session_version_ = ~0ul;

@@ -4,10 +4,12 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 
 #include "render/image.h"
 #include "ui/app_state.h"
 #include "ui/gui_app.h"
+#include "ui/viewport.h"
 #include "tests/ui/gui_test_util.h"
 
 namespace fs = std::filesystem;
@@ -125,3 +127,46 @@ TEST(Gui, ScreenshotCommandWritesTheWindow) {
   EXPECT_TRUE(fs::exists(dir / "pointdrape" / "ui_state.json"));  // state saved into XDG_STATE_HOME
   fs::remove_all(dir);
 }
+
+namespace {
+// The viewport keeps its last frame and re-renders only when the scene's key changes:
+// a still scene is drawn once and copied after; the kept frame is pixel-identical to a
+// fresh render; a change of the camera or of the outfit re-renders.
+TEST(Gui, ViewportFrameCacheRerendersOnlyOnChange) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
+  auto run = [](bool cache, std::function<void(AppState&, int)> on_frame, long* rendered, long* reused) {
+    GuiOptions opt = pd::ui::testing::window_options(12, 900, 600);
+    opt.frame_cache = cache;
+    opt.configure = [](AppState& s) { s.current_step = 6; };  // Pose & Shape: the body, no photo
+    opt.on_frame = std::move(on_frame);
+    pd::render::RgbaImage shot;
+    opt.on_screenshot = [&](const pd::render::RgbaImage& img) { shot = img; };
+    opt.on_exit = [&](AppState&, Viewport& v) {
+      *rendered = v.frame_cache().rendered();
+      *reused = v.frame_cache().reused();
+    };
+    const GuiResult r = run_gui(opt);
+    EXPECT_TRUE(r.body_loaded);
+    return shot;
+  };
+  long rendered = 0, reused = 0;
+  const pd::render::RgbaImage still = run(true, nullptr, &rendered, &reused);
+  EXPECT_LE(rendered, 3) << "a still scene was re-rendered every frame";
+  EXPECT_GE(reused, 9);
+  long r2 = 0, u2 = 0;
+  const pd::render::RgbaImage fresh = run(false, nullptr, &r2, &u2);
+  EXPECT_EQ(u2, 0);
+  ASSERT_EQ(still.rgba.size(), fresh.rgba.size());
+  // The viewport's middle (the panels show frame times, which differ run to run).
+  const int x0 = still.width * 3 / 10, x1 = still.width * 11 / 20, y0 = still.height / 10, y1 = still.height * 9 / 10;
+  // (Off by at most 1 per channel: drawn at another viewport offset, the rasteriser rounds differently.)
+  EXPECT_EQ(pd::ui::testing::changed_fraction(still, fresh, x0, y0, x1, y1, 1), 0.0)
+      << "the kept frame differs from a fresh render";
+  // Turning the camera every frame re-renders every frame, and the picture follows it.
+  long r3 = 0, u3 = 0;
+  const pd::render::RgbaImage turned =
+      run(true, [](AppState& s, int) { s.camera.yaw_deg += 7.0f; }, &r3, &u3);
+  EXPECT_GE(r3, 12);
+  EXPECT_GT(pd::ui::testing::changed_fraction(still, turned, x0, y0, x1, y1), 0.01);
+}
+}  // namespace
