@@ -135,7 +135,7 @@ struct DrapeNetImpl::CodeGrad {
             float q[3], g[3];
             for (int d = 0; d < 3; ++d) q[d] = pp[3 * n + d] + s * (r[d] + db[d]);
             for (int d = 0; d < D; ++d) {
-              const float t = std::tanh(A[3 * d] * q[0] + A[3 * d + 1] * q[1] + A[3 * d + 2] * q[2] + kb[d]);
+              const float t = key_tanh(A[3 * d] * q[0] + A[3 * d + 1] * q[1] + A[3 * d + 2] * q[2] + kb[d]);
               thp[n * D + d] = t;
               g[d] = (t + 1.0f) * half;
             }

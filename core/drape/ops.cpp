@@ -310,7 +310,7 @@ struct KeysFn : public torch::autograd::Function<KeysFn> {
                     q2 = pp[3 * n + 2] + s * dp[3 * n + 2];
         for (int64_t d = 0; d < dim; ++d) {
           const float k = a[3 * d] * q0 + a[3 * d + 1] * q1 + a[3 * d + 2] * q2 + bp[d];
-          const float t = std::tanh(k);
+          const float t = key_tanh(k);
           tp[n * dim + d] = t;
           gp[n * dim + d] = (t + 1.0f) * half;
         }
@@ -589,7 +589,7 @@ torch::Tensor head_splat_infer(const torch::Tensor& kv_in, int64_t off, int64_t 
         for (int d = 0; d < 3; ++d) q[d] = pp[3 * n + d] + s * (r[d] + dbp[d]);
         for (int d = 0; d < dim; ++d) {
           const float k = a[3 * d] * q[0] + a[3 * d + 1] * q[1] + a[3 * d + 2] * q[2] + kbp[d];
-          g[d] = (std::tanh(k) + 1.0f) * half;
+          g[d] = (key_tanh(k) + 1.0f) * half;
         }
         point_taps(g, dim, G, idx + n * T, w + n * T, nullptr);
       }
