@@ -134,6 +134,7 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
   Body body(default_body_path());
   OutfitModel model = load_outfit_model(o.model);
   OutfitFitOptions oopt = load_outfit_fit_options(o.outfit_config);
+  oopt.start_candidates = model.codes;
   BodyFitOptions bopt = load_body_fit_options();
   std::vector<unsigned> body_faces = body.faces();
 

@@ -126,6 +126,7 @@ FitSession run_fit(const FitRequest& req, JobContext* ctx, Snapshot<BodyFitState
   if (req.fit_outfit) {
     OutfitFitOptions oopt = load_outfit_fit_options(req.outfit_config);
     OutfitModel model = load_outfit_model(req.model_path);
+    oopt.start_candidates = model.codes;
     s.model_source = model.source;
     const int So = oopt.image_size;
     s.outfit_image_size = So;

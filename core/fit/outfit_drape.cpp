@@ -61,6 +61,7 @@ OutfitModel load_outfit_model(const std::string& path_in) {
   m.net = std::make_shared<DrapeNet>(dm.net);
   m.code_dim = dm.config.code_dim;
   m.source = path;
+  if (dm.codes.defined() && dm.codes.dim() == 2 && dm.codes.size(0) > 0) m.codes = dm.codes.detach().clone();
   return m;
 }
 

@@ -16,7 +16,8 @@ class DrapeNet;
 struct OutfitModel {
   std::shared_ptr<DrapeNet> net;
   int code_dim = 8;
-  std::string source;  // file it came from, or "untrained:<config>"
+  std::string source;   // file it came from, or "untrained:<config>"
+  torch::Tensor codes;  // (K,d) the training outfits' codes (undefined for an untrained network)
 };
 
 // `path`: a trained model file, or a drape config JSON (an UNTRAINED network with

@@ -99,6 +99,8 @@ OutfitFitOptions load_outfit_fit_options(const std::string& path_in) {
   read_opt(j, "splat_radius_px", o.splat_radius_px, path);
   read_opt(j, "init_std", o.init_std, path);
   read_opt(j, "seed", o.seed, path);
+  read_opt(j, "start_pool", o.start_pool, path);
+  if (o.start_pool < 0) throw_error(path, "start_pool >= 0 expected");
   if (o.starts < 1 || o.image_size < 16 || o.eval_every < 1) throw_error(path, "starts >= 1, image_size >= 16, eval_every >= 1 expected");
   return o;
 }
@@ -214,6 +216,43 @@ torch::Tensor average_codes_slerp(const torch::Tensor& codes) {
   return acc * norms.mean();
 }
 
+namespace {
+
+// The `starts` candidates of lowest loss out of opt.start_pool (see OutfitFitOptions).
+torch::Tensor select_starts(const DrapeFunction& drape, int d, const Camera& cam, const DepthMap& depth,
+                            const MaskChamfer& chamfer, const OutfitFitOptions& opt, torch::Generator& gen) {
+  torch::NoGradGuard ng;
+  torch::Tensor pool;
+  const torch::Tensor& cand = opt.start_candidates;
+  if (cand.defined() && cand.numel() > 0) {
+    if (cand.dim() != 2 || cand.size(1) != d)
+      throw_error("fit_outfit_code", "start candidates must be (K," + std::to_string(d) + ")");
+    const int64_t K = cand.size(0);
+    pool = K <= opt.start_pool ? cand : cand.index_select(0, torch::randperm(K, gen, torch::kInt64).narrow(0, 0, opt.start_pool));
+    pool = pool.to(torch::kFloat32).contiguous();
+  } else {
+    pool = torch::randn({opt.start_pool, d}, gen) * opt.init_std;
+  }
+  const int64_t P = pool.size(0);
+  if (P <= opt.starts) return pool.clone();
+  std::vector<std::pair<double, int64_t>> scored;
+  const int64_t chunk = 8;
+  for (int64_t c0 = 0; c0 < P; c0 += chunk) {
+    torch::Tensor clouds = drape(pool.narrow(0, c0, std::min(chunk, P - c0)));
+    for (int64_t t = 0; t < clouds.size(0); ++t) {
+      auto uvz = project_points(clouds[t], cam);
+      double l = chamfer(uvz.slice(1, 0, 2), visibility_of(uvz, depth, opt.visibility_tolerance)).item<double>();
+      scored.push_back({std::isfinite(l) ? l : std::numeric_limits<double>::infinity(), c0 + t});
+    }
+  }
+  std::stable_sort(scored.begin(), scored.end());
+  std::vector<int64_t> pick;
+  for (int i = 0; i < opt.starts; ++i) pick.push_back(scored[i].second);
+  return pool.index_select(0, torch::tensor(pick, torch::kInt64)).clone();
+}
+
+}  // namespace
+
 OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera& cam, const Mask& mask,
                                 const DepthMap& depth, const OutfitFitOptions& opt, JobContext* ctx,
                                 Snapshot<OutfitFitState>* snapshot) {
@@ -227,7 +266,9 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
   torch::AutoGradMode grad_on(true);
   MaskChamfer chamfer(mask);
   torch::Generator gen = at::detail::createCPUGenerator(opt.seed);
-  auto codes = (torch::randn({opt.starts, d}, gen) * opt.init_std).set_requires_grad(true);
+  auto codes = opt.start_pool > opt.starts ? select_starts(drape, d, cam, depth, chamfer, opt, gen)
+                                           : torch::randn({opt.starts, d}, gen) * opt.init_std;
+  codes.set_requires_grad(true);
 
   OutfitFitResult res;
   const int total = opt.coarse_iterations + opt.refine_iterations;

@@ -31,6 +31,12 @@ struct OutfitFitOptions {
   double splat_radius_px = 1.5;   // per 256 px of image size, for the IoU splat
   double init_std = 1.0;          // random normal codes (projected into the unit ball by the network)
   uint64_t seed = 0;
+  // Start selection: with start_pool > starts, that many candidate codes are scored by the
+  // loss (one frozen forward each, no gradient) and the `starts` best begin the coarse phase.
+  // Candidates are drawn from start_candidates (e.g. the model's training codes, the GLO
+  // prior) when set, otherwise from the random normal. start_pool 0 = FACTS' plain random starts.
+  int start_pool = 0;
+  torch::Tensor start_candidates;  // (K,d), not from the JSON
 };
 OutfitFitOptions load_outfit_fit_options(const std::string& path = "");  // assets/configs/fit_outfit.json
 

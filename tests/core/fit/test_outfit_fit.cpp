@@ -139,3 +139,43 @@ TEST(OutfitFit, RecoversAKnownCodeOnASyntheticRender) {
   std::printf("mean point error %.4f m\n", err);
   EXPECT_LT(err, 0.03);
 }
+
+// Start selection: out of a pool of candidate codes the lowest-loss ones start the fit. With no
+// iterations the result is the first start, which must be the candidate that made the mask.
+TEST(OutfitFit, StartPoolBeginsFromTheCandidatesOfLowestLoss) {
+  const int S = 128;
+  std::vector<float> v;
+  std::vector<unsigned> f;
+  cylinder(0.14, -0.9, 0.3, 48, 12, v, f);
+  Camera cam = test_camera(S);
+  DepthMap dm = rasterize_depth(v, f, cam);
+  auto truth = torch::tensor({0.5f, -0.3f, 0.6f, 0.25f, 0.1f, 0.0f, -0.1f, 0.0f});
+  auto truth_pts = flat(skirt(truth.view({1, 8}))[0]);
+  Mask mask = splat_points_mask(truth_pts, visible_points(truth_pts, dm, cam, 2.5e-3), cam, 2.0);
+  torch::manual_seed(5);
+  auto cand = torch::randn({12, 8}) * 0.6;
+  cand[7] = truth;
+  OutfitFitOptions opt;
+  opt.coarse_iterations = 0;
+  opt.refine_iterations = 0;
+  opt.starts = 3;
+  opt.start_pool = 12;
+  opt.start_candidates = cand;
+  auto drape = [](const torch::Tensor& z) { return skirt(z); };
+  auto res = fit_outfit_code(drape, 8, cam, mask, dm, opt, nullptr, nullptr);
+  ASSERT_EQ(res.code.size(), 8u);
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(res.code[i], truth[i].item<float>(), 1e-6) << i;
+  // Without the option the first start is a random code, not the truth.
+  opt.start_pool = 0;
+  auto plain = fit_outfit_code(drape, 8, cam, mask, dm, opt, nullptr, nullptr);
+  EXPECT_GT(std::abs(plain.code[0] - 0.5f) + std::abs(plain.code[2] - 0.6f), 0.05f);
+  // Candidates of the wrong code size are an error that says so.
+  opt.start_pool = 12;
+  opt.start_candidates = torch::zeros({12, 5});
+  try {
+    fit_outfit_code(drape, 8, cam, mask, dm, opt, nullptr, nullptr);
+    FAIL() << "expected an error";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("(K,8)"), std::string::npos) << e.what();
+  }
+}
