@@ -131,8 +131,11 @@ std::string bench_outfit_panel_json(int width, int height, int frames, int warmu
   return j.dump(2);
 }
 
-std::string bench_fit_live_json(int width, int height, double fps_cap, const std::string& outfit_config) {
+std::string bench_fit_live_json(int width, int height, double fps_cap, const std::string& outfit_config,
+                                bool app_pacing) {
   GuiOptions opt = bench_options("bench fit-live", width, height, 100000, 0);  // ends when the fit does
+  opt.app_pacing = app_pacing;
+  if (app_pacing) fps_cap = 0;
   opt.configure = [&](AppState& s) {
     s.current_step = step_index("Input");
     if (!outfit_config.empty()) s.fit.outfit_config = outfit_config;
@@ -195,6 +198,7 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
                    {"width", r.framebuffer_width},
                    {"height", r.framebuffer_height},
                    {"fps_cap", fps_cap},
+                   {"app_pacing", app_pacing},
                    {"outfit_frames", frame_ms.size()},
                    {"outfit_median_frame_ms", median},
                    {"outfit_p95_frame_ms", p95},

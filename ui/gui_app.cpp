@@ -25,6 +25,8 @@ namespace pd::ui {
 namespace {
 
 constexpr const char* kFontPath = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+constexpr double kIdleFps = 20.0;        // redraw rate with nothing happening (input redraws at once)
+constexpr double kBackgroundFps = 40.0;  // redraw rate while a fit or a drape runs in the background
 
 // Routes pd::log_* into the log panel while the GUI runs (warnings and errors
 // also go to stderr); restores the default sink on scope exit.
@@ -134,6 +136,12 @@ Layout draw_layout(AppState& s) {
 
 }  // namespace
 
+double frame_wait_seconds(bool background, double since_frame_start_s) {
+  const double period = background ? 1.0 / kBackgroundFps : 1.0 / kIdleFps;
+  const double left = period - since_frame_start_s;
+  return left > 1e-4 ? left : 0.0;
+}
+
 GuiResult run_gui(const GuiOptions& opt) {
   AppState s;
   LogSinkGuard sink(s);
@@ -182,19 +190,30 @@ GuiResult run_gui(const GuiOptions& opt) {
     double cpu_prev = cpu_now_ms();
     const auto t_start = clock::now();
     auto t_prev = clock::now();
+    auto t_wake = clock::now();  // when the last frame began (after waiting for input)
     int counted = 0;
     bool counting = false;
     while (!window.should_close() && !s.quit) {
-      // Nothing animates: redraw on input, at least 20 times a second. While only background work
-      // runs (a fit, a drape) redraw at least 40 times a second: fast enough to show every result,
-      // and the CPU the UI would spend spinning goes to the work (this machine class has 2 cores).
+      // Nothing animates: redraw on input, at least kIdleFps times a second. While only background
+      // work runs (a fit, a drape) redraw kBackgroundFps times a second: fast enough to show every
+      // result, and the CPU the UI would spend spinning goes to the work (this machine class has 2 cores).
       const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f;
       const bool background = fit_running(s) || s.drape_worker.busy() ||
                               s.drape_worker.results().generation() != s.outfit.result_generation;
-      if (opt.frames == 0 && !animating)
-        glfwWaitEventsTimeout(background ? 0.025 : 0.05);
-      else
+      bool waited = false;
+      if ((opt.frames == 0 || opt.app_pacing) && !animating) {
+        // Input wakes the loop at once; otherwise the next frame is due one period after the last.
+        const double left = frame_wait_seconds(background, std::chrono::duration<double>(clock::now() - t_wake).count());
+        if (left > 0) {
+          glfwWaitEventsTimeout(left);
+          waited = true;
+        } else {
+          glfwPollEvents();
+        }
+      } else {
         glfwPollEvents();
+      }
+      t_wake = clock::now();
       if (!counting && opt.frames > 0) {
         const double waited = std::chrono::duration<double>(clock::now() - t_start).count();
         // Frames count once the body has loaded (or failed) and the outfit drape has caught up.
@@ -275,6 +294,7 @@ GuiResult run_gui(const GuiOptions& opt) {
       const double cpu_ms = cpu - cpu_prev;
       cpu_prev = cpu;
       if (counting) {
+        if (waited) ++result.paced_waits;
         result.frame_ms.push_back(ms);
         result.cpu_ms.push_back(cpu_ms);
         if (++counted >= opt.frames) break;

@@ -21,6 +21,8 @@ struct GuiOptions {
   bool vsync = true;
   bool visible = true;
   bool frame_cache = true;      // keep the viewport's last frame and re-render only on change
+  bool app_pacing = false;      // frames mode: pace the frames as the interactive app does (wait for
+                                // input until the next frame is due) instead of drawing back to back
 
   std::string state_file;       // UI state JSON loaded at start and saved at exit; "" = none
   std::function<void(AppState&)> configure;  // applied after the state is loaded (tests, bench)
@@ -40,7 +42,13 @@ struct GuiResult {
   int framebuffer_width = 0, framebuffer_height = 0;
   bool body_loaded = false;
   int body_vertices = 0, points = 0;
+  int paced_waits = 0;           // counted frames before which the loop waited for input (pacing)
 };
+
+// The paced loop's wait for input before the next frame, given the time since the last frame
+// began: the rest of the period (1/20 s with nothing happening, 1/40 s while background work
+// runs), 0 = draw now.
+double frame_wait_seconds(bool background, double since_frame_start_s);
 
 // Runs until the window closes (or `frames` frames). Throws pd::Error when no window can be opened.
 GuiResult run_gui(const GuiOptions& options);
@@ -62,10 +70,11 @@ std::string bench_outfit_panel_json(int width = 1280, int height = 720, int fram
                                     bool any_body = false, double fps_cap = 0.0);
 
 // `pointdrape bench fit-live`: the Input step fits the bundled sample (body fit, then the outfit
-// fit with `outfit_config`, default the full schedule) as the GUI does, frames paced at `fps_cap`.
+// fit with `outfit_config`, default the full schedule) as the GUI does, frames paced at `fps_cap`,
+// or with `app_pacing` as the interactive app paces them (fps_cap then ignored).
 // Returns one JSON object: frame statistics while the outfit code is being fitted, the outfit
 // cloud updates shown and their rate over that phase, and the fit's seconds.
 std::string bench_fit_live_json(int width = 1280, int height = 720, double fps_cap = 60.0,
-                                const std::string& outfit_config = "");
+                                const std::string& outfit_config = "", bool app_pacing = false);
 
 }  // namespace pd::ui

@@ -159,8 +159,10 @@ TEST(Gui, ViewportFrameCacheRerendersOnlyOnChange) {
   ASSERT_EQ(still.rgba.size(), fresh.rgba.size());
   // The viewport's middle (the panels show frame times, which differ run to run).
   const int x0 = still.width * 3 / 10, x1 = still.width * 11 / 20, y0 = still.height / 10, y1 = still.height * 9 / 10;
-  // (Off by at most 1 per channel: drawn at another viewport offset, the rasteriser rounds differently.)
-  EXPECT_EQ(pd::ui::testing::changed_fraction(still, fresh, x0, y0, x1, y1, 1), 0.0)
+  // (Drawn at another viewport offset the rasteriser rounds differently: channels may be off by 1,
+  // and an edge pixel or two by more, depending on the CPU llvmpipe compiles for. A stale or
+  // misplaced frame changes thousands of pixels.)
+  EXPECT_LT(pd::ui::testing::changed_fraction(still, fresh, x0, y0, x1, y1, 1), 1e-4)
       << "the kept frame differs from a fresh render";
   // Turning the camera every frame re-renders every frame, and the picture follows it.
   long r3 = 0, u3 = 0;
@@ -168,5 +170,36 @@ TEST(Gui, ViewportFrameCacheRerendersOnlyOnChange) {
       run(true, [](AppState& s, int) { s.camera.yaw_deg += 7.0f; }, &r3, &u3);
   EXPECT_GE(r3, 12);
   EXPECT_GT(pd::ui::testing::changed_fraction(still, turned, x0, y0, x1, y1), 0.01);
+}
+
+// The interactive loop's pacing: the rest of the frame period, 1/20 s idle and 1/40 s while
+// background work runs; nothing when the frame already took that long.
+TEST(Gui, FrameWaitIsTheRestOfThePeriod) {
+  EXPECT_NEAR(pd::ui::frame_wait_seconds(false, 0.0), 0.05, 1e-9);
+  EXPECT_NEAR(pd::ui::frame_wait_seconds(true, 0.0), 0.025, 1e-9);
+  EXPECT_NEAR(pd::ui::frame_wait_seconds(false, 0.03), 0.02, 1e-9);
+  EXPECT_EQ(pd::ui::frame_wait_seconds(true, 0.03), 0.0);
+  EXPECT_EQ(pd::ui::frame_wait_seconds(false, 0.2), 0.0);
+}
+
+// With the app's pacing and nothing happening the loop waits for input between frames instead
+// of drawing back to back (frames mode without it never waits).
+TEST(Gui, AppPacingWaitsBetweenFramesWhenNothingHappens) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
+  auto run = [](bool paced) {
+    GuiOptions opt = pd::ui::testing::window_options(8, 900, 600);
+    opt.app_pacing = paced;
+    opt.configure = [](AppState& s) { s.current_step = 6; };
+    const GuiResult r = run_gui(opt);
+    EXPECT_TRUE(r.body_loaded);
+    EXPECT_EQ(r.frame_ms.size(), 8u);
+    return r;
+  };
+  const GuiResult paced = run(true);
+  EXPECT_GE(paced.paced_waits, 4) << "the paced loop did not wait between frames";
+  double wall = 0;
+  for (size_t i = 1; i < paced.frame_ms.size(); ++i) wall += paced.frame_ms[i];
+  EXPECT_GE(wall, 4 * 25.0 * 0.95);  // at least the waits at the shorter (background) period
+  EXPECT_EQ(run(false).paced_waits, 0);
 }
 }  // namespace
