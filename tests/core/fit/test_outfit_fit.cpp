@@ -50,6 +50,17 @@ Camera test_camera(int size) {
   return c;
 }
 
+// The stand-in body (a cylinder from the knees to the chest) as a depth map through `cam`.
+DepthMap body_depth(const Camera& cam) {
+  std::vector<float> v;
+  std::vector<unsigned> f;
+  cylinder(0.14, -0.9, 0.3, 48, 12, v, f);
+  return rasterize_depth(v, f, cam);
+}
+
+// The code the synthetic renders are made with (8,).
+torch::Tensor known_code() { return torch::tensor({0.5f, -0.3f, 0.6f, 0.25f, 0.1f, 0.0f, -0.1f, 0.0f}); }
+
 std::vector<float> flat(const torch::Tensor& t) {
   auto c = t.contiguous();
   return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
@@ -103,12 +114,9 @@ TEST(OutfitFit, SlerpAverageAndChamferBasics) {
 // 120 iterations reach ~0.9 and recover the shape to about a centimetre.
 TEST(OutfitFit, RecoversAKnownCodeOnASyntheticRender) {
   const int S = 256;
-  std::vector<float> v;
-  std::vector<unsigned> f;
-  cylinder(0.14, -0.9, 0.3, 48, 12, v, f);
   Camera cam = test_camera(S);
-  DepthMap dm = rasterize_depth(v, f, cam);
-  auto truth_code = torch::tensor({0.5f, -0.3f, 0.6f, 0.25f, 0.1f, 0.0f, -0.1f, 0.0f}).view({1, 8});
+  DepthMap dm = body_depth(cam);
+  auto truth_code = known_code().view({1, 8});
   auto truth_pts = flat(skirt(truth_code)[0]);
   auto vis = visible_points(truth_pts, dm, cam, 2.5e-3);
   int nvis = 0;
@@ -144,12 +152,9 @@ TEST(OutfitFit, RecoversAKnownCodeOnASyntheticRender) {
 // iterations the result is the first start, which must be the candidate that made the mask.
 TEST(OutfitFit, StartPoolBeginsFromTheCandidatesOfLowestLoss) {
   const int S = 128;
-  std::vector<float> v;
-  std::vector<unsigned> f;
-  cylinder(0.14, -0.9, 0.3, 48, 12, v, f);
   Camera cam = test_camera(S);
-  DepthMap dm = rasterize_depth(v, f, cam);
-  auto truth = torch::tensor({0.5f, -0.3f, 0.6f, 0.25f, 0.1f, 0.0f, -0.1f, 0.0f});
+  DepthMap dm = body_depth(cam);
+  auto truth = known_code();
   auto truth_pts = flat(skirt(truth.view({1, 8}))[0]);
   Mask mask = splat_points_mask(truth_pts, visible_points(truth_pts, dm, cam, 2.5e-3), cam, 2.0);
   torch::manual_seed(5);
