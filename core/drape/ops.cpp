@@ -72,38 +72,21 @@ void taps_kernel(const float* g, int64_t count, int dim, int G, int32_t* idx, fl
 }
 
 // ---------------------------------------------------------------- splat / slice kernels
-// out (cells,f) += sum_n sum_t w[n,t] v[n,:] at idx[n,t], for one batch item.
-void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, int64_t cells,
-                  float* out) {
-  // Inside a parallel region (the code-gradient path runs one sample per thread)
-  // the loop below would run inline: skip the per-thread partial grids.
+// Runs rows(b, e, base) over the N points, each call scattering into a grid of gsz floats at
+// base, and leaves the sum in out. Thread 0 scatters into out, the others into partial grids
+// added afterwards. Inside a parallel region (the code-gradient path runs one sample per
+// thread) or for few points it runs serially into out: no partial grids.
+template <class Rows>
+void splat_rows(int64_t N, int64_t gsz, float* out, Rows&& rows) {
   const int nt = at::in_parallel_region() ? 1 : at::get_num_threads();
-  const int64_t gsz = cells * f;
   if (nt <= 1 || N < 4096) {
-    for (int64_t n = 0; n < N; ++n) {
-      const float* vn = v + n * f;
-      for (int k = 0; k < T; ++k) {
-        float* dst = out + static_cast<int64_t>(idx[n * T + k]) * f;
-        const float wk = w[n * T + k];
-#pragma omp simd
-        for (int64_t c = 0; c < f; ++c) dst[c] += wk * vn[c];
-      }
-    }
+    rows(int64_t{0}, N, out);
     return;
   }
   std::vector<float> partial(static_cast<size_t>(nt - 1) * gsz, 0.0f);
   at::parallel_for(0, N, (N + nt - 1) / nt, [&](int64_t b, int64_t e) {
     const int tid = at::get_thread_num();
-    float* base = tid == 0 ? out : partial.data() + static_cast<size_t>(tid - 1) * gsz;
-    for (int64_t n = b; n < e; ++n) {
-      const float* vn = v + n * f;
-      for (int k = 0; k < T; ++k) {
-        float* dst = base + static_cast<int64_t>(idx[n * T + k]) * f;
-        const float wk = w[n * T + k];
-#pragma omp simd
-        for (int64_t c = 0; c < f; ++c) dst[c] += wk * vn[c];
-      }
-    }
+    rows(b, e, tid == 0 ? out : partial.data() + static_cast<size_t>(tid - 1) * gsz);
   });
   at::parallel_for(0, gsz, 16384, [&](int64_t b, int64_t e) {
     for (int t = 0; t < nt - 1; ++t) {
@@ -114,14 +97,27 @@ void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N,
   });
 }
 
+// out (cells,f) += sum_n sum_t w[n,t] v[n,:] at idx[n,t], for one batch item.
+void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, int64_t cells,
+                  float* out) {
+  splat_rows(N, cells * f, out, [&](int64_t b, int64_t e, float* base) {
+    for (int64_t n = b; n < e; ++n) {
+      const float* vn = v + n * f;
+      for (int k = 0; k < T; ++k) {
+        float* dst = base + static_cast<int64_t>(idx[n * T + k]) * f;
+        const float wk = w[n * T + k];
+#pragma omp simd
+        for (int64_t c = 0; c < f; ++c) dst[c] += wk * vn[c];
+      }
+    }
+  });
+}
+
 // splat_kernel of v plus, per point, grad_g (N,dim) = sum_t dw[n,t,:] <other[idx[n,t]], v[n]>
 // (the backward of a slice: gradient to the sliced grid and to the keys in one pass).
 void splat_key_grad_kernel(const float* v, const float* other, const int32_t* idx, const float* w, const float* dw,
                            int64_t N, int T, int dim, int64_t f, int64_t cells, float* out, float* grad_g) {
-  const int nt = at::in_parallel_region() ? 1 : at::get_num_threads();
-  const int64_t gsz = cells * f;
-  std::vector<float> partial(nt > 1 && N >= 4096 ? static_cast<size_t>(nt - 1) * gsz : 0, 0.0f);
-  auto run = [&](int64_t b, int64_t e, float* base) {
+  splat_rows(N, cells * f, out, [&](int64_t b, int64_t e, float* base) {
     for (int64_t n = b; n < e; ++n) {
       const float* __restrict vn = v + n * f;
       float acc[3] = {0, 0, 0};
@@ -139,21 +135,6 @@ void splat_key_grad_kernel(const float* v, const float* other, const int32_t* id
         for (int d = 0; d < dim; ++d) acc[d] += dw[(n * T + k) * dim + d] * dot;
       }
       for (int d = 0; d < dim; ++d) grad_g[n * dim + d] = acc[d];
-    }
-  };
-  if (partial.empty()) {
-    run(0, N, out);
-    return;
-  }
-  at::parallel_for(0, N, (N + nt - 1) / nt, [&](int64_t b, int64_t e) {
-    const int tid = at::get_thread_num();
-    run(b, e, tid == 0 ? out : partial.data() + static_cast<size_t>(tid - 1) * gsz);
-  });
-  at::parallel_for(0, gsz, 16384, [&](int64_t b, int64_t e) {
-    for (int t = 0; t < nt - 1; ++t) {
-      const float* src = partial.data() + static_cast<size_t>(t) * gsz;
-#pragma omp simd
-      for (int64_t i = b; i < e; ++i) out[i] += src[i];
     }
   });
 }
