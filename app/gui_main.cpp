@@ -168,6 +168,7 @@ std::function<int()> add_gui_commands(Commands& c) {
   auto fl_cap = std::make_shared<double>(60.0);
   auto fl_cfg = std::make_shared<std::string>();
   auto fl_app = std::make_shared<bool>(false);
+  auto fl_draw_all = std::make_shared<bool>(false);
   CLI::App* fit_live = c.bench.add_subcommand(
       "fit-live", "Outfit cloud updates/s and frames/s while the GUI fits the bundled sample (needs a display)");
   fit_live->add_option("--size", fl->size, "Window size WIDTHxHEIGHT");
@@ -177,11 +178,13 @@ std::function<int()> add_gui_commands(Commands& c) {
   fit_live->add_option("--outfit-config", *fl_cfg, "Outfit-fit config (default: the full schedule)");
   fit_live->add_flag("--app-pacing", *fl_app,
                      "Pace the frames as the interactive app does (redraw when due or on input) instead of --fps-cap");
+  fit_live->add_flag("--draw-every-frame", *fl_draw_all,
+                     "Draw every frame, also those that would show the same pixels (for comparison)");
   fit_live->add_flag("--json", fl->json, "Print one JSON object (default: a summary line)");
-  fit_live->callback([fl, fl_cap, fl_cfg, fl_app] {
+  fit_live->callback([fl, fl_cap, fl_cfg, fl_app, fl_draw_all] {
     int w = 0, h = 0;
     parse_size("bench fit-live: --size", fl->size, w, h);
-    const std::string j = ui::bench_fit_live_json(w, h, *fl_cap, *fl_cfg, *fl_app);
+    const std::string j = ui::bench_fit_live_json(w, h, *fl_cap, *fl_cfg, *fl_app, !*fl_draw_all);
     if (fl->json) {
       std::printf("%s\n", j.c_str());
     } else {

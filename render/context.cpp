@@ -4,6 +4,7 @@
 #include <EGL/eglext.h>
 #include <GLFW/glfw3.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -103,6 +104,9 @@ std::mutex g_glfw_mutex;
 bool g_glfw_ready = false;
 std::string g_glfw_error;
 
+std::atomic<unsigned long> g_refresh_requests{0};  // window refresh callbacks (any window)
+void on_window_refresh(GLFWwindow*) { ++g_refresh_requests; }
+
 void glfw_error(int code, const char* text) { g_glfw_error = std::string(text) + " (" + std::to_string(code) + ")"; }
 
 // GLFW stays initialised until the process exits: closing the last X connection
@@ -136,6 +140,8 @@ Window::Window(int width, int height, const std::string& title, bool visible) {
   window_ = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
   if (!window_) throw_error("GLFW", "cannot open a window with an OpenGL 3.3 core context: " + g_glfw_error);
   glfwMakeContextCurrent(window_);
+  glfwSetWindowRefreshCallback(window_, on_window_refresh);
+  refresh_seen_ = g_refresh_requests.load();
   log_debug("GLFW window context: ", renderer(), " / ", version());
 }
 
@@ -148,6 +154,12 @@ void Window::make_current() { glfwMakeContextCurrent(window_); }
 bool Window::should_close() const { return glfwWindowShouldClose(window_); }
 void Window::request_close() { glfwSetWindowShouldClose(window_, GLFW_TRUE); }
 void Window::swap_buffers() { glfwSwapBuffers(window_); }
+bool Window::take_refresh_request() {
+  const unsigned long n = g_refresh_requests.load();
+  if (n == refresh_seen_) return false;
+  refresh_seen_ = n;
+  return true;
+}
 void Window::set_vsync(bool on) { glfwSwapInterval(on ? 1 : 0); }
 void Window::framebuffer_size(int& w, int& h) const { glfwGetFramebufferSize(window_, &w, &h); }
 void Window::window_size(int& w, int& h) const { glfwGetWindowSize(window_, &w, &h); }

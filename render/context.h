@@ -34,11 +34,15 @@ class Window : public GlContext {
   void set_vsync(bool on);
   void framebuffer_size(int& w, int& h) const;
   void window_size(int& w, int& h) const;
+  // True once after the system asked for the window's contents to be redrawn (exposed,
+  // resized): a loop that skips unchanged frames must draw the next one.
+  bool take_refresh_request();
   // Sets the window icon from an RGBA8 image (rows top to bottom).
   void set_icon(int width, int height, const unsigned char* rgba);
 
  private:
   GLFWwindow* window_ = nullptr;
+  unsigned long refresh_seen_ = 0;
 };
 
 }  // namespace pd::render

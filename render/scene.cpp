@@ -74,6 +74,11 @@ struct FrameCache::Target {
 FrameCache::FrameCache() : target_(std::make_unique<Target>()) {}
 FrameCache::~FrameCache() = default;
 
+bool FrameCache::current(const Scene& s, const PinholeCamera& camera, int w, int h) const {
+  if (!enabled || !valid_ || !target_->fb || target_->fb->width() != w || target_->fb->height() != h) return false;
+  return s.key(camera, w, h) == key_;
+}
+
 void FrameCache::draw(Scene& s, const PinholeCamera& camera, int x, int y, int w, int h) {
   if (w <= 0 || h <= 0) return;
   if (!enabled) {

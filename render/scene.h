@@ -48,6 +48,8 @@ class FrameCache {
   // framebuffer (GL convention, from the bottom-left), cleared to its background.
   void draw(Scene& scene, const PinholeCamera& camera, int x, int y, int w, int h);
   void invalidate() { valid_ = false; }
+  // True when draw() with these arguments would only copy the kept pixels.
+  bool current(const Scene& scene, const PinholeCamera& camera, int w, int h) const;
   long rendered() const { return rendered_; }  // frames drawn from the scene
   long reused() const { return reused_; }      // frames copied from the kept pixels
   bool enabled = true;                         // off: every frame is rendered (for tests)

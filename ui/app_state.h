@@ -224,7 +224,9 @@ struct AppState {
   std::string modal_title, modal_message;  // shown in the error modal when non-empty
   LogBuffer log;
   float turntable_deg_per_s = 0.0f;  // > 0: the camera orbits continuously (View panel, bench)
-  float frame_ms = 0.0f;  // smoothed CPU time per frame
+  float frame_ms = 0.0f;  // smoothed wall time per frame
+  float frame_ms_shown = 0.0f;       // the figure on screen, refreshed twice a second (an unchanged
+  double frame_ms_shown_at = -1.0;   // frame is not redrawn; a figure changing every frame would defeat that)
   std::string gl_renderer;
   bool quit = false;
   bool show_about = false, show_help = false, show_open_body = false;

@@ -132,9 +132,10 @@ std::string bench_outfit_panel_json(int width, int height, int frames, int warmu
 }
 
 std::string bench_fit_live_json(int width, int height, double fps_cap, const std::string& outfit_config,
-                                bool app_pacing) {
+                                bool app_pacing, bool skip_unchanged) {
   GuiOptions opt = bench_options("bench fit-live", width, height, 100000, 0);  // ends when the fit does
   opt.app_pacing = app_pacing;
+  opt.skip_unchanged = skip_unchanged;
   if (app_pacing) fps_cap = 0;
   opt.configure = [&](AppState& s) {
     s.current_step = step_index("Input");
@@ -142,7 +143,8 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
   };
   using clk = std::chrono::steady_clock;
   clk::time_point frame_start{}, first_update{}, last_update{}, fit_start{};
-  std::vector<double> frame_ms;  // frames drawn while the outfit code is being fitted
+  std::vector<double> frame_ms;  // frames while the outfit code is being fitted
+  std::vector<int> outfit_frame_index;  // their indices (GuiResult::rendered says which were drawn)
   unsigned long last_points = 0;
   long updates = 0;
   // Per phase (0 = the parallel starts, 1 = refinement): updates and first/last time shown.
@@ -155,7 +157,10 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
     if (fps_cap > 0 && i > 0) std::this_thread::sleep_until(frame_start + std::chrono::duration<double>(1.0 / fps_cap));
     const clk::time_point now = clk::now();
     const bool outfit_phase = fit_running(s) && s.steps["Outfit"] == StepState::Running;
-    if (outfit_phase && updates > 0) frame_ms.push_back(std::chrono::duration<double, std::milli>(now - frame_start).count());
+    if (outfit_phase && updates > 0) {
+      frame_ms.push_back(std::chrono::duration<double, std::milli>(now - frame_start).count());
+      outfit_frame_index.push_back(i - 1);  // the frame that just ended
+    }
     frame_start = now;
     if (!started) {
       start_fit(s);
@@ -190,6 +195,8 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
   const double span = std::chrono::duration<double>(last_update - first_update).count();
   double load[3] = {0, 0, 0};
   if (getloadavg(load, 3) < 1) load[0] = -1;
+  long drawn = 0;
+  for (int i : outfit_frame_index) drawn += i >= 0 && i < static_cast<int>(r.rendered.size()) && r.rendered[i];
   auto phase_rate = [&](int ph) {
     const double sp = std::chrono::duration<double>(phase_last[ph] - phase_first[ph]).count();
     return phase_updates[ph] > 1 && sp > 0 ? (phase_updates[ph] - 1) / sp : 0.0;
@@ -203,6 +210,9 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
                    {"outfit_median_frame_ms", median},
                    {"outfit_p95_frame_ms", p95},
                    {"outfit_fps_median", 1000.0 / median},
+                   {"skip_unchanged", skip_unchanged},
+                   {"outfit_frames_drawn", drawn},
+                   {"outfit_drawn_fraction", frame_ms.empty() ? 0.0 : double(drawn) / frame_ms.size()},
                    {"outfit_updates", updates},
                    {"outfit_updates_per_s", span > 0 ? (updates - 1) / span : 0.0},
                    {"outfit_phase_seconds", span},

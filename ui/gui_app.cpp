@@ -8,9 +8,11 @@
 #include <time.h>
 
 #include <chrono>
+#include <thread>
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include "core/util/error.h"
@@ -136,6 +138,52 @@ Layout draw_layout(AppState& s) {
 
 }  // namespace
 
+namespace {
+// 64-bit multiply-xor hash over whole words (the draw data of a frame is ~100 KB).
+struct FrameHasher {
+  uint64_t h = 0x9e3779b97f4a7c15ull;
+  void word(uint64_t v) {
+    h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    h *= 0xff51afd7ed558ccdull;
+    h ^= h >> 32;
+  }
+  void bytes(const void* data, size_t n) {
+    const unsigned char* p = static_cast<const unsigned char*>(data);
+    uint64_t v = 0;
+    for (; n >= 8; n -= 8, p += 8) {
+      std::memcpy(&v, p, 8);
+      word(v);
+    }
+    v = 0;
+    if (n > 0) std::memcpy(&v, p, n);
+    word(v ^ (static_cast<uint64_t>(n) << 56));
+  }
+};
+}  // namespace
+
+uint64_t imgui_frame_hash(int fb_width, int fb_height) {
+  FrameHasher f;
+  f.word(static_cast<uint64_t>(fb_width) << 32 | static_cast<uint32_t>(fb_height));
+  const ImDrawData* d = ImGui::GetDrawData();
+  if (!d || !d->Valid) return f.h;
+  f.bytes(&d->DisplayPos, sizeof(d->DisplayPos));
+  f.bytes(&d->DisplaySize, sizeof(d->DisplaySize));
+  f.bytes(&d->FramebufferScale, sizeof(d->FramebufferScale));
+  for (int i = 0; i < d->CmdListsCount; ++i) {
+    const ImDrawList* l = d->CmdLists[i];
+    f.word(static_cast<uint64_t>(l->VtxBuffer.Size) << 32 | static_cast<uint32_t>(l->IdxBuffer.Size));
+    f.bytes(l->VtxBuffer.Data, sizeof(ImDrawVert) * static_cast<size_t>(l->VtxBuffer.Size));
+    f.bytes(l->IdxBuffer.Data, sizeof(ImDrawIdx) * static_cast<size_t>(l->IdxBuffer.Size));
+    for (const ImDrawCmd& c : l->CmdBuffer) {
+      f.bytes(&c.ClipRect, sizeof(c.ClipRect));
+      f.word(reinterpret_cast<uint64_t>(c.TextureId));
+      f.word(static_cast<uint64_t>(c.VtxOffset) << 32 | c.IdxOffset);
+      f.word(static_cast<uint64_t>(c.ElemCount) ^ (c.UserCallback ? 1ull << 63 : 0));
+    }
+  }
+  return f.h;
+}
+
 double frame_wait_seconds(bool background, double since_frame_start_s) {
   const double period = background ? 1.0 / kBackgroundFps : 1.0 / kIdleFps;
   const double left = period - since_frame_start_s;
@@ -193,6 +241,9 @@ GuiResult run_gui(const GuiOptions& opt) {
     auto t_wake = clock::now();  // when the last frame began (after waiting for input)
     int counted = 0;
     bool counting = false;
+    bool drawn_once = false;
+    uint64_t drawn_hash = 0;
+    auto t_drawn = clock::now();
     while (!window.should_close() && !s.quit) {
       // Nothing animates: redraw on input, at least kIdleFps times a second. While only background
       // work runs (a fit, a drape) redraw kBackgroundFps times a second: fast enough to show every
@@ -247,42 +298,58 @@ GuiResult run_gui(const GuiOptions& opt) {
 
       int fbw = 0, fbh = 0;
       window.framebuffer_size(fbw, fbh);
-      glBindFramebuffer(GL_FRAMEBUFFER, 0);
-      glViewport(0, 0, fbw, fbh);
-      // One clear for the whole window in the viewport's colour (the panels cover the rest).
-      glClearColor(s.view.background[0], s.view.background[1], s.view.background[2], 1.0f);
-      glClearDepth(1.0);
-      glDepthMask(GL_TRUE);
-      glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
       const ImVec2 scale = ImGui::GetIO().DisplayFramebufferScale;
-      glEnable(GL_SCISSOR_TEST);
-      glClearColor(imgui.panel_bg.x, imgui.panel_bg.y, imgui.panel_bg.z, 1.0f);
-      for (const Rect& p : layout.panels) {
-        const int px = static_cast<int>(std::lround(p.x * scale.x)), pw = static_cast<int>(std::lround(p.w * scale.x));
-        const int ph = static_cast<int>(std::lround(p.h * scale.y));
-        const int py = fbh - static_cast<int>(std::lround(p.y * scale.y)) - ph;
-        glScissor(px, py, std::max(pw, 0), std::max(ph, 0));
-        glClear(GL_COLOR_BUFFER_BIT);
-      }
-      glDisable(GL_SCISSOR_TEST);
-      guarded(s, "Drawing the viewport", [&] {
-        viewport.sync(s, vr);
-        viewport.draw(s, vr, scale.x, scale.y, fbh);
-      });
-      glViewport(0, 0, fbw, fbh);
-      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
-
+      guarded(s, "Updating the viewport", [&] { viewport.sync(s, vr); });
       const bool last = counting && (counted + 1 >= opt.frames || s.quit);  // quit (e.g. a test hook) ends early
-      if (last && (!opt.screenshot_path.empty() || opt.on_screenshot)) {
-        glReadBuffer(GL_BACK);
-        const render::RgbaImage shot = render::read_pixels(0, 0, fbw, fbh);
-        if (opt.on_screenshot) opt.on_screenshot(shot);
-        if (!opt.screenshot_path.empty()) {
-          render::save_png(shot, opt.screenshot_path);
-          log_info("screenshot written to ", opt.screenshot_path);
+      const bool shot = last && (!opt.screenshot_path.empty() || opt.on_screenshot);
+      // A frame that would put the same pixels on screen is not drawn: the window keeps showing
+      // the last one (on a software rasteriser drawing costs ~10 ms of CPU that a fit can use).
+      // Input, a running job's progress, a new outfit cloud all change what is drawn, so those
+      // frames are drawn as before; the system's refresh requests and a 1 s ceiling also draw.
+      const uint64_t ui_hash = imgui_frame_hash(fbw, fbh);
+      const bool refresh = window.take_refresh_request();
+      const double since_drawn = std::chrono::duration<double>(clock::now() - t_drawn).count();
+      const bool skip = opt.skip_unchanged && drawn_once && !shot && !refresh && ui_hash == drawn_hash &&
+                        since_drawn < 1.0 && viewport.unchanged(s, vr, scale.x, scale.y, fbh);
+      if (!skip) {
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        glViewport(0, 0, fbw, fbh);
+        // One clear for the whole window in the viewport's colour (the panels cover the rest).
+        glClearColor(s.view.background[0], s.view.background[1], s.view.background[2], 1.0f);
+        glClearDepth(1.0);
+        glDepthMask(GL_TRUE);
+        glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        glEnable(GL_SCISSOR_TEST);
+        glClearColor(imgui.panel_bg.x, imgui.panel_bg.y, imgui.panel_bg.z, 1.0f);
+        for (const Rect& p : layout.panels) {
+          const int px = static_cast<int>(std::lround(p.x * scale.x)), pw = static_cast<int>(std::lround(p.w * scale.x));
+          const int ph = static_cast<int>(std::lround(p.h * scale.y));
+          const int py = fbh - static_cast<int>(std::lround(p.y * scale.y)) - ph;
+          glScissor(px, py, std::max(pw, 0), std::max(ph, 0));
+          glClear(GL_COLOR_BUFFER_BIT);
         }
+        glDisable(GL_SCISSOR_TEST);
+        guarded(s, "Drawing the viewport", [&] { viewport.draw(s, vr, scale.x, scale.y, fbh); });
+        glViewport(0, 0, fbw, fbh);
+        ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+
+        if (shot) {
+          glReadBuffer(GL_BACK);
+          const render::RgbaImage image = render::read_pixels(0, 0, fbw, fbh);
+          if (opt.on_screenshot) opt.on_screenshot(image);
+          if (!opt.screenshot_path.empty()) {
+            render::save_png(image, opt.screenshot_path);
+            log_info("screenshot written to ", opt.screenshot_path);
+          }
+        }
+        window.swap_buffers();
+        drawn_once = true;
+        drawn_hash = ui_hash;
+        t_drawn = clock::now();
+      } else if (!waited) {
+        // Not paced by a wait (animating, frames mode): do not spin faster than 60 frames/s.
+        std::this_thread::sleep_until(t_wake + std::chrono::microseconds(16667));
       }
-      window.swap_buffers();
 
       const auto now = clock::now();
       const double ms = std::chrono::duration<double, std::milli>(now - t_prev).count();
@@ -295,6 +362,8 @@ GuiResult run_gui(const GuiOptions& opt) {
       cpu_prev = cpu;
       if (counting) {
         if (waited) ++result.paced_waits;
+        if (!skip) ++result.rendered_frames;
+        result.rendered.push_back(skip ? 0 : 1);
         result.frame_ms.push_back(ms);
         result.cpu_ms.push_back(cpu_ms);
         if (++counted >= opt.frames) break;

@@ -21,6 +21,7 @@ struct GuiOptions {
   bool vsync = true;
   bool visible = true;
   bool frame_cache = true;      // keep the viewport's last frame and re-render only on change
+  bool skip_unchanged = true;   // a frame that would draw the same pixels as the one on screen is not drawn
   bool app_pacing = false;      // frames mode: pace the frames as the interactive app does (wait for
                                 // input until the next frame is due) instead of drawing back to back
 
@@ -43,7 +44,14 @@ struct GuiResult {
   bool body_loaded = false;
   int body_vertices = 0, points = 0;
   int paced_waits = 0;           // counted frames before which the loop waited for input (pacing)
+  int rendered_frames = 0;       // counted frames that were drawn and swapped (the others showed the same pixels)
+  std::vector<char> rendered;    // per counted frame: 1 = drawn, 0 = skipped as unchanged
 };
+
+// A hash of everything ImGui will draw this frame (vertices, indices, commands, clip rects,
+// textures) and the framebuffer size: equal hashes draw equal pixels (ImGui's only texture,
+// the font atlas, does not change while the app runs).
+uint64_t imgui_frame_hash(int fb_width, int fb_height);
 
 // The paced loop's wait for input before the next frame, given the time since the last frame
 // began: the rest of the period (1/20 s with nothing happening, 1/40 s while background work
@@ -73,8 +81,11 @@ std::string bench_outfit_panel_json(int width = 1280, int height = 720, int fram
 // fit with `outfit_config`, default the full schedule) as the GUI does, frames paced at `fps_cap`,
 // or with `app_pacing` as the interactive app paces them (fps_cap then ignored).
 // Returns one JSON object: frame statistics while the outfit code is being fitted, the outfit
-// cloud updates shown and their rate over that phase, and the fit's seconds.
+// cloud updates shown and their rate over that phase, the frames drawn (not skipped as
+// unchanged), and the fit's seconds. `skip_unchanged` = GuiOptions::skip_unchanged (false: every
+// frame is drawn, for comparison).
 std::string bench_fit_live_json(int width = 1280, int height = 720, double fps_cap = 60.0,
-                                const std::string& outfit_config = "", bool app_pacing = false);
+                                const std::string& outfit_config = "", bool app_pacing = false,
+                                bool skip_unchanged = true);
 
 }  // namespace pd::ui

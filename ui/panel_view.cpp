@@ -50,7 +50,8 @@ void draw_view_panel(AppState& s) {
   ImGui::SliderFloat("Field of view", &s.camera.fov_y_deg, 10.0f, 90.0f, "%.0f\xc2\xb0");
   tooltip("Vertical field of view of the viewport camera");
   ImGui::TextDisabled("Drag: orbit   right/middle drag: pan   wheel: zoom");
-  ImGui::Text("Frame time %.2f ms (%.0f fps)", s.frame_ms, s.frame_ms > 0 ? 1000.0f / s.frame_ms : 0.0f);
+  const float ms = shown_frame_ms(s);
+  ImGui::Text("Frame time %.2f ms (%.0f fps)", ms, ms > 0 ? 1000.0f / ms : 0.0f);
   tooltip("CPU time of one whole frame (UI + viewport), smoothed");
 }
 

@@ -36,6 +36,7 @@ void draw_mask_panel(AppState& s);      // panel_photo.cpp: mask import, overlay
 void draw_keypoints_panel(AppState& s); // panel_photo.cpp: OpenPose import, person, drag/missing/re-place, undo, save
 void draw_menu_bar(AppState& s);     // menu_bar.cpp
 void draw_status_bar(AppState& s, float x, float y, float w, float h);  // status_bar.cpp: status + log
+float shown_frame_ms(AppState& s);  // status_bar.cpp: s.frame_ms as shown, refreshed twice a second
 void draw_dialogs(AppState& s);      // dialogs.cpp: error modal, about, help, open body
 void handle_shortcuts(AppState& s);  // menu_bar.cpp
 

@@ -15,6 +15,15 @@ ImVec4 level_colour(LogLevel l) {
 }
 }  // namespace
 
+float shown_frame_ms(AppState& s) {
+  const double now = ImGui::GetTime();
+  if (s.frame_ms_shown_at < 0 || now - s.frame_ms_shown_at >= 0.5) {
+    s.frame_ms_shown = s.frame_ms;
+    s.frame_ms_shown_at = now;
+  }
+  return s.frame_ms_shown;
+}
+
 void draw_status_bar(AppState& s, float x, float y, float w, float h) {
   ImGui::SetNextWindowPos(ImVec2(x, y));
   ImGui::SetNextWindowSize(ImVec2(w, h));
@@ -43,7 +52,8 @@ void draw_status_bar(AppState& s, float x, float y, float w, float h) {
   }
   const LogLine last = s.log.last();
   char right[96];
-  std::snprintf(right, sizeof(right), "%.2f ms  %.0f fps", s.frame_ms, s.frame_ms > 0 ? 1000.0f / s.frame_ms : 0.0f);
+  const float ms = shown_frame_ms(s);
+  std::snprintf(right, sizeof(right), "%.2f ms  %.0f fps", ms, ms > 0 ? 1000.0f / ms : 0.0f);
   const float right_x = w - ImGui::CalcTextSize(right).x - 12;
   // The last log line is clipped before the frame time (the full line is in the log and its tooltip).
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
@@ -53,7 +63,8 @@ void draw_status_bar(AppState& s, float x, float y, float w, float h) {
   if (!last.text.empty()) tooltip(last.text.c_str());
   ImGui::SameLine(right_x);
   ImGui::TextUnformatted(right);
-  tooltip("CPU time per frame (smoothed) and the resulting frame rate");
+  tooltip("Wall time per frame of the UI loop (smoothed) and the resulting frame rate; frames that would show "
+          "the same pixels are not redrawn");
   if (s.log_open) {
     ImGui::Separator();
     ImGui::BeginChild("##log", ImVec2(0, 0), false, ImGuiWindowFlags_HorizontalScrollbar);

@@ -181,11 +181,29 @@ void Viewport::handle_input(AppState& s, const Rect& r) {
   if (over && io.MouseWheel != 0.0f) s.camera.zoom(io.MouseWheel);
 }
 
-void Viewport::draw(AppState& s, const Rect& r, float sx, float sy, int fb_height) {
-  const int x = static_cast<int>(std::lround(r.x * sx));
+namespace {
+struct PixelRect {
+  int x, y, w, h;  // GL: y from the bottom of the framebuffer
+};
+PixelRect to_pixels(const Rect& r, float sx, float sy, int fb_height) {
   const int w = static_cast<int>(std::lround(r.w * sx));
   const int h = static_cast<int>(std::lround(r.h * sy));
-  const int y = fb_height - static_cast<int>(std::lround(r.y * sy)) - h;  // GL: from the bottom
+  return {static_cast<int>(std::lround(r.x * sx)), fb_height - static_cast<int>(std::lround(r.y * sy)) - h, w, h};
+}
+}  // namespace
+
+bool Viewport::unchanged(const AppState& s, const Rect& r, float sx, float sy, int fb_height) const {
+  if (!s.save_view_path.empty() || !s.render_request.path.empty()) return false;
+  const PixelRect p = to_pixels(r, sx, sy, fb_height);
+  if (p.w <= 0 || p.h <= 0) return drawn_w_ <= 0 || drawn_h_ <= 0;
+  if (p.x != drawn_x_ || p.y != drawn_y_ || p.w != drawn_w_ || p.h != drawn_h_) return false;
+  return frame_cache_.current(scene_, view_camera(s, p.w, p.h), p.w, p.h);
+}
+
+void Viewport::draw(AppState& s, const Rect& r, float sx, float sy, int fb_height) {
+  const PixelRect p = to_pixels(r, sx, sy, fb_height);
+  const int x = p.x, y = p.y, w = p.w, h = p.h;
+  drawn_x_ = x, drawn_y_ = y, drawn_w_ = w, drawn_h_ = h;
   if (w <= 0 || h <= 0) return;
   frame_cache_.draw(scene_, view_camera(s, w, h), x, y, w, h);  // re-rendered only when something changed
   if (!s.save_view_path.empty()) {

@@ -20,6 +20,9 @@ class Viewport {
   void handle_input(AppState& s, const Rect& r);
   // Draws into the default framebuffer; `scale` = framebuffer pixels per window unit, fb_height in pixels.
   void draw(AppState& s, const Rect& r, float scale_x, float scale_y, int fb_height);
+  // True when draw() with these arguments would put the same pixels at the same place as the
+  // last draw() (the kept frame is current, nothing to save or render offscreen).
+  bool unchanged(const AppState& s, const Rect& r, float scale_x, float scale_y, int fb_height) const;
   // Renders the current view offscreen at width x height (MSAA) - the Render step's "Render PNG".
   render::RgbaImage render_offscreen(AppState& s, int width, int height, int samples = 4);
   render::Scene& scene() { return scene_; }
@@ -40,6 +43,7 @@ class Viewport {
   unsigned long pose_version_ = ~0ul;
   unsigned long outfit_version_ = ~0ul, dataset_version_ = ~0ul, session_version_ = ~0ul;
   unsigned long mask_version_ = ~0ul, keypoints_version_ = ~0ul;
+  int drawn_x_ = -1, drawn_y_ = -1, drawn_w_ = -1, drawn_h_ = -1;  // where the last draw() put the view
   // Image view in the Mask / Keypoints step: the mouse edits the mask / keypoints (image pixels).
   void handle_photo_input(AppState& s, const Rect& r);
   render::PinholeCamera view_camera(const AppState& s, int w, int h) const;

@@ -2,9 +2,11 @@
 
 #include <ATen/Parallel.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -318,60 +320,92 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
     return g;
   };
 
+  // One phase: each group of starts runs its own iterations (on its own thread when there are
+  // two groups) with its own Adam (Adam is per parameter, so this is the same optimisation as one
+  // Adam over all starts) and without waiting for the other group at every iteration: a thread
+  // that the UI or the system delays holds back only its own group. The preview shows the best
+  // of the groups' latest states and changes as soon as either group has a new one. After the
+  // phase the groups' per-iteration losses are merged in iteration order (loss curve, best code).
   auto run_phase = [&](std::vector<torch::Tensor>& zs, int iterations, bool refining) {
-    torch::optim::Adam adam(zs, torch::optim::AdamOptions(opt.lr * std::pow(opt.lr_decay, it_global))
-                                    .betas({opt.beta1, opt.beta2})
-                                    .eps(opt.eps));
+    const size_t G = zs.size();
     int64_t T = 0;
     for (const auto& z : zs) T += z.size(0);
-    for (int it = 0; it < iterations; ++it, ++it_global) {
-      if (ctx) ctx->check_cancelled();
-      adam.zero_grad();
-      std::vector<GroupStep> steps(zs.size());
-      if (zs.size() == 1) {
-        steps[0] = group_step(zs[0]);
-      } else {
-        at::parallel_for(0, static_cast<int64_t>(zs.size()), 1, [&](int64_t g0, int64_t g1) {
-          for (int64_t g = g0; g < g1; ++g) steps[g] = group_step(zs[g]);
-        });
-      }
-      // Flatten the groups' starts (start t = group g, row r).
-      std::vector<double> losses;
-      std::vector<std::pair<size_t, int64_t>> where;
-      for (size_t g = 0; g < steps.size(); ++g)
-        for (int64_t r = 0; r < static_cast<int64_t>(steps[g].losses.size()); ++r) {
-          losses.push_back(steps[g].losses[r]);
-          where.push_back({g, r});
+    std::vector<std::vector<double>> g_loss(G, std::vector<double>(iterations, INFINITY));
+    std::vector<std::vector<torch::Tensor>> g_code(G, std::vector<torch::Tensor>(iterations));
+    std::mutex mu;  // guards what follows
+    std::vector<int> done(G, 0);
+    std::vector<OutfitFitState> latest(G);
+    std::vector<char> have(G, 0);
+    int shown_group = -1, shown_iteration = -1;
+    const int it0 = it_global;
+    auto run_group = [&](size_t g) {
+      torch::optim::Adam adam({zs[g]}, torch::optim::AdamOptions(opt.lr * std::pow(opt.lr_decay, it0))
+                                          .betas({opt.beta1, opt.beta2})
+                                          .eps(opt.eps));
+      for (int it = 0; it < iterations; ++it) {
+        if (ctx) ctx->check_cancelled();
+        adam.zero_grad();
+        GroupStep st = group_step(zs[g]);
+        const size_t br = std::min_element(st.losses.begin(), st.losses.end()) - st.losses.begin();
+        const torch::Tensor zb = project_ball(zs[g].detach()[static_cast<int64_t>(br)]).clone();
+        g_loss[g][it] = st.losses[br];
+        g_code[g][it] = zb;
+        if (g == 0) {
+          t_fwd += st.fwd;  // the first group's thread (the others run alongside)
+          t_loss += st.loss;
+          t_bwd += st.bwd;
         }
-      t_fwd += steps[0].fwd;  // the first group's thread (the others run alongside)
-      t_loss += steps[0].loss;
-      t_bwd += steps[0].bwd;
-      const size_t bi = std::min_element(losses.begin(), losses.end()) - losses.begin();
-      const auto [bg, br] = where[bi];
-      const torch::Tensor zb = project_ball(zs[bg].detach()[br]);
-      bool check = (it_global % opt.eval_every == 0) || it == iterations - 1;
-      if (check && losses[bi] < best_loss) {
-        best_loss = losses[bi];
-        best_code = zb.clone();
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          done[g] = it + 1;
+          const int progress = it0 + *std::min_element(done.begin(), done.end());
+          if (snapshot) {
+            OutfitFitState& s = latest[g];
+            s.points = to_vector(st.clouds[static_cast<int64_t>(br)]);
+            s.visible = st.vis[br];
+            s.code = to_vector(zb);
+            s.iteration = it;
+            s.total = total;
+            s.loss = st.losses[br];
+            s.refining = refining;
+            have[g] = 1;
+            size_t b = g;
+            for (size_t k = 0; k < G; ++k)
+              if (have[k] && latest[k].loss < latest[b].loss) b = k;
+            if (static_cast<int>(b) != shown_group || latest[b].iteration != shown_iteration) {
+              shown_group = static_cast<int>(b);
+              shown_iteration = latest[b].iteration;
+              OutfitFitState shown = latest[b];
+              shown.iteration = progress;
+              snapshot->publish(std::move(shown));
+            }
+          }
+          if (ctx) ctx->report(progress, total, st.losses[br], refining ? "refine" : cat(T, " starts"));
+        }
+        auto ta = clk::now();
+        adam.step();
+        if (g == 0) t_step += since(ta);
+        for (auto& pg : adam.param_groups())
+          static_cast<torch::optim::AdamOptions&>(pg.options()).lr(opt.lr * std::pow(opt.lr_decay, it0 + it + 1));
       }
-      res.loss_curve.push_back(losses[bi]);
-      if (snapshot) {
-        OutfitFitState s;
-        s.points = to_vector(steps[bg].clouds[br]);
-        s.visible = steps[bg].vis[br];
-        s.code = to_vector(zb);
-        s.iteration = it_global;
-        s.total = total;
-        s.loss = losses[bi];
-        s.refining = refining;
-        snapshot->publish(std::move(s));
+    };
+    if (G == 1) {
+      run_group(0);
+    } else {
+      at::parallel_for(0, static_cast<int64_t>(G), 1, [&](int64_t g0, int64_t g1) {
+        for (int64_t g = g0; g < g1; ++g) run_group(static_cast<size_t>(g));
+      });
+    }
+    for (int it = 0; it < iterations; ++it, ++it_global) {
+      size_t bg = 0;
+      for (size_t g = 1; g < G; ++g)
+        if (g_loss[g][it] < g_loss[bg][it]) bg = g;
+      const bool check = (it_global % opt.eval_every == 0) || it == iterations - 1;
+      if (check && g_loss[bg][it] < best_loss) {
+        best_loss = g_loss[bg][it];
+        best_code = g_code[bg][it];
       }
-      if (ctx) ctx->report(it_global, total, losses[bi], refining ? "refine" : cat(T, " starts"));
-      auto ta = clk::now();
-      adam.step();
-      t_step += since(ta);
-      for (auto& g : adam.param_groups())
-        static_cast<torch::optim::AdamOptions&>(g.options()).lr(opt.lr * std::pow(opt.lr_decay, it_global + 1));
+      res.loss_curve.push_back(g_loss[bg][it]);
     }
   };
 

@@ -137,6 +137,7 @@ TEST(Gui, ViewportFrameCacheRerendersOnlyOnChange) {
   auto run = [](bool cache, std::function<void(AppState&, int)> on_frame, long* rendered, long* reused) {
     GuiOptions opt = pd::ui::testing::window_options(12, 900, 600);
     opt.frame_cache = cache;
+    opt.skip_unchanged = false;  // every frame draws the viewport (kept or fresh)
     opt.configure = [](AppState& s) { s.current_step = 6; };  // Pose & Shape: the body, no photo
     opt.on_frame = std::move(on_frame);
     pd::render::RgbaImage shot;
@@ -201,5 +202,38 @@ TEST(Gui, AppPacingWaitsBetweenFramesWhenNothingHappens) {
   for (size_t i = 1; i < paced.frame_ms.size(); ++i) wall += paced.frame_ms[i];
   EXPECT_GE(wall, 4 * 25.0 * 0.95);  // at least the waits at the shorter (background) period
   EXPECT_EQ(run(false).paced_waits, 0);
+}
+
+// A frame that would show the same pixels is not drawn (the window keeps the last one); the
+// loop still runs every frame (input, jobs). Anything that changes the picture draws the frame,
+// and the last frame of a screenshot run is always drawn.
+TEST(Gui, UnchangedFramesAreNotRedrawn) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
+  auto run = [](bool skip, std::function<void(AppState&, int)> on_frame, GuiResult* out) {
+    GuiOptions opt = pd::ui::testing::window_options(12, 900, 600);
+    opt.skip_unchanged = skip;
+    opt.configure = [](AppState& s) { s.current_step = 6; };  // Pose & Shape: the body, no photo
+    opt.on_frame = std::move(on_frame);
+    pd::render::RgbaImage shot;
+    opt.on_screenshot = [&](const pd::render::RgbaImage& img) { shot = img; };
+    *out = run_gui(opt);
+    EXPECT_TRUE(out->body_loaded);
+    EXPECT_EQ(out->frame_ms.size(), 12u);
+    EXPECT_EQ(out->rendered.size(), 12u);
+    return shot;
+  };
+  GuiResult still_r, all_r, turned_r;
+  const pd::render::RgbaImage still = run(true, nullptr, &still_r);
+  EXPECT_LE(still_r.rendered_frames, 4) << "a still window was redrawn every frame";
+  ASSERT_FALSE(still_r.rendered.empty());
+  EXPECT_EQ(still_r.rendered.back(), 1) << "the screenshot frame must be drawn";
+  const pd::render::RgbaImage all = run(false, nullptr, &all_r);
+  EXPECT_EQ(all_r.rendered_frames, 12);
+  ASSERT_EQ(still.rgba.size(), all.rgba.size());
+  const int x0 = still.width * 3 / 10, x1 = still.width * 11 / 20, y0 = still.height / 10, y1 = still.height * 9 / 10;
+  EXPECT_LT(pd::ui::testing::changed_fraction(still, all, x0, y0, x1, y1, 1), 1e-4);
+  // The camera turning every frame changes the picture: every frame is drawn.
+  run(true, [](AppState& s, int) { s.camera.yaw_deg += 7.0f; }, &turned_r);
+  EXPECT_EQ(turned_r.rendered_frames, 12);
 }
 }  // namespace

@@ -2,9 +2,13 @@
 // draping function of the code stands in for the network (frozen, differentiable),
 // a cylinder stands in for the body.
 #include <gtest/gtest.h>
+#include <ATen/Parallel.h>
 #include <torch/torch.h>
 
+#include <chrono>
 #include <cmath>
+#include <mutex>
+#include <thread>
 
 #include "core/fit/outfit_fit.h"
 #include "core/fit/visibility.h"
@@ -183,4 +187,55 @@ TEST(OutfitFit, StartPoolBeginsFromTheCandidatesOfLowestLoss) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("(K,8)"), std::string::npos) << e.what();
   }
+}
+
+// The two groups of starts run side by side without waiting for each other at every
+// iteration: when one group's thread is held up (here 8 ms per drape, as a UI frame or another
+// process would), the other finishes its iterations first, and the result still merges both.
+TEST(OutfitFit, AStartGroupThatIsHeldUpDoesNotHoldBackTheOther) {
+  const int threads = at::get_num_threads();
+  if (threads < 2) at::set_num_threads(2);
+  const int S = 128;
+  Camera cam = test_camera(S);
+  DepthMap dm = body_depth(cam);
+  auto truth_pts = flat(skirt(known_code().view({1, 8}))[0]);
+  Mask mask = splat_points_mask(truth_pts, visible_points(truth_pts, dm, cam, 2.5e-3), cam, 2.0);
+  OutfitFitOptions opt;
+  opt.starts = 4;
+  opt.start_pool = 0;
+  opt.coarse_iterations = 40;
+  opt.refine_iterations = 0;
+  std::mutex mu;
+  std::thread::id fast_thread;
+  bool have_fast = false;
+  int fast_calls = 0, slow_calls = 0, slow_when_fast_done = -1;
+  auto drape = [&](const torch::Tensor& z) {
+    bool fast = false;
+    if (z.size(0) == 2) {  // a group's iteration (the final drape has one code)
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!have_fast) fast_thread = std::this_thread::get_id(), have_fast = true;
+        fast = std::this_thread::get_id() == fast_thread;
+      }
+      if (!fast) std::this_thread::sleep_for(std::chrono::milliseconds(8));
+      std::lock_guard<std::mutex> lock(mu);
+      if (fast) {
+        if (++fast_calls == opt.coarse_iterations) slow_when_fast_done = slow_calls;
+      } else {
+        ++slow_calls;
+      }
+    }
+    return skirt(z);
+  };
+  Snapshot<OutfitFitState> snap;
+  auto res = fit_outfit_code(drape, 8, cam, mask, dm, opt, nullptr, &snap);
+  if (threads < 2) at::set_num_threads(threads);
+  EXPECT_EQ(fast_calls, 40);
+  EXPECT_EQ(slow_calls, 40);
+  EXPECT_GE(slow_when_fast_done, 0);
+  EXPECT_LT(slow_when_fast_done, 30) << "the groups ran in lockstep";
+  EXPECT_EQ(res.loss_curve.size(), 40u);
+  EXPECT_EQ(res.iterations, 40);
+  EXPECT_GE(snap.generation(), 40u);  // the preview changed at least once per iteration of a group
+  EXPECT_LE(res.loss, res.loss_curve.front());
 }
