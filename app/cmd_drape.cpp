@@ -93,7 +93,7 @@ void add_drape_commands(Commands& c) {
   {
     struct Opts {
       std::string model, data, body;
-      bool json = false, no_emd = false;
+      bool json = false, no_emd = false, no_floor = false;
       int fit_poses = 2, fit_steps = 100, max_outfits = 0;
     };
     auto o = std::make_shared<Opts>();
@@ -105,6 +105,7 @@ void add_drape_commands(Commands& c) {
     s->add_option("--fit-steps", o->fit_steps, "Adam steps of the 3D code fit")->capture_default_str();
     s->add_option("--max-outfits", o->max_outfits, "Evaluate at most N outfits (0 = all)");
     s->add_flag("--no-emd", o->no_emd, "Skip the EMD metric");
+    s->add_flag("--no-floor", o->no_floor, "Skip the sampling floor (the score of the true surface resampled)");
     s->add_flag("--json", o->json, "Print one JSON object");
     s->callback([o] {
       const std::string body_path = o->body.empty() ? default_body_path() : o->body;
@@ -118,6 +119,16 @@ void add_drape_commands(Commands& c) {
       eo.max_outfits = o->max_outfits;
       std::string result;
       run_with_progress_bar("eval-drape", [&](JobContext& ctx) { result = eval_drape(model, data, eo, &ctx); });
+      if (!o->no_floor) {
+        const SamplingFloor fl = sampling_floor(o->data, o->fit_poses, o->max_outfits);
+        nlohmann::json j = nlohmann::json::parse(result);
+        j["sampling_floor_chamfer_m2"] = fl.chamfer_m2;
+        j["per_class_sampling_floor_m2"] = fl.per_class;
+        j["sampling_floor_convention"] =
+            "the stored target points against an independent area-uniform resampling of the same simulated surface "
+            "(as many points), same Chamfer convention: what a prediction exactly on the true surface scores";
+        result = j.dump(2);
+      }
       if (o->json) result = nlohmann::json::parse(result).dump();
       std::printf("%s\n", result.c_str());
     });

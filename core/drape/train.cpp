@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/garment/dataset_io.h"
+#include "core/garment/garment_mesh.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/job.h"
@@ -368,6 +370,37 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
   out["fit_poses"] = opt.fit_poses;
   out["fit_steps"] = opt.fit.steps;
   return out.dump(2);
+}
+
+SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int max_outfits) {
+  const DatasetInfo info = read_dataset_info(dataset_dir);
+  SamplingFloor out;
+  std::map<std::string, std::pair<double, int64_t>> acc;
+  double sum = 0;
+  const int K = static_cast<int>(info.outfit_ids.size());
+  for (int k = 0; k < K && (max_outfits <= 0 || k < max_outfits); ++k) {
+    const int P = load_garment_frame(dataset_dir, k, 0).num_samples;
+    for (int p = fit_poses; p < P; ++p) {
+      const GarmentFrame f = load_garment_frame(dataset_dir, k, p);
+      const int64_t n = static_cast<int64_t>(f.points.size() / 3);
+      if (n == 0 || f.faces.empty()) continue;
+      // Another seed than the generator's: an independent sample of the same surface.
+      const std::vector<float> fresh =
+          sample_surface(f.vertices, f.faces, static_cast<int>(n), 0x9e3779b9ull * (k + 1) + 7919ull * (p + 1));
+      const torch::Tensor a = torch::tensor(f.points).view({1, n, 3});
+      const torch::Tensor b = torch::tensor(fresh).view({1, n, 3});
+      torch::NoGradGuard ng;
+      const double c = chamfer_squared(a, b).item<double>();
+      sum += c;
+      auto& e = acc[f.garment_class];
+      e.first += c;
+      e.second += 1;
+      ++out.samples;
+    }
+  }
+  if (out.samples) out.chamfer_m2 = sum / out.samples;
+  for (auto& [cls, v] : acc) out.per_class[cls] = v.first / v.second;
+  return out;
 }
 
 }  // namespace pd

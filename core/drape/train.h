@@ -4,6 +4,7 @@
 // dataset folder and the body model.
 #pragma once
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -85,5 +86,16 @@ struct DrapeEvalOptions {
 // directions, m^2), per_class chamfer, emd_m, samples, outfits.
 std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeEvalOptions& opt,
                        JobContext* ctx = nullptr);
+
+// The metric's floor on a dataset folder: for the samples eval_drape measures (poses from
+// `fit_poses` on, at most max_outfits outfits when > 0), the Chamfer (same convention) between
+// the stored surface points and an independent area-uniform resampling of the same simulated
+// surface with as many points. A prediction exactly on the true surface scores about this.
+struct SamplingFloor {
+  double chamfer_m2 = 0;
+  std::map<std::string, double> per_class;  // mean per garment class
+  int64_t samples = 0;
+};
+SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int max_outfits = 0);
 
 }  // namespace pd

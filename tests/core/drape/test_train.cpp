@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -10,6 +11,8 @@
 #include "core/drape/drape.h"
 #include "core/drape/model_file.h"
 #include "core/drape/train.h"
+#include "core/garment/dataset_io.h"
+#include "core/garment/garment_mesh.h"
 #include "core/util/files.h"
 
 namespace {
@@ -180,3 +183,39 @@ TEST(DrapeTrain, FitCodeRecoversATrainingOutfit) {
 }
 
 }  // namespace
+
+// The metric's floor: a flat 1 m x 1 m sheet sampled twice with 8192 points. For uniform samples
+// of density n the mean squared nearest distance is A / (pi n) each way (plus a little from the
+// edges), so both directions give about 2 / (pi 8192) = 7.8e-5 m^2; the fitting poses are skipped.
+TEST(DrapeTrain, SamplingFloorIsTheScoreOfTheTrueSurfaceResampled) {
+  const std::string dir = (fs::temp_directory_path() / ("pd_floor_" + std::to_string(::getpid()))).string();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  pd::OutfitData o;
+  o.id = "00000";
+  o.garment_class = "skirt";
+  o.rest.vertices = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+  o.rest.faces = {0, 1, 2, 1, 3, 2};
+  o.pieces = {{"skirt", 0, 4}};
+  for (int s = 0; s < 3; ++s) {
+    pd::PoseSampleData d;
+    d.vertices = o.rest.vertices;
+    for (size_t i = 2; i < d.vertices.size(); i += 3) d.vertices[i] = 0.3f * s;  // moved along z per pose
+    d.points = pd::sample_surface(d.vertices, o.rest.faces, pd::kDatasetPoints, 100 + s);
+    o.samples.push_back(d);
+  }
+  pd::write_outfit(dir, o);
+  pd::DatasetInfo info;
+  info.split = "holdout";
+  info.outfit_ids = {o.id};
+  pd::write_dataset_info(dir, info);
+  const pd::SamplingFloor f = pd::sampling_floor(dir, 1);
+  EXPECT_EQ(f.samples, 2);
+  const double expected = 2.0 / (M_PI * pd::kDatasetPoints);
+  EXPECT_GT(f.chamfer_m2, 0.8 * expected);
+  EXPECT_LT(f.chamfer_m2, 1.5 * expected);
+  ASSERT_EQ(f.per_class.count("skirt"), 1u);
+  EXPECT_DOUBLE_EQ(f.per_class.at("skirt"), f.chamfer_m2);
+  EXPECT_EQ(pd::sampling_floor(dir, 3).samples, 0);  // every pose is a fitting pose
+  fs::remove_all(dir);
+}
