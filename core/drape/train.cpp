@@ -310,6 +310,7 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
   net->eval();
   auto groups = rows_by_outfit(holdout);
   std::map<std::string, std::pair<double, int64_t>> per_class;
+  json per_outfit = json::array();
   double chamfer_sum = 0, emd_sum = 0;
   int64_t samples = 0, outfits = 0;
   const int64_t G = static_cast<int64_t>(groups.size());
@@ -327,11 +328,13 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
     fo.seed = opt.fit.seed + static_cast<uint64_t>(k);
     torch::Tensor z = fit_code_3d(model, holdout, fit_rows, fo);
     torch::NoGradGuard ng;
+    double outfit_sum = 0;
     for (size_t r = opt.fit_poses; r < rows.size(); ++r) {
       Batch b = make_batch(holdout, torch::tensor({rows[r]}, torch::kInt64), 0, false);
       torch::Tensor pred = b.frame.to_world(net->forward(b.body_c, z.unsqueeze(0)));
       const double c = chamfer_squared(pred, b.target).item<double>();
       chamfer_sum += c;
+      outfit_sum += c;
       auto& pc = per_class[holdout.outfit_classes[k]];
       pc.first += c;
       pc.second += 1;
@@ -344,6 +347,11 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
       }
       ++samples;
     }
+    const int64_t measured = static_cast<int64_t>(rows.size()) - opt.fit_poses;
+    per_outfit.push_back({{"id", holdout.outfit_ids[k]},
+                          {"class", holdout.outfit_classes[k]},
+                          {"chamfer_m2", outfit_sum / measured},
+                          {"poses", measured}});
   }
   if (samples == 0) throw_error("eval-drape", "no outfit has more poses than the fitting poses (" + std::to_string(opt.fit_poses) + ")");
   json out;
@@ -359,6 +367,7 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
   out["per_class_chamfer_m2"] = pc;
   out["per_class_samples"] = pn;
   out["worst_class_chamfer_m2"] = worst;
+  out["per_outfit"] = per_outfit;
   if (opt.emd) {
     out["emd_m"] = emd_sum / samples;
     out["emd_convention"] = "mean over samples of mean matched distance (auction, eps " +

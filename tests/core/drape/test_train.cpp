@@ -180,6 +180,12 @@ TEST(DrapeTrain, FitCodeRecoversATrainingOutfit) {
   EXPECT_EQ(j["samples"].get<int>(), 2);
   EXPECT_LT(j["chamfer_m2"].get<double>(), 5e-3);
   EXPECT_TRUE(j["per_class_chamfer_m2"].contains("skirt"));
+  // One entry per outfit; the overall figure is their sample-weighted mean.
+  ASSERT_EQ(j["per_outfit"].size(), 2u);
+  double sum = 0;
+  for (const auto& o : j["per_outfit"]) sum += o["chamfer_m2"].get<double>() * o["poses"].get<int>();
+  EXPECT_NEAR(sum / 2, j["chamfer_m2"].get<double>(), 1e-9);
+  EXPECT_EQ(j["per_outfit"][1]["id"].get<std::string>(), data.outfit_ids[1]);
 }
 
 }  // namespace
