@@ -17,7 +17,7 @@ ImVec4 level_colour(LogLevel l) {
 
 float shown_frame_ms(AppState& s) {
   const double now = ImGui::GetTime();
-  if (s.frame_ms_shown_at < 0 || now - s.frame_ms_shown_at >= 0.5) {
+  if (s.frame_ms_shown_at < 0 || s.frame_ms_shown <= 0.0f || now - s.frame_ms_shown_at >= 0.5) {
     s.frame_ms_shown = s.frame_ms;
     s.frame_ms_shown_at = now;
   }
