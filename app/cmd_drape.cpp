@@ -119,18 +119,16 @@ void add_drape_commands(Commands& c) {
       eo.max_outfits = o->max_outfits;
       std::string result;
       run_with_progress_bar("eval-drape", [&](JobContext& ctx) { result = eval_drape(model, data, eo, &ctx); });
+      nlohmann::json j = nlohmann::json::parse(result);
       if (!o->no_floor) {
         const SamplingFloor fl = sampling_floor(o->data, o->fit_poses, o->max_outfits);
-        nlohmann::json j = nlohmann::json::parse(result);
         j["sampling_floor_chamfer_m2"] = fl.chamfer_m2;
         j["per_class_sampling_floor_m2"] = fl.per_class;
         j["sampling_floor_convention"] =
             "the stored target points against an independent area-uniform resampling of the same simulated surface "
             "(as many points), same Chamfer convention: what a prediction exactly on the true surface scores";
-        result = j.dump(2);
       }
-      if (o->json) result = nlohmann::json::parse(result).dump();
-      std::printf("%s\n", result.c_str());
+      std::printf("%s\n", (o->json ? j.dump() : j.dump(2)).c_str());
     });
   }
   {

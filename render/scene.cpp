@@ -1,5 +1,6 @@
 #include "render/scene.h"
 
+#include "core/util/hash.h"
 #include "render/framebuffer.h"
 
 namespace pd::render {
@@ -38,26 +39,16 @@ void Scene::draw_image_view(int x, int y, int w, int h, bool clear) { draw(backd
 
 namespace {
 
-// FNV-1a over the bytes of plain values.
-struct Hasher {
-  uint64_t h = 1469598103934665603ull;
-  template <class T>
-  Hasher& add(const T& v) {
-    const auto* p = reinterpret_cast<const unsigned char*>(&v);
-    for (size_t i = 0; i < sizeof(T); ++i) h = (h ^ p[i]) * 1099511628211ull;
-    return *this;
-  }
-  Hasher& camera(const PinholeCamera& c) {
-    return add(c.width).add(c.height).add(c.fx).add(c.fy).add(c.cx).add(c.cy).add(c.R).add(c.t);
-  }
-};
+Hasher64& add_camera(Hasher64& k, const PinholeCamera& c) {
+  return k.add(c.width).add(c.height).add(c.fx).add(c.fy).add(c.cx).add(c.cy).add(c.R).add(c.t);
+}
 
 }  // namespace
 
 uint64_t Scene::key(const PinholeCamera& camera, int w, int h) const {
-  Hasher k;
-  k.camera(camera).add(w).add(h).add(background);
-  for (const ImageLayer* l : {&backdrop, &mask}) k.add(l->content_version()).add(l->visible).add(l->opacity).camera(l->camera);
+  Hasher64 k;
+  add_camera(k, camera).add(w).add(h).add(background);
+  for (const ImageLayer* l : {&backdrop, &mask}) add_camera(k.add(l->content_version()).add(l->visible).add(l->opacity), l->camera);
   for (const MeshLayer* l : {&body, &garment})
     k.add(l->content_version()).add(l->visible).add(l->color_by_part).add(l->cull_back_faces).add(l->color);
   for (const PointLayer* l : {&points, &outfit, &garment_points})

@@ -12,10 +12,10 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 
 #include "core/util/error.h"
+#include "core/util/hash.h"
 #include "render/context.h"
 #include "render/gl.h"
 #include "render/framebuffer.h"
@@ -138,31 +138,9 @@ Layout draw_layout(AppState& s) {
 
 }  // namespace
 
-namespace {
-// 64-bit multiply-xor hash over whole words (the draw data of a frame is ~100 KB).
-struct FrameHasher {
-  uint64_t h = 0x9e3779b97f4a7c15ull;
-  void word(uint64_t v) {
-    h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
-    h *= 0xff51afd7ed558ccdull;
-    h ^= h >> 32;
-  }
-  void bytes(const void* data, size_t n) {
-    const unsigned char* p = static_cast<const unsigned char*>(data);
-    uint64_t v = 0;
-    for (; n >= 8; n -= 8, p += 8) {
-      std::memcpy(&v, p, 8);
-      word(v);
-    }
-    v = 0;
-    if (n > 0) std::memcpy(&v, p, n);
-    word(v ^ (static_cast<uint64_t>(n) << 56));
-  }
-};
-}  // namespace
 
 uint64_t imgui_frame_hash(int fb_width, int fb_height) {
-  FrameHasher f;
+  Hasher64 f;
   f.word(static_cast<uint64_t>(fb_width) << 32 | static_cast<uint32_t>(fb_height));
   const ImDrawData* d = ImGui::GetDrawData();
   if (!d || !d->Valid) return f.h;
@@ -362,7 +340,6 @@ GuiResult run_gui(const GuiOptions& opt) {
       cpu_prev = cpu;
       if (counting) {
         if (waited) ++result.paced_waits;
-        if (!skip) ++result.rendered_frames;
         result.rendered.push_back(skip ? 0 : 1);
         result.frame_ms.push_back(ms);
         result.cpu_ms.push_back(cpu_ms);

@@ -2,6 +2,7 @@
 // The same loop serves the interactive app, `--screenshot/--frames`, the GUI
 // tests (a few frames, image handed back) and `bench viewport`.
 #pragma once
+#include <algorithm>
 #include <functional>
 #include <string>
 #include <vector>
@@ -44,8 +45,8 @@ struct GuiResult {
   bool body_loaded = false;
   int body_vertices = 0, points = 0;
   int paced_waits = 0;           // counted frames before which the loop waited for input (pacing)
-  int rendered_frames = 0;       // counted frames that were drawn and swapped (the others showed the same pixels)
-  std::vector<char> rendered;    // per counted frame: 1 = drawn, 0 = skipped as unchanged
+  std::vector<char> rendered;    // per counted frame: 1 = drawn and swapped, 0 = skipped (same pixels)
+  int rendered_frames() const { return static_cast<int>(std::count(rendered.begin(), rendered.end(), 1)); }
 };
 
 // A hash of everything ImGui will draw this frame (vertices, indices, commands, clip rects,

@@ -387,21 +387,20 @@ SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int 
   std::map<std::string, std::pair<double, int64_t>> acc;
   double sum = 0;
   const int K = static_cast<int>(info.outfit_ids.size());
+  torch::NoGradGuard ng;
   for (int k = 0; k < K && (max_outfits <= 0 || k < max_outfits); ++k) {
-    const int P = load_garment_frame(dataset_dir, k, 0).num_samples;
-    for (int p = fit_poses; p < P; ++p) {
-      const GarmentFrame f = load_garment_frame(dataset_dir, k, p);
-      const int64_t n = static_cast<int64_t>(f.points.size() / 3);
-      if (n == 0 || f.faces.empty()) continue;
+    const OutfitData o = read_outfit(dataset_dir, info.outfit_ids[k], true, true);
+    for (int p = fit_poses; p < static_cast<int>(o.samples.size()); ++p) {
+      const PoseSampleData& s = o.samples[p];
+      const int64_t n = static_cast<int64_t>(s.points.size() / 3);
+      if (n == 0 || o.rest.faces.empty()) continue;
       // Another seed than the generator's: an independent sample of the same surface.
       const std::vector<float> fresh =
-          sample_surface(f.vertices, f.faces, static_cast<int>(n), 0x9e3779b9ull * (k + 1) + 7919ull * (p + 1));
-      const torch::Tensor a = torch::tensor(f.points).view({1, n, 3});
-      const torch::Tensor b = torch::tensor(fresh).view({1, n, 3});
-      torch::NoGradGuard ng;
-      const double c = chamfer_squared(a, b).item<double>();
+          sample_surface(s.vertices, o.rest.faces, static_cast<int>(n), 0x9e3779b9ull * (k + 1) + 7919ull * (p + 1));
+      const double c =
+          chamfer_squared(torch::tensor(s.points).view({1, n, 3}), torch::tensor(fresh).view({1, n, 3})).item<double>();
       sum += c;
-      auto& e = acc[f.garment_class];
+      auto& e = acc[o.garment_class];
       e.first += c;
       e.second += 1;
       ++out.samples;

@@ -334,8 +334,7 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
     std::vector<std::vector<torch::Tensor>> g_code(G, std::vector<torch::Tensor>(iterations));
     std::mutex mu;  // guards what follows
     std::vector<int> done(G, 0);
-    std::vector<OutfitFitState> latest(G);
-    std::vector<char> have(G, 0);
+    std::vector<OutfitFitState> latest(G);  // each group's newest state (no points yet: none)
     int shown_group = -1, shown_iteration = -1;
     const int it0 = it_global;
     auto run_group = [&](size_t g) {
@@ -368,10 +367,9 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
             s.total = total;
             s.loss = st.losses[br];
             s.refining = refining;
-            have[g] = 1;
             size_t b = g;
             for (size_t k = 0; k < G; ++k)
-              if (have[k] && latest[k].loss < latest[b].loss) b = k;
+              if (!latest[k].points.empty() && latest[k].loss < latest[b].loss) b = k;
             if (static_cast<int>(b) != shown_group || latest[b].iteration != shown_iteration) {
               shown_group = static_cast<int>(b);
               shown_iteration = latest[b].iteration;

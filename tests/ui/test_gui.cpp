@@ -224,16 +224,16 @@ TEST(Gui, UnchangedFramesAreNotRedrawn) {
   };
   GuiResult still_r, all_r, turned_r;
   const pd::render::RgbaImage still = run(true, nullptr, &still_r);
-  EXPECT_LE(still_r.rendered_frames, 4) << "a still window was redrawn every frame";
+  EXPECT_LE(still_r.rendered_frames(), 4) << "a still window was redrawn every frame";
   ASSERT_FALSE(still_r.rendered.empty());
   EXPECT_EQ(still_r.rendered.back(), 1) << "the screenshot frame must be drawn";
   const pd::render::RgbaImage all = run(false, nullptr, &all_r);
-  EXPECT_EQ(all_r.rendered_frames, 12);
+  EXPECT_EQ(all_r.rendered_frames(), 12);
   ASSERT_EQ(still.rgba.size(), all.rgba.size());
   const int x0 = still.width * 3 / 10, x1 = still.width * 11 / 20, y0 = still.height / 10, y1 = still.height * 9 / 10;
   EXPECT_LT(pd::ui::testing::changed_fraction(still, all, x0, y0, x1, y1, 1), 1e-4);
   // The camera turning every frame changes the picture: every frame is drawn.
   run(true, [](AppState& s, int) { s.camera.yaw_deg += 7.0f; }, &turned_r);
-  EXPECT_EQ(turned_r.rendered_frames, 12);
+  EXPECT_EQ(turned_r.rendered_frames(), 12);
 }
 }  // namespace
