@@ -69,6 +69,7 @@ class ClothSim {
   double kinetic_energy() const;    // J
   double potential_energy() const;  // J, gravity relative to y = 0
   float max_stretch() const;        // max over edges of len/rest - 1 (>= 0 part)
+  int num_attached() const { return static_cast<int>(att_v_.size()); }
   int num_constraints() const { return static_cast<int>(rest_len_.size() + bend_rest_.size()); }
 
  private:

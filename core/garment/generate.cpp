@@ -112,7 +112,10 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
     cloth.set_body(tb.vertices, tb.faces);
     cloth.set_extra_thickness(g.extra_thickness);
     cloth.attach_to_body(g.attached, -1.0f, sim.thickness + 0.006f);
+    const int bound_waist = cloth.num_attached();
     cloth.attach_to_body(g.shoulder, 0.7f, 0.015f);
+    log_debug("outfit ", index, " (", cls, "): ", bound_waist, " waist and ", cloth.num_attached() - bound_waist, " of ",
+              g.shoulder.size(), " shoulder-seam vertices bound to the body");
     const float base_damping = sim.damping;
     cloth.set_damping(settle_damping);
     for (int f = 0; f < rest_frames; ++f) cloth.step();

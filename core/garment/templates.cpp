@@ -228,15 +228,20 @@ struct BodyInfo {
     }
     return w;
   }
-  // Half width of torso/head vertices around the neck base.
+  // Half-width of the neck: the narrowest band of head/torso vertices in the 12 cm above the neck
+  // joint (below it lie the trapezius and shoulders, above it the jaw).
   double neck_half_width() const {
-    double w = 0;
+    double w = 1e9;
     const int nv = static_cast<int>(b.vertices.size() / 3);
-    for (int i = 0; i < nv; ++i) {
-      double y = b.vertices[3 * i + 1];
-      if (std::abs(y - y_neck) > 0.015) continue;
-      if (!part_is(b.parts[i], {BodyPart::Torso, BodyPart::Head})) continue;
-      w = std::max(w, std::abs(b.vertices[3 * i] - cx));
+    for (int k = 0; k <= 12; ++k) {
+      const double yk = y_neck + 0.01 * k;
+      double wk = -1;
+      for (int i = 0; i < nv; ++i) {
+        if (std::abs(b.vertices[3 * i + 1] - yk) > 0.005) continue;
+        if (!part_is(b.parts[i], {BodyPart::Torso, BodyPart::Head})) continue;
+        wk = std::max(wk, std::abs(b.vertices[3 * i] - cx));
+      }
+      if (wk > 0) w = std::min(w, wk);
     }
     return std::clamp(w, 0.04, 0.12);
   }

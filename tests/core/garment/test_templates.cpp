@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "core/body/body.h"
@@ -117,4 +118,40 @@ TEST(Templates, FlareWidensTheHem) {
   EXPECT_GT(r20, r5 + 0.05);
   EXPECT_GT(r45, r20 + 0.1);
   EXPECT_THROW(build_outfit(json{{"pieces", json::array({{{"type", "cape"}}})}}, tb), Error);
+}
+
+// A top hangs from the shoulders: its neck opening is narrower than the shoulders (else it slides
+// off one when an arm moves) and it has shoulder-seam vertices for the simulation to bind.
+TEST(Templates, NeckOpeningsAreNarrowerThanTheShoulders) {
+  Body body(test::garment_test_body());
+  PosedBody rest = body.pose(BodyParams{});
+  TemplateBody tb{rest.vertices, std::vector<int32_t>(body.faces().begin(), body.faces().end()), body.parts(), rest.joints};
+  const double cx = rest.joints[0];
+  const double x_shoulder = 0.5 * (std::abs(rest.joints[3 * 16] - cx) + std::abs(rest.joints[3 * 17] - cx));
+  const json cfg = load_garment_config();
+  std::mt19937_64 rng(9);
+  for (const std::string cls : {"tshirt", "top", "dress", "jumpsuit"}) {
+    for (int k = 0; k < 3; ++k) {
+      GarmentBuild g = build_outfit(sample_outfit_params(cls, cfg, rng), tb);
+      EXPECT_FALSE(g.shoulder.empty()) << cls;
+      // Open (boundary) edges: used by one face.
+      std::map<std::pair<int, int>, int> uses;
+      for (size_t f = 0; f + 2 < g.mesh.faces.size(); f += 3)
+        for (int e = 0; e < 3; ++e) {
+          int a = g.mesh.faces[f + e], b = g.mesh.faces[f + (e + 1) % 3];
+          ++uses[{std::min(a, b), std::max(a, b)}];
+        }
+      float ymax = -1e9f;
+      for (size_t v = 1; v < g.mesh.vertices.size(); v += 3) ymax = std::max(ymax, g.mesh.vertices[v]);
+      // The neck ring is the open edge along the garment's top.
+      double neck = 0;
+      for (const auto& [e, n] : uses) {
+        if (n != 1) continue;
+        for (int v : {e.first, e.second})
+          if (g.mesh.vertices[3 * v + 1] > ymax - 0.005f) neck = std::max(neck, std::abs(g.mesh.vertices[3 * v] - cx));
+      }
+      EXPECT_GT(neck, 0.03) << cls;
+      EXPECT_LT(neck, 0.7 * x_shoulder) << cls << ": neck half-width " << neck << " m, shoulder joints at " << x_shoulder;
+    }
+  }
 }
