@@ -139,7 +139,11 @@ TEST(OutfitFit, RecoversAKnownCodeOnASyntheticRender) {
   auto res = fit_outfit_code([](const torch::Tensor& z) { return skirt(z); }, 8, cam, mask, dm, opt, nullptr, &snap);
   EXPECT_EQ(res.iterations, 120);
   EXPECT_EQ(res.code.size(), 8u);
-  EXPECT_GE(snap.generation(), 120u);
+  // The preview follows the fit: the best start group publishes each new state. The two groups
+  // run unsynchronised, so when the best switches to the group that is ahead, the iterations it
+  // gained are not shown one by one: fewer publications than iterations, but far more than the
+  // handful a preview shown only between phases would get.
+  EXPECT_GE(snap.generation(), 60u);
   EXPECT_LT(res.loss, res.loss_curve.front());
   std::printf("outfit fit: IoU %.3f, loss %.4f -> %.4f, %.2f s\n", res.mask_iou, res.loss_curve.front(), res.loss,
               res.seconds);
