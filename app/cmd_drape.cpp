@@ -1,4 +1,4 @@
-// Subcommands: train-drape, eval-drape, bench drape.
+// Subcommands: train-drape, eval-drape, compare-garments, bench drape.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -128,6 +128,30 @@ void add_drape_commands(Commands& c) {
             "the stored target points against an independent area-uniform resampling of the same simulated surface "
             "(as many points), same Chamfer convention: what a prediction exactly on the true surface scores";
       }
+      std::printf("%s\n", (o->json ? j.dump() : j.dump(2)).c_str());
+    });
+  }
+  {
+    struct Opts {
+      std::string a, b;
+      int skip_poses = 0, max_outfits = 0;
+      bool json = false;
+    };
+    auto o = std::make_shared<Opts>();
+    CLI::App* s = c.root.add_subcommand(
+        "compare-garments", "Chamfer between matching samples of two garment datasets (same seed, other schedule)");
+    s->add_option("a", o->a, "Dataset folder")->required();
+    s->add_option("b", o->b, "Dataset folder with the same outfits and poses")->required();
+    s->add_option("--skip-poses", o->skip_poses, "Skip the first N pose samples of each outfit")->capture_default_str();
+    s->add_option("--max-outfits", o->max_outfits, "Compare at most N outfits (0 = all)");
+    s->add_flag("--json", o->json, "Print one JSON object");
+    s->callback([o] {
+      const SamplingFloor d = dataset_distance(o->a, o->b, o->skip_poses, o->max_outfits);
+      nlohmann::json j;
+      j["chamfer_m2"] = d.chamfer_m2;
+      j["per_class_chamfer_m2"] = d.per_class;
+      j["samples"] = d.samples;
+      j["convention"] = "mean over matching samples of the squared Chamfer (both directions summed) of the stored points, m^2";
       std::printf("%s\n", (o->json ? j.dump() : j.dump(2)).c_str());
     });
   }

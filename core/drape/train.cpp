@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -213,6 +214,18 @@ DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const Drape
     tj["val_chamfer_m2"] = vc;
     model.training_json = tj.dump();
   };
+  // The model (after finish_model) and both optimisers' state, each written atomically.
+  auto save_checkpoint = [&] {
+    save_drape_model(model, opt.checkpoint);
+    torch::serialize::OutputArchive ar, a1, a2;
+    opt_net.save(a1);
+    opt_codes.save(a2);
+    ar.write("net", a1);
+    ar.write("codes", a2);
+    std::ostringstream os;
+    ar.save_to(os);
+    write_file_atomic(opt.checkpoint + ".optim", os.str());
+  };
   for (int epoch = start_epoch; epoch < opt.epochs && !out_of_time; ++epoch) {
     torch::manual_seed(opt.seed * 1000003ull + static_cast<uint64_t>(epoch));
     const double decay = std::pow(opt.lr_decay, epoch);
@@ -247,7 +260,20 @@ DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const Drape
         break;
       }
     }
-    log.train_loss.push_back(n ? sum / n : NAN);
+    if (n < steps_per_epoch) {
+      // Stopped inside the epoch: keep the weights of the steps taken, but count only the
+      // complete epochs, so that --resume runs this epoch again in full (same order: the
+      // permutation is seeded per epoch).
+      log.seconds = seconds_since(t0);
+      log_info("train-drape: time limit reached in epoch ", epoch + 1, " after ", n, " of ", steps_per_epoch,
+               " steps; ", epoch, " epochs complete (--resume repeats epoch ", epoch + 1, ")");
+      if (!opt.checkpoint.empty()) {
+        finish_model(epoch);
+        save_checkpoint();
+      }
+      break;
+    }
+    log.train_loss.push_back(sum / n);
     // Validation: held-out outfits, codes fitted on their first pose, Chamfer on the others.
     double vchamfer = NAN;
     if (val && val->num_samples() > 0 && opt.val_outfits > 0) {
@@ -279,24 +305,9 @@ DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const Drape
     log.seconds = seconds_since(t0);
     log_info("train-drape: epoch ", epoch + 1, "/", opt.epochs, " loss ", log.train_loss.back(), " val chamfer_m2 ",
              vchamfer, " (", static_cast<int>(log.seconds), " s)");
-    if (!opt.checkpoint.empty()) {
-      finish_model(epoch + 1);
-      save_drape_model(model, opt.checkpoint);
-      torch::serialize::OutputArchive ar, a1, a2;
-      opt_net.save(a1);
-      opt_codes.save(a2);
-      ar.write("net", a1);
-      ar.write("codes", a2);
-      std::ostringstream os;
-      ar.save_to(os);
-      write_file_atomic(opt.checkpoint + ".optim", os.str());
-    }
-    if (out_of_time) {
-      log_info("train-drape: time limit reached after epoch ", epoch + 1);
-      finish_model(epoch + 1);
-    } else {
-      finish_model(epoch + 1);
-    }
+    finish_model(epoch + 1);
+    if (!opt.checkpoint.empty()) save_checkpoint();
+    if (out_of_time) log_info("train-drape: time limit reached after epoch ", epoch + 1);
   }
   log.seconds = seconds_since(t0);
   net->eval();
@@ -381,7 +392,11 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
   return out.dump(2);
 }
 
-SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int max_outfits) {
+namespace {
+// Mean (overall and per class) of `score(outfit, sample, k, p)` over samples p >= skip_poses
+// of the first max_outfits outfits of `dataset_dir`; a negative score skips the sample.
+template <class Score>
+SamplingFloor mean_over_samples(const std::string& dataset_dir, int skip_poses, int max_outfits, Score score) {
   const DatasetInfo info = read_dataset_info(dataset_dir);
   SamplingFloor out;
   std::map<std::string, std::pair<double, int64_t>> acc;
@@ -390,15 +405,9 @@ SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int 
   torch::NoGradGuard ng;
   for (int k = 0; k < K && (max_outfits <= 0 || k < max_outfits); ++k) {
     const OutfitData o = read_outfit(dataset_dir, info.outfit_ids[k], true, true);
-    for (int p = fit_poses; p < static_cast<int>(o.samples.size()); ++p) {
-      const PoseSampleData& s = o.samples[p];
-      const int64_t n = static_cast<int64_t>(s.points.size() / 3);
-      if (n == 0 || o.rest.faces.empty()) continue;
-      // Another seed than the generator's: an independent sample of the same surface.
-      const std::vector<float> fresh =
-          sample_surface(s.vertices, o.rest.faces, static_cast<int>(n), 0x9e3779b9ull * (k + 1) + 7919ull * (p + 1));
-      const double c =
-          chamfer_squared(torch::tensor(s.points).view({1, n, 3}), torch::tensor(fresh).view({1, n, 3})).item<double>();
+    for (int p = skip_poses; p < static_cast<int>(o.samples.size()); ++p) {
+      const double c = score(o, o.samples[p], k, p);
+      if (c < 0) continue;
       sum += c;
       auto& e = acc[o.garment_class];
       e.first += c;
@@ -409,6 +418,46 @@ SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int 
   if (out.samples) out.chamfer_m2 = sum / out.samples;
   for (auto& [cls, v] : acc) out.per_class[cls] = v.first / v.second;
   return out;
+}
+
+double chamfer_of_clouds(const std::vector<float>& a, const std::vector<float>& b) {
+  const int64_t na = static_cast<int64_t>(a.size() / 3), nb = static_cast<int64_t>(b.size() / 3);
+  return chamfer_squared(torch::tensor(a).view({1, na, 3}), torch::tensor(b).view({1, nb, 3})).item<double>();
+}
+}  // namespace
+
+SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int max_outfits) {
+  return mean_over_samples(dataset_dir, fit_poses, max_outfits,
+                           [](const OutfitData& o, const PoseSampleData& s, int k, int p) -> double {
+                             const int64_t n = static_cast<int64_t>(s.points.size() / 3);
+                             if (n == 0 || o.rest.faces.empty()) return -1;
+                             // Another seed than the generator's: an independent sample of the same surface.
+                             const std::vector<float> fresh = sample_surface(
+                                 s.vertices, o.rest.faces, static_cast<int>(n), 0x9e3779b9ull * (k + 1) + 7919ull * (p + 1));
+                             return chamfer_of_clouds(s.points, fresh);
+                           });
+}
+
+SamplingFloor dataset_distance(const std::string& dir_a, const std::string& dir_b, int skip_poses, int max_outfits) {
+  const DatasetInfo info_b = read_dataset_info(dir_b);
+  const std::set<std::string> ids_b(info_b.outfit_ids.begin(), info_b.outfit_ids.end());
+  return mean_over_samples(dir_a, skip_poses, max_outfits,
+                           [&](const OutfitData& o, const PoseSampleData& s, int, int p) -> double {
+                             if (!ids_b.count(o.id))
+                               throw_error(dir_b, "has no outfit " + o.id + " (expected the same outfits as " + dir_a + ")");
+                             const OutfitData ob = read_outfit(dir_b, o.id, true, false);
+                             if (p >= static_cast<int>(ob.samples.size()))
+                               throw_error(dir_b + "/" + o.id, "has " + std::to_string(ob.samples.size()) +
+                                                                     " pose samples, expected at least " + std::to_string(p + 1));
+                             const PoseSampleData& sb = ob.samples[p];
+                             float dpose = 0;
+                             for (int c = 0; c < 72; ++c) dpose = std::max(dpose, std::abs(sb.pose[c] - s.pose[c]));
+                             if (dpose > 1e-5f || ob.garment_class != o.garment_class)
+                               throw_error(dir_b + "/" + o.id, "pose sample " + std::to_string(p) +
+                                                                     " is not the same outfit and pose as in " + dir_a);
+                             if (s.points.empty() || sb.points.empty()) return -1;
+                             return chamfer_of_clouds(s.points, sb.points);
+                           });
 }
 
 }  // namespace pd

@@ -98,4 +98,11 @@ struct SamplingFloor {
 };
 SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int max_outfits = 0);
 
+// Chamfer (same convention) between the stored points of matching samples (same outfit id and
+// sample index, which must have the same class and pose) of two datasets, from sample
+// `skip_poses` on. Two sets generated with the same seed but a different schedule (e.g.
+// schedule.history) measure how much the drape of a pose depends on how it was reached.
+SamplingFloor dataset_distance(const std::string& dir_a, const std::string& dir_b, int skip_poses,
+                               int max_outfits = 0);
+
 }  // namespace pd

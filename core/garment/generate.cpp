@@ -4,10 +4,11 @@
 
 #include <atomic>
 #include <chrono>
-#include <ctime>
 #include <cmath>
+#include <ctime>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -76,7 +77,10 @@ GarmentGenerator::GarmentGenerator(const std::string& config_path, const std::st
 GarmentGenerator::~GarmentGenerator() = default;
 
 OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int poses, const std::string& only_class,
-                                      const std::string& only_sequence) const {
+                                      const std::string& only_sequence,
+                                      const std::vector<std::array<float, 72>>& pose_override) const {
+  if (!pose_override.empty() && static_cast<int>(pose_override.size()) != poses)
+    throw_error("GarmentGenerator::generate", "pose_override needs one pose per sample");
   const nlohmann::json& sched = config.at("schedule");
   const int rest_frames = ji(sched, "rest_settle_frames", 90);
   const int trans_frames = ji(sched, "transition_frames", 24);
@@ -87,6 +91,12 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
   const int strain_it = ji(sched, "strain_iterations", 1000);
   const float max_step = jf(sched, "max_body_step_m", 0.01f);
   const int max_trans_frames = ji(sched, "max_transition_frames", 120);
+  // "sequence": each pose is reached from the previous one (the drape carries
+  // its history); "rest": each pose is reached from the rest-settled state, so
+  // a sample depends on its pose and the outfit only.
+  const std::string history = sched.value("history", std::string("sequence"));
+  if (history != "sequence" && history != "rest")
+    throw_error("garments config 'schedule.history'", "expected \"sequence\" or \"rest\", got \"" + history + "\"");
   const nlohmann::json& bc = config.at("body");
   const double beta_sigma = bc.value("betas_sigma", 1.0), beta_clip = bc.value("betas_clip", 2.0);
   const int num_betas = std::min(10, std::min(bc.value("num_betas", 10), body->num_betas()));
@@ -119,6 +129,8 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
     const float base_damping = sim.damping;
     cloth.set_damping(settle_damping);
     for (int f = 0; f < rest_frames; ++f) cloth.step();
+    std::optional<ClothSim> rest_state;
+    if (history == "rest") rest_state = cloth;
 
     OutfitData o;
     char id[16];
@@ -135,9 +147,14 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
     params["sequence"] = seq;
     o.params_json = params.dump();
     std::vector<SequencePose> keys = make_pose_sequence(seq, poses, rng);
+    for (size_t k = 0; k < pose_override.size(); ++k) keys[k].pose = pose_override[k];
     std::array<float, 72> prev{};
     bool ok = true;
     for (int k = 0; k < poses && ok; ++k) {
+      if (history == "rest") {
+        cloth = *rest_state;
+        prev = {};
+      }
       cloth.set_damping(base_damping);
       // Enough frames that no body vertex moves more than max_step per frame
       // (the contact search radius must see the body coming).

@@ -2,12 +2,16 @@
 // dataset seed, the split and the outfit index): body shape (betas), outfit
 // class and template parameters, rest mesh around the T-posed body, XPBD
 // settle in rest pose, then a pose sequence: each keyframe is reached through
-// an interpolated transition, re-settled, and recorded (body parameters,
-// garment vertices, 8192 surface points). Settings: assets/configs/garments.json.
+// an interpolated transition (from the previous keyframe, or with
+// schedule.history = "rest" from the rest-settled state), re-settled, and
+// recorded (body parameters, garment vertices, 8192 surface points).
+// Settings: assets/configs/garments.json.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -43,10 +47,11 @@ struct GarmentGenerator {
   ClothParams sim;
   std::unique_ptr<Body> body;
   std::string body_name;  // "default" or the file
-  // Generates outfit `index` (id = 5-digit index) with `poses` samples.
+  // Generates outfit `index` (id = 5-digit index) with `poses` samples. `pose_override`
+  // (tests): when not empty, its poses replace the sequence's keyframes (one per sample).
   OutfitData generate(uint64_t effective_seed, int index, int poses, const std::string& only_class = {},
-                      const std::string& only_sequence = {}) const;
-  // Settles a given rest mesh on the body in rest pose then in each pose (bench, tests).
+                      const std::string& only_sequence = {},
+                      const std::vector<std::array<float, 72>>& pose_override = {}) const;
   ClothParams sim_params() const { return sim; }
 };
 

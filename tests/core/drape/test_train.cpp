@@ -13,6 +13,7 @@
 #include "core/drape/train.h"
 #include "core/garment/dataset_io.h"
 #include "core/garment/garment_mesh.h"
+#include "core/util/error.h"
 #include "core/util/files.h"
 
 namespace {
@@ -223,5 +224,77 @@ TEST(DrapeTrain, SamplingFloorIsTheScoreOfTheTrueSurfaceResampled) {
   ASSERT_EQ(f.per_class.count("skirt"), 1u);
   EXPECT_DOUBLE_EQ(f.per_class.at("skirt"), f.chamfer_m2);
   EXPECT_EQ(pd::sampling_floor(dir, 3).samples, 0);  // every pose is a fitting pose
+  fs::remove_all(dir);
+}
+
+// Two datasets with the same outfit and poses: the sheet of the floor test, moved along its
+// normal by 1 cm in the second set from the second pose on. Every nearest distance is then
+// 1 cm each way (2e-4 m^2 for both directions); the first pose is the same in both (0).
+TEST(DrapeTrain, DatasetDistanceComparesMatchingSamples) {
+  const std::string root = (fs::temp_directory_path() / ("pd_ddist_" + std::to_string(::getpid()))).string();
+  fs::remove_all(root);
+  auto write_set = [&](const std::string& name, float shift, float pose1) {
+    const std::string dir = root + "/" + name;
+    fs::create_directories(dir);
+    pd::OutfitData o;
+    o.id = "00000";
+    o.garment_class = "skirt";
+    o.rest.vertices = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+    o.rest.faces = {0, 1, 2, 1, 3, 2};
+    o.pieces = {{"skirt", 0, 4}};
+    for (int s = 0; s < 3; ++s) {
+      pd::PoseSampleData d;
+      d.vertices = o.rest.vertices;
+      d.pose[5] = s == 1 ? pose1 : 0.1f * s;
+      d.points = pd::sample_surface(d.vertices, o.rest.faces, pd::kDatasetPoints, 100 + s);
+      if (s > 0)
+        for (size_t i = 2; i < d.points.size(); i += 3) d.points[i] += shift;
+      o.samples.push_back(d);
+    }
+    pd::write_outfit(dir, o);
+    pd::DatasetInfo info;
+    info.split = "holdout";
+    info.outfit_ids = {o.id};
+    pd::write_dataset_info(dir, info);
+    return dir;
+  };
+  const std::string a = write_set("a", 0, 0.1f), b = write_set("b", 0.01f, 0.1f), c = write_set("c", 0, 0.7f);
+  EXPECT_NEAR(pd::dataset_distance(a, a, 0).chamfer_m2, 0, 1e-7);
+  const pd::SamplingFloor d = pd::dataset_distance(a, b, 0);
+  EXPECT_EQ(d.samples, 3);
+  EXPECT_NEAR(d.chamfer_m2, 2 * 2e-4 / 3, 3e-6);
+  EXPECT_NEAR(pd::dataset_distance(a, b, 1).chamfer_m2, 2e-4, 3e-6);
+  EXPECT_NEAR(d.per_class.at("skirt"), d.chamfer_m2, 1e-12);
+  EXPECT_THROW(pd::dataset_distance(a, c, 0), pd::Error);  // another pose in sample 1
+  fs::remove_all(root);
+}
+
+// A time limit inside an epoch keeps the steps taken but counts only complete epochs, so
+// --resume runs the interrupted epoch again in full.
+TEST(DrapeTrain, TimeLimitInsideAnEpochIsRepeatedOnResume) {
+  const fs::path dir = fs::temp_directory_path() / ("pd_drape_tl_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  pd::DrapeData data = tiny_data(2, 2, 128, 4);
+  ASSERT_GE(data.num_samples(), 2);
+  pd::DrapeTrainOptions opt;
+  opt.batch = 1;  // several steps per epoch
+  opt.points = 64;
+  opt.checkpoint = (dir / "ck.pt").string();
+  opt.epochs = 2;
+  opt.max_minutes = 1e-9;  // out of time after the first step
+  pd::DrapeModel a = pd::make_drape_model(tiny_config(), 2, 0.1, 1);
+  const torch::Tensor before = a.net->parameters()[0].detach().clone();
+  pd::DrapeTrainLog first = pd::train_drape(a, data, nullptr, opt);
+  EXPECT_EQ(first.train_loss.size(), 0u);
+  EXPECT_EQ(first.steps, 1);
+  const pd::DrapeModel ck = pd::load_drape_model(opt.checkpoint);
+  EXPECT_EQ(nlohmann::json::parse(ck.training_json)["epochs_done"].get<int>(), 0);
+  EXPECT_FALSE(torch::equal(ck.net->parameters()[0], before));  // the step taken is kept
+  opt.max_minutes = 0;
+  opt.resume = true;
+  pd::DrapeModel b = pd::make_drape_model(tiny_config(), 2, 0.1, 99);
+  pd::DrapeTrainLog log = pd::train_drape(b, data, nullptr, opt);
+  EXPECT_EQ(log.train_loss.size(), 2u);
+  EXPECT_EQ(log.steps, 1 + 2 * data.num_samples());
   fs::remove_all(dir);
 }

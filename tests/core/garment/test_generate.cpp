@@ -121,3 +121,40 @@ TEST(Generate, SkirtOnAStandingBodyEndsOutsideTheBody) {
   }
   fs::remove_all(root);
 }
+
+// schedule.history: with "rest" a pose sample depends on its pose only (each pose is reached
+// from the rest-settled drape), with "sequence" also on the pose before it. Same outfit, same
+// second pose, two different first poses.
+TEST(Generate, RestHistoryMakesASampleIndependentOfThePoseBefore) {
+  const std::string root = temp_dir("history");
+  const std::string body_path = test::garment_test_body();
+  nlohmann::json c = nlohmann::json::parse(read_file(fast_config(root)));
+  std::array<float, 72> arms_up{}, arms_down{}, lean{};
+  arms_up[16 * 3 + 2] = -1.2f;  // left shoulder (z)
+  arms_up[17 * 3 + 2] = 1.2f;
+  arms_down[16 * 3 + 2] = 0.9f;
+  arms_down[17 * 3 + 2] = -0.9f;
+  lean[3 * 3 + 0] = 0.35f;      // spine forward
+  lean[1 * 3 + 0] = -0.4f;      // left hip
+  const auto sample_after = [&](const std::string& history, const std::array<float, 72>& first) {
+    c["schedule"]["history"] = history;
+    const std::string cfg = root + "/garments_" + history + ".json";
+    write_file_atomic(cfg, c.dump());
+    GarmentGenerator gen(cfg, body_path);
+    OutfitData o = gen.generate(split_seed(3, "train"), 1, 2, "dress", "random", {first, lean});
+    EXPECT_EQ(o.samples[1].pose, lean);
+    return o.samples[1].vertices;
+  };
+  const std::vector<float> rest_a = sample_after("rest", arms_up), rest_b = sample_after("rest", arms_down);
+  EXPECT_EQ(rest_a, rest_b);
+  const std::vector<float> seq_a = sample_after("sequence", arms_up), seq_b = sample_after("sequence", arms_down);
+  ASSERT_EQ(seq_a.size(), seq_b.size());
+  double moved = 0;
+  for (size_t i = 0; i < seq_a.size(); ++i) moved = std::max(moved, static_cast<double>(std::abs(seq_a[i] - seq_b[i])));
+  EXPECT_GT(moved, 1e-4);
+  c["schedule"]["history"] = "backwards";
+  write_file_atomic(root + "/bad.json", c.dump());
+  GarmentGenerator bad(root + "/bad.json", body_path);
+  EXPECT_THROW(bad.generate(split_seed(3, "train"), 1, 1), Error);
+  fs::remove_all(root);
+}
