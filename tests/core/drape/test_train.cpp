@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -191,12 +192,12 @@ TEST(DrapeTrain, FitCodeRecoversATrainingOutfit) {
 
 }  // namespace
 
-// The metric's floor: a flat 1 m x 1 m sheet sampled twice with 8192 points. For uniform samples
-// of density n the mean squared nearest distance is A / (pi n) each way (plus a little from the
-// edges), so both directions give about 2 / (pi 8192) = 7.8e-5 m^2; the fitting poses are skipped.
-TEST(DrapeTrain, SamplingFloorIsTheScoreOfTheTrueSurfaceResampled) {
-  const std::string dir = (fs::temp_directory_path() / ("pd_floor_" + std::to_string(::getpid()))).string();
-  fs::remove_all(dir);
+namespace {
+// A one-outfit dataset in `dir`: a flat 1 m x 1 m "skirt" sheet with 3 pose samples, the sheet's
+// z = `z_step` x sample, sample s's pose[5] = pose[s], its stored points shifted by `point_shift`
+// along z from sample 1 on.
+void write_sheet_dataset(const std::string& dir, float z_step, const std::array<float, 3>& pose,
+                         float point_shift = 0) {
   fs::create_directories(dir);
   pd::OutfitData o;
   o.id = "00000";
@@ -207,8 +208,11 @@ TEST(DrapeTrain, SamplingFloorIsTheScoreOfTheTrueSurfaceResampled) {
   for (int s = 0; s < 3; ++s) {
     pd::PoseSampleData d;
     d.vertices = o.rest.vertices;
-    for (size_t i = 2; i < d.vertices.size(); i += 3) d.vertices[i] = 0.3f * s;  // moved along z per pose
+    for (size_t i = 2; i < d.vertices.size(); i += 3) d.vertices[i] = z_step * s;
+    d.pose[5] = pose[s];
     d.points = pd::sample_surface(d.vertices, o.rest.faces, pd::kDatasetPoints, 100 + s);
+    if (s > 0)
+      for (size_t i = 2; i < d.points.size(); i += 3) d.points[i] += point_shift;
     o.samples.push_back(d);
   }
   pd::write_outfit(dir, o);
@@ -216,6 +220,16 @@ TEST(DrapeTrain, SamplingFloorIsTheScoreOfTheTrueSurfaceResampled) {
   info.split = "holdout";
   info.outfit_ids = {o.id};
   pd::write_dataset_info(dir, info);
+}
+}  // namespace
+
+// The metric's floor: the sheet sampled twice with 8192 points. For uniform samples of density n
+// the mean squared nearest distance is A / (pi n) each way (plus a little from the edges), so both
+// directions give about 2 / (pi 8192) = 7.8e-5 m^2; the fitting poses are skipped.
+TEST(DrapeTrain, SamplingFloorIsTheScoreOfTheTrueSurfaceResampled) {
+  const std::string dir = (fs::temp_directory_path() / ("pd_floor_" + std::to_string(::getpid()))).string();
+  fs::remove_all(dir);
+  write_sheet_dataset(dir, 0.3f, {0, 0, 0});  // moved along z per pose
   const pd::SamplingFloor f = pd::sampling_floor(dir, 1);
   EXPECT_EQ(f.samples, 2);
   const double expected = 2.0 / (M_PI * pd::kDatasetPoints);
@@ -227,38 +241,16 @@ TEST(DrapeTrain, SamplingFloorIsTheScoreOfTheTrueSurfaceResampled) {
   fs::remove_all(dir);
 }
 
-// Two datasets with the same outfit and poses: the sheet of the floor test, moved along its
-// normal by 1 cm in the second set from the second pose on. Every nearest distance is then
-// 1 cm each way (2e-4 m^2 for both directions); the first pose is the same in both (0).
+// Two datasets with the same outfit and poses: the sheet, its points moved along the normal by
+// 1 cm in the second set from the second pose on. Every nearest distance is then 1 cm each way
+// (2e-4 m^2 for both directions); the first pose is the same in both (0).
 TEST(DrapeTrain, DatasetDistanceComparesMatchingSamples) {
   const std::string root = (fs::temp_directory_path() / ("pd_ddist_" + std::to_string(::getpid()))).string();
   fs::remove_all(root);
-  auto write_set = [&](const std::string& name, float shift, float pose1) {
-    const std::string dir = root + "/" + name;
-    fs::create_directories(dir);
-    pd::OutfitData o;
-    o.id = "00000";
-    o.garment_class = "skirt";
-    o.rest.vertices = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
-    o.rest.faces = {0, 1, 2, 1, 3, 2};
-    o.pieces = {{"skirt", 0, 4}};
-    for (int s = 0; s < 3; ++s) {
-      pd::PoseSampleData d;
-      d.vertices = o.rest.vertices;
-      d.pose[5] = s == 1 ? pose1 : 0.1f * s;
-      d.points = pd::sample_surface(d.vertices, o.rest.faces, pd::kDatasetPoints, 100 + s);
-      if (s > 0)
-        for (size_t i = 2; i < d.points.size(); i += 3) d.points[i] += shift;
-      o.samples.push_back(d);
-    }
-    pd::write_outfit(dir, o);
-    pd::DatasetInfo info;
-    info.split = "holdout";
-    info.outfit_ids = {o.id};
-    pd::write_dataset_info(dir, info);
-    return dir;
-  };
-  const std::string a = write_set("a", 0, 0.1f), b = write_set("b", 0.01f, 0.1f), c = write_set("c", 0, 0.7f);
+  const std::string a = root + "/a", b = root + "/b", c = root + "/c";
+  write_sheet_dataset(a, 0, {0, 0.1f, 0.2f});
+  write_sheet_dataset(b, 0, {0, 0.1f, 0.2f}, 0.01f);
+  write_sheet_dataset(c, 0, {0, 0.7f, 0.2f});
   EXPECT_NEAR(pd::dataset_distance(a, a, 0).chamfer_m2, 0, 1e-7);
   const pd::SamplingFloor d = pd::dataset_distance(a, b, 0);
   EXPECT_EQ(d.samples, 3);
