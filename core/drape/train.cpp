@@ -394,9 +394,11 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
 
 namespace {
 // Mean (overall and per class) of `score(outfit, sample, k, p)` over samples p >= skip_poses
-// of the first max_outfits outfits of `dataset_dir`; a negative score skips the sample.
+// of the first max_outfits outfits of `dataset_dir` (garment vertices read only when
+// `with_vertices`); a negative score skips the sample.
 template <class Score>
-SamplingFloor mean_over_samples(const std::string& dataset_dir, int skip_poses, int max_outfits, Score score) {
+SamplingFloor mean_over_samples(const std::string& dataset_dir, int skip_poses, int max_outfits, bool with_vertices,
+                                Score score) {
   const DatasetInfo info = read_dataset_info(dataset_dir);
   SamplingFloor out;
   std::map<std::string, std::pair<double, int64_t>> acc;
@@ -404,7 +406,7 @@ SamplingFloor mean_over_samples(const std::string& dataset_dir, int skip_poses, 
   const int K = static_cast<int>(info.outfit_ids.size());
   torch::NoGradGuard ng;
   for (int k = 0; k < K && (max_outfits <= 0 || k < max_outfits); ++k) {
-    const OutfitData o = read_outfit(dataset_dir, info.outfit_ids[k], true, true);
+    const OutfitData o = read_outfit(dataset_dir, info.outfit_ids[k], true, with_vertices);
     for (int p = skip_poses; p < static_cast<int>(o.samples.size()); ++p) {
       const double c = score(o, o.samples[p], k, p);
       if (c < 0) continue;
@@ -427,7 +429,7 @@ double chamfer_of_clouds(const std::vector<float>& a, const std::vector<float>& 
 }  // namespace
 
 SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int max_outfits) {
-  return mean_over_samples(dataset_dir, fit_poses, max_outfits,
+  return mean_over_samples(dataset_dir, fit_poses, max_outfits, true,
                            [](const OutfitData& o, const PoseSampleData& s, int k, int p) -> double {
                              const int64_t n = static_cast<int64_t>(s.points.size() / 3);
                              if (n == 0 || o.rest.faces.empty()) return -1;
@@ -441,7 +443,7 @@ SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int 
 SamplingFloor dataset_distance(const std::string& dir_a, const std::string& dir_b, int skip_poses, int max_outfits) {
   const DatasetInfo info_b = read_dataset_info(dir_b);
   const std::set<std::string> ids_b(info_b.outfit_ids.begin(), info_b.outfit_ids.end());
-  return mean_over_samples(dir_a, skip_poses, max_outfits,
+  return mean_over_samples(dir_a, skip_poses, max_outfits, false,
                            [&](const OutfitData& o, const PoseSampleData& s, int, int p) -> double {
                              if (!ids_b.count(o.id))
                                throw_error(dir_b, "has no outfit " + o.id + " (expected the same outfits as " + dir_a + ")");
