@@ -30,6 +30,18 @@ find_package(Threads REQUIRED)
 set(POINTDRAPE_SOURCE_ASSETS "${CMAKE_SOURCE_DIR}/assets")
 set(POINTDRAPE_INSTALL_ASSETS "${CMAKE_INSTALL_PREFIX}/share/pointdrape/assets")
 
+# One precompiled torch header for the whole build: pd_torch_pch owns it and every
+# libtorch target reuses it (pd_use_torch_pch). A copy per target was ~570 MB of disk
+# and ~40 s of compile each, 15 times over. Targets reusing it must compile with the
+# same code-generation flags (libtorch's and OpenMP's, which they all link); GCC
+# falls back to the plain header if one does not (-Winvalid-pch says so).
+add_library(pd_torch_pch OBJECT ${CMAKE_SOURCE_DIR}/core/torch_pch.cpp)
+target_link_libraries(pd_torch_pch PUBLIC ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)
+target_precompile_headers(pd_torch_pch PRIVATE ${CMAKE_SOURCE_DIR}/core/torch_pch.h)
+function(pd_use_torch_pch name)
+  target_precompile_headers(${name} REUSE_FROM pd_torch_pch)
+endfunction()
+
 # pd_torch_library(name sources...): a static library that links libtorch and
 # compiles with the shared precompiled torch header.
 function(pd_torch_library name)
@@ -37,7 +49,7 @@ function(pd_torch_library name)
   target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR})
   target_link_libraries(${name} PUBLIC ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wno-unused-parameter)
-  target_precompile_headers(${name} PRIVATE ${CMAKE_SOURCE_DIR}/core/torch_pch.h)
+  pd_use_torch_pch(${name})
 endfunction()
 
 add_subdirectory(core)

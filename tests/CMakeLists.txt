@@ -11,9 +11,9 @@ function(pd_test_folder dir)
   endif()
   string(REPLACE "/" "_" _name "test_${dir}")
   add_executable(${_name} ${_src})
-  target_link_libraries(${_name} PRIVATE ${ARGN} ${TORCH_LIBRARIES} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${_name} PRIVATE ${ARGN} ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX GTest::gtest GTest::gtest_main)
   target_include_directories(${_name} PRIVATE ${CMAKE_SOURCE_DIR})
-  target_precompile_headers(${_name} PRIVATE ${CMAKE_SOURCE_DIR}/core/torch_pch.h)
+  pd_use_torch_pch(${_name})
   target_compile_definitions(${_name} PRIVATE
     PD_TEST_BINARY="$<TARGET_FILE:pointdrape>"
     PD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -10,9 +10,12 @@
 #include <unistd.h>
 
 #include "render/image.h"
+#include "tests/temp_dir.h"
 #include "ui/gui_app.h"
 
 namespace pd::ui::testing {
+
+using ::TempDir;  // tests/temp_dir.h
 
 inline bool have_display() {
   const char* d = std::getenv("DISPLAY");
@@ -51,18 +54,6 @@ inline double max_abs_diff(const std::vector<float>& a, const std::vector<float>
   return m;
 }
 
-// A fresh folder <tmp>/<name>_<pid>, removed with everything in it at scope exit.
-struct TempDir {
-  std::filesystem::path dir;
-  explicit TempDir(const std::string& name)
-      : dir(std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
-  }
-  ~TempDir() { std::filesystem::remove_all(dir); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-};
 
 // A GUI run of `frames` counted frames in a width x height window, no state file.
 inline GuiOptions window_options(int frames, int width, int height) {

@@ -16,6 +16,7 @@
 #include "core/garment/garment_mesh.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "tests/temp_dir.h"
 
 namespace {
 
@@ -245,8 +246,8 @@ TEST(DrapeTrain, SamplingFloorIsTheScoreOfTheTrueSurfaceResampled) {
 // 1 cm in the second set from the second pose on. Every nearest distance is then 1 cm each way
 // (2e-4 m^2 for both directions); the first pose is the same in both (0).
 TEST(DrapeTrain, DatasetDistanceComparesMatchingSamples) {
-  const std::string root = (fs::temp_directory_path() / ("pd_ddist_" + std::to_string(::getpid()))).string();
-  fs::remove_all(root);
+  const TempDir tmp("pd_ddist");
+  const std::string root = tmp.dir.string();
   const std::string a = root + "/a", b = root + "/b", c = root + "/c";
   write_sheet_dataset(a, 0, {0, 0.1f, 0.2f});
   write_sheet_dataset(b, 0, {0, 0.1f, 0.2f}, 0.01f);
@@ -258,7 +259,6 @@ TEST(DrapeTrain, DatasetDistanceComparesMatchingSamples) {
   EXPECT_NEAR(pd::dataset_distance(a, b, 1).chamfer_m2, 2e-4, 3e-6);
   EXPECT_NEAR(d.per_class.at("skirt"), d.chamfer_m2, 1e-12);
   EXPECT_THROW(pd::dataset_distance(a, c, 0), pd::Error);  // another pose in sample 1
-  fs::remove_all(root);
 }
 
 // A time limit inside an epoch keeps the steps taken but counts only complete epochs, so

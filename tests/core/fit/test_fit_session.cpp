@@ -12,6 +12,7 @@
 #include "core/io/image_io.h"
 #include "core/io/mask.h"
 #include "core/util/error.h"
+#include "tests/temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace pd;
@@ -38,8 +39,8 @@ std::string last_line(const std::string& s) {
 }  // namespace
 
 TEST(FitSession, PlyRoundTrip) {
-  auto dir = fs::temp_directory_path() / ("pd_fit_ply_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const TempDir tmp("pd_fit_ply");
+  const fs::path& dir = tmp.dir;
   std::vector<float> pts = {0.f, 1.f, 2.f, -1.5f, 0.25f, 3.f};
   write_points_ply((dir / "a.ply").string(), pts, {255, 0, 0, 0, 255, 0});
   EXPECT_EQ(read_points_ply((dir / "a.ply").string()), pts);
@@ -50,9 +51,8 @@ TEST(FitSession, PlyRoundTrip) {
 }
 
 TEST(FitSession, SampleFitSessionRetargetThroughTheCli) {
-  auto dir = fs::temp_directory_path() / ("pd_fit_cli_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const TempDir tmp("pd_fit_cli");
+  const fs::path& dir = tmp.dir;
   std::string d = dir.string();
   int rc = 0;
   std::string out = run("make-sample --out " + d + "/sample --width 300 --height 400", &rc);

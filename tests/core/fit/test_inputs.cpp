@@ -13,18 +13,14 @@
 #include "core/io/keypoints.h"
 #include "core/io/mask.h"
 #include "core/util/error.h"
+#include "tests/temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace pd;
 
 namespace {
 
-std::string temp_dir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("pd_fit_inputs_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
+std::string temp_dir(const std::string& name) { return process_temp_dir("pd_fit_inputs_" + name); }
 
 ImageU8 make_image(int w, int h, int c, uint8_t fill = 0) {
   ImageU8 img;

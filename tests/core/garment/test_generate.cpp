@@ -14,18 +14,14 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "tests/core/garment/garment_test_body.h"
+#include "tests/temp_dir.h"
 
 using namespace pd;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string temp_dir(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("pd_gen_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
-}
+std::string temp_dir(const std::string& name) { return process_temp_dir("pd_gen_test_" + name); }
 
 // The default config with a short schedule and small meshes.
 std::string fast_config(const std::string& dir) {
