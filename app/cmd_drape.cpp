@@ -31,7 +31,7 @@ std::string command_line(const std::vector<std::string>& parts) {
 void add_drape_commands(Commands& c) {
   {
     struct Opts {
-      std::string data, val, config = "assets/configs/drape_fast.json", out, body;
+      std::string data, val, config = "assets/configs/drape_fast.json", out, body, init;
       long long seed = -1;
       int epochs = 0, max_outfits = 0;
       double max_minutes = 0;
@@ -49,6 +49,9 @@ void add_drape_commands(Commands& c) {
     s->add_option("--max-minutes", o->max_minutes, "Stop after this wall time (saves what it has)");
     s->add_option("--max-outfits", o->max_outfits, "Use only the first N training outfits");
     s->add_flag("--resume", o->resume, "Resume from the checkpoint <out>.ckpt when it exists");
+    s->add_option("--init", o->init,
+                  "Start from this model's network and the codes of outfits with the same id (e.g. after "
+                  "extending the dataset); ignored when --resume finds a checkpoint");
     s->callback([o, s] {
       std::vector<std::string> args;
       for (const auto* opt : s->get_options())
@@ -80,6 +83,12 @@ void add_drape_commands(Commands& c) {
       model.outfit_classes = train.outfit_classes;
       model.body_fingerprint = body_fingerprint(body_path);
       model.body_name = std::filesystem::path(body_path).filename().string();
+      if (!o->init.empty()) {
+        const DrapeModel src = load_drape_model(o->init, body_path);
+        const int copied = init_from_model(model, src, "--init " + o->init);
+        log_info("train-drape: network from ", o->init, "; ", copied, " of ", model.outfit_ids.size(),
+                 " outfit codes from it, the others fresh");
+      }
       DrapeTrainLog log;
       run_with_progress_bar("train-drape", [&](JobContext& ctx) {
         log = train_drape(model, train, val.num_samples() ? &val : nullptr, topt, &ctx);

@@ -96,6 +96,54 @@ DrapeTrainOptions parse_train_options(const std::string& config_json, const std:
   return o;
 }
 
+int init_from_model(DrapeModel& model, const DrapeModel& src, const std::string& where) {
+  const auto shape_string = [](const torch::Tensor& t) {
+    std::ostringstream s;
+    s << t.sizes();
+    return s.str();
+  };
+  // Same parameter shapes are not enough: grid sizes and the output mode change the function.
+  const DrapeConfig &c = model.config, &o = src.config;
+  const auto heads = [](const DrapeConfig& k) {
+    std::ostringstream s;
+    for (const auto& block : k.blocks) {
+      s << '[';
+      for (const auto& h : block) s << h.dim << "D/" << h.grid << '/' << h.features << ' ';
+      s << ']';
+    }
+    return s.str();
+  };
+  if (c.code_dim != o.code_dim || c.width != o.width || c.output_hidden != o.output_hidden ||
+      c.output_residual != o.output_residual || c.style_mlp != o.style_mlp || heads(c) != heads(o))
+    throw_error(where, "network config '" + o.name + "' (width " + std::to_string(o.width) + ", blocks " + heads(o) +
+                           ") differs from '" + c.name + "' (width " + std::to_string(c.width) + ", blocks " +
+                           heads(c) + ")");
+  torch::NoGradGuard ng;
+  auto from = src.net->named_parameters();
+  auto to = model.net->named_parameters();
+  if (from.size() != to.size())
+    throw_error(where, "the model has " + std::to_string(from.size()) + " parameter tensors, expected " +
+                           std::to_string(to.size()) + " (another network config)");
+  for (auto& p : to) {
+    const torch::Tensor* s = from.find(p.key());
+    if (!s) throw_error(where, "has no parameter '" + p.key() + "' (another network config)");
+    if (!s->sizes().equals(p.value().sizes()))
+      throw_error(where, "parameter '" + p.key() + "' has shape " + shape_string(*s) + ", expected " +
+                             shape_string(p.value()) + " (another network config)");
+  }
+  for (auto& p : to) p.value().copy_(*from.find(p.key()));
+  std::map<std::string, int64_t> src_row;
+  for (size_t i = 0; i < src.outfit_ids.size(); ++i) src_row[src.outfit_ids[i]] = static_cast<int64_t>(i);
+  int copied = 0;
+  for (size_t i = 0; i < model.outfit_ids.size(); ++i) {
+    auto it = src_row.find(model.outfit_ids[i]);
+    if (it == src_row.end() || it->second >= src.codes.size(0)) continue;
+    model.codes[static_cast<int64_t>(i)].copy_(src.codes[it->second]);
+    ++copied;
+  }
+  return copied;
+}
+
 torch::Tensor fit_code_3d(DrapeModel& model, const DrapeData& data, const std::vector<int64_t>& rows_in,
                           const CodeFitOptions& opt) {
   if (rows_in.empty()) throw_error("fit_code_3d", "no samples to fit");

@@ -61,6 +61,13 @@ struct DrapeTrainLog {
 DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const DrapeData* val,
                           const DrapeTrainOptions& opt, JobContext* ctx = nullptr);
 
+// Warm start (`train-drape --init`): copies src's network parameters into model (same names
+// and shapes, else pd::Error naming `where` and the parameter) and, for every outfit of model
+// whose id is also one of src's, that outfit's code. A dataset extended with
+// `make-garments --resume --outfits N` keeps its first outfits' ids (and outfits), so those keep
+// their learned codes and only the new outfits start from fresh codes. Returns the codes copied.
+int init_from_model(DrapeModel& model, const DrapeModel& src, const std::string& where);
+
 struct CodeFitOptions {
   int steps = 100;
   int starts = 4;        // best training codes tried as starting points

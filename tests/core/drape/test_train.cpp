@@ -290,3 +290,43 @@ TEST(DrapeTrain, TimeLimitInsideAnEpochIsRepeatedOnResume) {
   EXPECT_EQ(log.steps, 1 + 2 * data.num_samples());
   fs::remove_all(dir);
 }
+
+// --init: the network and the codes of outfits with the same id come from the other model; new
+// outfits keep their fresh codes; another network config is a clear error.
+TEST(DrapeTrain, InitFromModelCopiesTheNetworkAndMatchingCodes) {
+  pd::DrapeModel src = pd::make_drape_model(tiny_config(), 2, 0.1, 1);
+  src.outfit_ids = {"00000", "00001"};
+  pd::DrapeModel dst = pd::make_drape_model(tiny_config(), 3, 0.1, 2);
+  dst.outfit_ids = {"00001", "00002", "00000"};
+  const torch::Tensor fresh = dst.codes[1].clone();
+  ASSERT_FALSE(torch::equal(dst.codes[0], src.codes[1]));
+  EXPECT_EQ(pd::init_from_model(dst, src, "--init a.pt"), 2);
+  EXPECT_TRUE(torch::equal(dst.codes[0], src.codes[1]));
+  EXPECT_TRUE(torch::equal(dst.codes[2], src.codes[0]));
+  EXPECT_TRUE(torch::equal(dst.codes[1], fresh));
+  auto ps = src.net->parameters(), pd_ = dst.net->parameters();
+  ASSERT_EQ(ps.size(), pd_.size());
+  for (size_t i = 0; i < ps.size(); ++i) EXPECT_TRUE(torch::equal(ps[i], pd_[i]));
+  // Same output: the copied network with the copied code drapes the same.
+  torch::NoGradGuard ng;
+  src.net->eval();
+  dst.net->eval();
+  const torch::Tensor body = torch::rand({1, 64, 3}) - 0.5;
+  EXPECT_TRUE(torch::allclose(src.net->forward(body, src.codes.narrow(0, 1, 1)),
+                              dst.net->forward(body, dst.codes.narrow(0, 0, 1))));
+
+  nlohmann::json wider = nlohmann::json::parse(tiny_config().json);
+  wider["width"] = 48;
+  pd::DrapeModel other = pd::make_drape_model(pd::parse_drape_config(wider.dump(), "wider"), 2, 0.1, 1);
+  try {
+    pd::init_from_model(dst, other, "--init wide.pt");
+    FAIL() << "expected an error";
+  } catch (const pd::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--init wide.pt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("width 48"), std::string::npos) << e.what();
+  }
+  nlohmann::json grid = nlohmann::json::parse(tiny_config().json);
+  grid["block_types"]["A"][0]["grid"] = 32;  // same parameter shapes, another function
+  pd::DrapeModel regrid = pd::make_drape_model(pd::parse_drape_config(grid.dump(), "grid"), 2, 0.1, 1);
+  EXPECT_THROW(pd::init_from_model(dst, regrid, "--init grid.pt"), pd::Error);
+}
