@@ -83,11 +83,16 @@ void add_drape_commands(Commands& c) {
       model.outfit_classes = train.outfit_classes;
       model.body_fingerprint = body_fingerprint(body_path);
       model.body_name = std::filesystem::path(body_path).filename().string();
-      if (!o->init.empty()) {
+      if (!o->init.empty() && o->resume && std::filesystem::exists(topt.checkpoint)) {
+        log_info("train-drape: resuming ", topt.checkpoint, "; --init ", o->init, " is not used");
+      } else if (!o->init.empty()) {
         const DrapeModel src = load_drape_model(o->init, body_path);
-        const int copied = init_from_model(model, src, "--init " + o->init);
-        log_info("train-drape: network from ", o->init, "; ", copied, " of ", model.outfit_ids.size(),
-                 " outfit codes from it, the others fresh");
+        InitFromModel r;
+        run_with_progress_bar("train-drape --init", [&](JobContext& ctx) {
+          r = init_from_model(model, src, "--init " + o->init, &train, &ctx);
+        });
+        log_info("train-drape: network from ", o->init, "; of ", model.outfit_ids.size(), " outfit codes ", r.copied,
+                 " copied by id, ", r.nearest, " started from its best-fitting code");
       }
       DrapeTrainLog log;
       run_with_progress_bar("train-drape", [&](JobContext& ctx) {

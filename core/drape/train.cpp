@@ -96,7 +96,8 @@ DrapeTrainOptions parse_train_options(const std::string& config_json, const std:
   return o;
 }
 
-int init_from_model(DrapeModel& model, const DrapeModel& src, const std::string& where) {
+InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const std::string& where,
+                              const DrapeData* train, JobContext* ctx) {
   const auto shape_string = [](const torch::Tensor& t) {
     std::ostringstream s;
     s << t.sizes();
@@ -134,14 +135,40 @@ int init_from_model(DrapeModel& model, const DrapeModel& src, const std::string&
   for (auto& p : to) p.value().copy_(*from.find(p.key()));
   std::map<std::string, int64_t> src_row;
   for (size_t i = 0; i < src.outfit_ids.size(); ++i) src_row[src.outfit_ids[i]] = static_cast<int64_t>(i);
-  int copied = 0;
+  InitFromModel r;
+  std::vector<int64_t> fresh;
   for (size_t i = 0; i < model.outfit_ids.size(); ++i) {
     auto it = src_row.find(model.outfit_ids[i]);
-    if (it == src_row.end() || it->second >= src.codes.size(0)) continue;
+    if (it == src_row.end() || it->second >= src.codes.size(0)) {
+      fresh.push_back(static_cast<int64_t>(i));
+      continue;
+    }
     model.codes[static_cast<int64_t>(i)].copy_(src.codes[it->second]);
-    ++copied;
+    ++r.copied;
   }
-  return copied;
+  if (!train || fresh.empty() || src.codes.size(0) == 0) return r;
+  if (train->num_outfits() != model.codes.size(0))
+    throw_error(where, "the training data has " + std::to_string(train->num_outfits()) + " outfits for " +
+                           std::to_string(model.codes.size(0)) + " codes");
+  DrapeModel candidates = model;  // shares the (copied) network
+  candidates.codes = src.codes;
+  CodeFitOptions nearest;
+  nearest.steps = 0;
+  nearest.starts = 1;
+  const auto groups = rows_by_outfit(*train);
+  for (size_t j = 0; j < fresh.size(); ++j) {
+    if (ctx) {
+      ctx->check_cancelled();
+      ctx->report(static_cast<long>(j), static_cast<long>(fresh.size()), 0.0, "initial codes of the new outfits");
+    }
+    const auto& rows = groups[static_cast<size_t>(fresh[j])];
+    if (rows.empty()) continue;
+    nearest.seed = static_cast<uint64_t>(fresh[j]);
+    torch::Tensor z = fit_code_3d(candidates, *train, {rows[0]}, nearest);
+    model.codes[fresh[j]].copy_(z);
+    ++r.nearest;
+  }
+  return r;
 }
 
 torch::Tensor fit_code_3d(DrapeModel& model, const DrapeData& data, const std::vector<int64_t>& rows_in,

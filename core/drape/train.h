@@ -61,12 +61,18 @@ struct DrapeTrainLog {
 DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const DrapeData* val,
                           const DrapeTrainOptions& opt, JobContext* ctx = nullptr);
 
-// Warm start (`train-drape --init`): copies src's network parameters into model (same names
-// and shapes, else pd::Error naming `where` and the parameter) and, for every outfit of model
-// whose id is also one of src's, that outfit's code. A dataset extended with
-// `make-garments --resume --outfits N` keeps its first outfits' ids (and outfits), so those keep
-// their learned codes and only the new outfits start from fresh codes. Returns the codes copied.
-int init_from_model(DrapeModel& model, const DrapeModel& src, const std::string& where);
+// Warm start (`train-drape --init`): copies src's network into model (the same network config,
+// else pd::Error naming `where` and both configs) and, for every outfit of model whose id is
+// also one of src's, that outfit's code. A dataset extended with `make-garments --resume
+// --outfits N` keeps its first outfits (and ids), so those keep their learned codes. With
+// `train` (the data model.codes index), each other outfit starts from the src code that drapes
+// its first sample best (the starting point fit_code_3d would pick), else keeps its fresh code.
+struct InitFromModel {
+  int copied = 0;   // codes copied by outfit id
+  int nearest = 0;  // codes set to the best-fitting src code
+};
+InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const std::string& where,
+                              const DrapeData* train = nullptr, JobContext* ctx = nullptr);
 
 struct CodeFitOptions {
   int steps = 100;

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <unistd.h>
 
 #include "core/drape/drape.h"
+#include "core/drape/losses.h"
 #include "core/drape/model_file.h"
 #include "core/drape/train.h"
 #include "core/garment/dataset_io.h"
@@ -300,7 +302,7 @@ TEST(DrapeTrain, InitFromModelCopiesTheNetworkAndMatchingCodes) {
   dst.outfit_ids = {"00001", "00002", "00000"};
   const torch::Tensor fresh = dst.codes[1].clone();
   ASSERT_FALSE(torch::equal(dst.codes[0], src.codes[1]));
-  EXPECT_EQ(pd::init_from_model(dst, src, "--init a.pt"), 2);
+  EXPECT_EQ(pd::init_from_model(dst, src, "--init a.pt").copied, 2);
   EXPECT_TRUE(torch::equal(dst.codes[0], src.codes[1]));
   EXPECT_TRUE(torch::equal(dst.codes[2], src.codes[0]));
   EXPECT_TRUE(torch::equal(dst.codes[1], fresh));
@@ -329,4 +331,31 @@ TEST(DrapeTrain, InitFromModelCopiesTheNetworkAndMatchingCodes) {
   grid["block_types"]["A"][0]["grid"] = 32;  // same parameter shapes, another function
   pd::DrapeModel regrid = pd::make_drape_model(pd::parse_drape_config(grid.dump(), "grid"), 2, 0.1, 1);
   EXPECT_THROW(pd::init_from_model(dst, regrid, "--init grid.pt"), pd::Error);
+}
+
+// With the training data, a new outfit starts from the source code that drapes its first
+// sample best (checked here against the Chamfer of every source code on that sample).
+TEST(DrapeTrain, InitFromModelStartsNewOutfitsFromTheirBestFittingCode) {
+  const pd::DrapeData data = tiny_data(3, 2, 256, 4);  // ids o0 o1 o2
+  pd::DrapeModel src = pd::make_drape_model(tiny_config(), 4, 0.5, 3);
+  src.outfit_ids = {"o0", "a", "b", "c"};
+  pd::DrapeModel dst = pd::make_drape_model(tiny_config(), 3, 0.1, 5);
+  dst.outfit_ids = data.outfit_ids;
+  const pd::InitFromModel r = pd::init_from_model(dst, src, "--init a.pt", &data);
+  EXPECT_EQ(r.copied, 1);
+  EXPECT_EQ(r.nearest, 2);
+  torch::NoGradGuard ng;
+  dst.net->eval();
+  for (int k = 1; k < 3; ++k) {
+    const int64_t row = 2 * k;  // first sample of outfit k
+    const torch::Tensor body = data.body_points[row].unsqueeze(0);
+    const pd::CanonicalFrame frame = pd::canonical_frame(body, data.global_orient[row].unsqueeze(0));
+    std::vector<double> loss;
+    for (int64_t c = 0; c < 4; ++c)
+      loss.push_back(pd::chamfer_squared(frame.to_world(dst.net->forward(frame.to_canonical(body), src.codes.narrow(0, c, 1))),
+                                         data.targets[row].unsqueeze(0)).item<double>());
+    const int64_t best = std::min_element(loss.begin(), loss.end()) - loss.begin();
+    EXPECT_TRUE(torch::allclose(dst.codes[k], pd::project_to_unit_ball(src.codes.narrow(0, best, 1)).squeeze(0)))
+        << "outfit " << k << ": expected source code " << best;
+  }
 }
