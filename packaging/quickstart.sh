@@ -11,6 +11,14 @@ shift || true
 BUILD_DIR="${POINTDRAPE_BUILD_DIR:-build}"
 # Two compile jobs: a libtorch translation unit needs ~1.2 GB and the machine has 2 cores.
 JOBS="${POINTDRAPE_JOBS:-2}"
+# A full build is ~0.6 GB (one shared precompiled torch header) plus the tests' scratch files:
+# stop with a clear message rather than a compiler's "No space left on device".
+mkdir -p "$BUILD_DIR"
+free_mb=$(( $(df -Pk "$BUILD_DIR" | awk 'NR==2 {print $4}') / 1024 ))
+if [ "$free_mb" -lt 2048 ]; then
+  echo "quickstart: only $free_mb MB free on the file system of $BUILD_DIR; building and testing need about 2 GB" >&2
+  exit 1
+fi
 if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
   cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
 fi
