@@ -139,7 +139,12 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
   std::vector<int64_t> fresh;
   for (size_t i = 0; i < model.outfit_ids.size(); ++i) {
     auto it = src_row.find(model.outfit_ids[i]);
-    if (it == src_row.end() || it->second >= src.codes.size(0)) {
+    // Ids restart at 00000 in every dataset: an outfit of another set must not take a code.
+    const auto class_of = [](const DrapeModel& m, size_t k) {
+      return k < m.outfit_classes.size() ? m.outfit_classes[k] : std::string();
+    };
+    if (it == src_row.end() || it->second >= src.codes.size(0) ||
+        class_of(src, static_cast<size_t>(it->second)) != class_of(model, i)) {
       fresh.push_back(static_cast<int64_t>(i));
       continue;
     }
@@ -150,8 +155,19 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
   if (train->num_outfits() != model.codes.size(0))
     throw_error(where, "the training data has " + std::to_string(train->num_outfits()) + " outfits for " +
                            std::to_string(model.codes.size(0)) + " codes");
+  // Candidates: the source codes of outfits of the same class (all when it has none).
+  std::map<std::string, torch::Tensor> by_class;
+  const auto candidates_for = [&](const std::string& cls) {
+    auto it = by_class.find(cls);
+    if (it != by_class.end()) return it->second;
+    std::vector<int64_t> rows;
+    for (size_t k = 0; k < src.outfit_classes.size() && k < static_cast<size_t>(src.codes.size(0)); ++k)
+      if (src.outfit_classes[k] == cls) rows.push_back(static_cast<int64_t>(k));
+    torch::Tensor c = rows.empty() ? src.codes : src.codes.index_select(0, torch::tensor(rows, torch::kInt64));
+    by_class[cls] = c;
+    return c;
+  };
   DrapeModel candidates = model;  // shares the (copied) network
-  candidates.codes = src.codes;
   CodeFitOptions nearest;
   nearest.steps = 0;
   nearest.starts = 1;
@@ -164,6 +180,9 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
     const auto& rows = groups[static_cast<size_t>(fresh[j])];
     if (rows.empty()) continue;
     nearest.seed = static_cast<uint64_t>(fresh[j]);
+    candidates.codes = candidates_for(static_cast<size_t>(fresh[j]) < model.outfit_classes.size()
+                                          ? model.outfit_classes[static_cast<size_t>(fresh[j])]
+                                          : std::string());
     torch::Tensor z = fit_code_3d(candidates, *train, {rows[0]}, nearest);
     model.codes[fresh[j]].copy_(z);
     ++r.nearest;

@@ -300,6 +300,8 @@ TEST(DrapeTrain, InitFromModelCopiesTheNetworkAndMatchingCodes) {
   src.outfit_ids = {"00000", "00001"};
   pd::DrapeModel dst = pd::make_drape_model(tiny_config(), 3, 0.1, 2);
   dst.outfit_ids = {"00001", "00002", "00000"};
+  src.outfit_classes = {"skirt", "dress"};
+  dst.outfit_classes = {"dress", "top", "skirt"};
   const torch::Tensor fresh = dst.codes[1].clone();
   ASSERT_FALSE(torch::equal(dst.codes[0], src.codes[1]));
   EXPECT_EQ(pd::init_from_model(dst, src, "--init a.pt").copied, 2);
@@ -333,14 +335,21 @@ TEST(DrapeTrain, InitFromModelCopiesTheNetworkAndMatchingCodes) {
   EXPECT_THROW(pd::init_from_model(dst, regrid, "--init grid.pt"), pd::Error);
 }
 
-// With the training data, a new outfit starts from the source code that drapes its first
-// sample best (checked here against the Chamfer of every source code on that sample).
+// With the training data, a new outfit starts from the code of the source outfit of its class
+// that drapes its first sample best, of any class when the source has none of its class
+// (checked here against the Chamfer of each candidate code on that sample).
 TEST(DrapeTrain, InitFromModelStartsNewOutfitsFromTheirBestFittingCode) {
   const pd::DrapeData data = tiny_data(3, 2, 256, 4);  // ids o0 o1 o2
   pd::DrapeModel src = pd::make_drape_model(tiny_config(), 4, 0.5, 3);
-  src.outfit_ids = {"o0", "a", "b", "c"};
+  src.outfit_ids = {"o0", "a", "b", "o1"};
+  // src o0 and a have the class of data o0 and o2; src o1 is a dress (another outfit); no src outfit
+  // has data o1's class.
+  src.outfit_classes = {data.outfit_classes[0], data.outfit_classes[2], "dress", "dress"};
+  ASSERT_EQ(data.outfit_classes[0], data.outfit_classes[2]);
+  ASSERT_NE(data.outfit_classes[1], data.outfit_classes[0]);
   pd::DrapeModel dst = pd::make_drape_model(tiny_config(), 3, 0.1, 5);
   dst.outfit_ids = data.outfit_ids;
+  dst.outfit_classes = data.outfit_classes;
   const pd::InitFromModel r = pd::init_from_model(dst, src, "--init a.pt", &data);
   EXPECT_EQ(r.copied, 1);
   EXPECT_EQ(r.nearest, 2);
@@ -351,7 +360,8 @@ TEST(DrapeTrain, InitFromModelStartsNewOutfitsFromTheirBestFittingCode) {
     const torch::Tensor body = data.body_points[row].unsqueeze(0);
     const pd::CanonicalFrame frame = pd::canonical_frame(body, data.global_orient[row].unsqueeze(0));
     std::vector<double> loss;
-    for (int64_t c = 0; c < 4; ++c)
+    const int64_t n_candidates = k == 2 ? 2 : 4;  // o2: the two t-shirt codes; o1: all
+    for (int64_t c = 0; c < n_candidates; ++c)
       loss.push_back(pd::chamfer_squared(frame.to_world(dst.net->forward(frame.to_canonical(body), src.codes.narrow(0, c, 1))),
                                          data.targets[row].unsqueeze(0)).item<double>());
     const int64_t best = std::min_element(loss.begin(), loss.end()) - loss.begin();
