@@ -50,7 +50,7 @@ void add_drape_commands(Commands& c) {
     s->add_option("--max-outfits", o->max_outfits, "Use only the first N training outfits");
     s->add_flag("--resume", o->resume, "Resume from the checkpoint <out>.ckpt when it exists");
     s->add_option("--init", o->init,
-                  "Start from this model's network and the codes of outfits with the same id (e.g. after "
+                  "Start from this model's network and the codes of outfits with the same id and class (e.g. after "
                   "extending the dataset); ignored when --resume finds a checkpoint");
     s->callback([o, s] {
       std::vector<std::string> args;

@@ -58,6 +58,23 @@ std::vector<std::vector<int64_t>> rows_by_outfit(const DrapeData& d) {
   return r;
 }
 
+// The `count` codes of `cand` (K,d) whose drapes fit sample `row` best (Chamfer on up to 1024
+// sampled points), best first. Grad mode off.
+torch::Tensor best_fitting_codes(DrapeNet& net, const DrapeData& data, int64_t row, const torch::Tensor& cand,
+                                 int64_t count, int points) {
+  torch::NoGradGuard ng;
+  Batch b = make_batch(data, torch::tensor({row}, torch::kInt64), std::min(points, 1024), true);
+  std::vector<torch::Tensor> losses;
+  for (int64_t k0 = 0; k0 < cand.size(0); k0 += 16) {
+    const int64_t k = std::min<int64_t>(16, cand.size(0) - k0);
+    torch::Tensor pc = net->forward(b.body_c.expand({k, -1, -1}).contiguous(), cand.narrow(0, k0, k));
+    torch::Tensor pw = torch::bmm(pc, b.frame.R.expand({k, -1, -1}).transpose(1, 2)) + b.frame.t;
+    losses.push_back(chamfer_squared(pw, b.target.expand({k, -1, -1}).contiguous()));
+  }
+  torch::Tensor l = torch::cat(losses);
+  return cand.index_select(0, std::get<1>(l.topk(std::min<int64_t>(count, l.size(0)), 0, false)));
+}
+
 }  // namespace
 
 DrapeTrainOptions parse_train_options(const std::string& config_json, const std::string& where) {
@@ -98,11 +115,6 @@ DrapeTrainOptions parse_train_options(const std::string& config_json, const std:
 
 InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const std::string& where,
                               const DrapeData* train, JobContext* ctx) {
-  const auto shape_string = [](const torch::Tensor& t) {
-    std::ostringstream s;
-    s << t.sizes();
-    return s.str();
-  };
   // Same parameter shapes are not enough: grid sizes and the output mode change the function.
   const DrapeConfig &c = model.config, &o = src.config;
   const auto heads = [](const DrapeConfig& k) {
@@ -120,19 +132,12 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
                            ") differs from '" + c.name + "' (width " + std::to_string(c.width) + ", blocks " +
                            heads(c) + ")");
   torch::NoGradGuard ng;
+  // The same config builds the same parameters (names and shapes).
   auto from = src.net->named_parameters();
-  auto to = model.net->named_parameters();
-  if (from.size() != to.size())
-    throw_error(where, "the model has " + std::to_string(from.size()) + " parameter tensors, expected " +
-                           std::to_string(to.size()) + " (another network config)");
-  for (auto& p : to) {
-    const torch::Tensor* s = from.find(p.key());
-    if (!s) throw_error(where, "has no parameter '" + p.key() + "' (another network config)");
-    if (!s->sizes().equals(p.value().sizes()))
-      throw_error(where, "parameter '" + p.key() + "' has shape " + shape_string(*s) + ", expected " +
-                             shape_string(p.value()) + " (another network config)");
-  }
-  for (auto& p : to) p.value().copy_(*from.find(p.key()));
+  for (auto& p : model.net->named_parameters()) p.value().copy_(from[p.key()]);
+  const auto class_of = [](const DrapeModel& m, size_t k) {
+    return k < m.outfit_classes.size() ? m.outfit_classes[k] : std::string();
+  };
   std::map<std::string, int64_t> src_row;
   for (size_t i = 0; i < src.outfit_ids.size(); ++i) src_row[src.outfit_ids[i]] = static_cast<int64_t>(i);
   InitFromModel r;
@@ -140,9 +145,6 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
   for (size_t i = 0; i < model.outfit_ids.size(); ++i) {
     auto it = src_row.find(model.outfit_ids[i]);
     // Ids restart at 00000 in every dataset: an outfit of another set must not take a code.
-    const auto class_of = [](const DrapeModel& m, size_t k) {
-      return k < m.outfit_classes.size() ? m.outfit_classes[k] : std::string();
-    };
     if (it == src_row.end() || it->second >= src.codes.size(0) ||
         class_of(src, static_cast<size_t>(it->second)) != class_of(model, i)) {
       fresh.push_back(static_cast<int64_t>(i));
@@ -167,10 +169,6 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
     by_class[cls] = c;
     return c;
   };
-  DrapeModel candidates = model;  // shares the (copied) network
-  CodeFitOptions nearest;
-  nearest.steps = 0;
-  nearest.starts = 1;
   const auto groups = rows_by_outfit(*train);
   for (size_t j = 0; j < fresh.size(); ++j) {
     if (ctx) {
@@ -179,16 +177,16 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
     }
     const auto& rows = groups[static_cast<size_t>(fresh[j])];
     if (rows.empty()) continue;
-    nearest.seed = static_cast<uint64_t>(fresh[j]);
-    candidates.codes = candidates_for(static_cast<size_t>(fresh[j]) < model.outfit_classes.size()
-                                          ? model.outfit_classes[static_cast<size_t>(fresh[j])]
-                                          : std::string());
-    torch::Tensor z = fit_code_3d(candidates, *train, {rows[0]}, nearest);
-    model.codes[fresh[j]].copy_(z);
+    torch::manual_seed(static_cast<uint64_t>(fresh[j]));
+    const torch::Tensor cand = candidates_for(class_of(model, static_cast<size_t>(fresh[j])));
+    const CodeFitOptions fit;  // the start selection of fit_code_3d, no steps
+    torch::Tensor z = best_fitting_codes(model.net, *train, rows[0], cand, 1, fit.points);
+    model.codes[fresh[j]].copy_(project_to_unit_ball(z).squeeze(0));
     ++r.nearest;
   }
   return r;
 }
+
 
 torch::Tensor fit_code_3d(DrapeModel& model, const DrapeData& data, const std::vector<int64_t>& rows_in,
                           const CodeFitOptions& opt) {
@@ -202,21 +200,7 @@ torch::Tensor fit_code_3d(DrapeModel& model, const DrapeData& data, const std::v
   // Starting points: the training codes that fit the first sample best.
   torch::Tensor cand = model.codes.defined() && model.codes.size(0) > 0 ? model.codes.detach()
                                                                       : torch::randn({8, d}) * 0.1;
-  torch::Tensor start;
-  {
-    torch::NoGradGuard ng;
-    Batch b = make_batch(data, rows.narrow(0, 0, 1), std::min(opt.points, 1024), true);
-    std::vector<torch::Tensor> losses;
-    for (int64_t k0 = 0; k0 < cand.size(0); k0 += 16) {
-      const int64_t k = std::min<int64_t>(16, cand.size(0) - k0);
-      torch::Tensor pc = net->forward(b.body_c.expand({k, -1, -1}).contiguous(), cand.narrow(0, k0, k));
-      torch::Tensor pw = torch::bmm(pc, b.frame.R.expand({k, -1, -1}).transpose(1, 2)) + b.frame.t;
-      losses.push_back(chamfer_squared(pw, b.target.expand({k, -1, -1}).contiguous()));
-    }
-    torch::Tensor l = torch::cat(losses);
-    const int64_t S = std::min<int64_t>(opt.starts, l.size(0));
-    start = cand.index_select(0, std::get<1>(l.topk(S, 0, false)));
-  }
+  const torch::Tensor start = best_fitting_codes(net, data, rows_in[0], cand, opt.starts, opt.points);
   const int64_t S = start.size(0);
   torch::Tensor z = start.clone().requires_grad_(true);
   torch::optim::Adam adam({z}, torch::optim::AdamOptions(opt.lr).betas({0.5, 0.9}).eps(1e-4));
