@@ -398,10 +398,10 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
   DrapeNet& net = model.net;
   net->eval();
   auto groups = rows_by_outfit(holdout);
-  std::map<std::string, std::pair<double, int64_t>> per_class;
+  std::map<std::string, std::pair<double, int64_t>> per_class, per_class_fit;
   json per_outfit = json::array();
-  double chamfer_sum = 0, emd_sum = 0;
-  int64_t samples = 0, outfits = 0;
+  double chamfer_sum = 0, emd_sum = 0, fit_chamfer_sum = 0;
+  int64_t samples = 0, outfits = 0, fit_samples = 0;
   const int64_t G = static_cast<int64_t>(groups.size());
   for (int64_t k = 0; k < G; ++k) {
     if (opt.max_outfits > 0 && outfits >= opt.max_outfits) break;
@@ -417,6 +417,18 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
     fo.seed = opt.fit.seed + static_cast<uint64_t>(k);
     torch::Tensor z = fit_code_3d(model, holdout, fit_rows, fo);
     torch::NoGradGuard ng;
+    // The fitting poses at every point: how well the network can drape this outfit at all
+    // (against the unseen poses' figure: how well the fitted code carries to new poses).
+    double fit_sum = 0;
+    for (int64_t r : fit_rows) {
+      Batch b = make_batch(holdout, torch::tensor({r}, torch::kInt64), 0, false);
+      fit_sum += chamfer_squared(b.frame.to_world(net->forward(b.body_c, z.unsqueeze(0))), b.target).item<double>();
+    }
+    fit_chamfer_sum += fit_sum;
+    fit_samples += static_cast<int64_t>(fit_rows.size());
+    auto& fc = per_class_fit[holdout.outfit_classes[k]];
+    fc.first += fit_sum;
+    fc.second += static_cast<int64_t>(fit_rows.size());
     double outfit_sum = 0;
     for (size_t r = opt.fit_poses; r < rows.size(); ++r) {
       Batch b = make_batch(holdout, torch::tensor({rows[r]}, torch::kInt64), 0, false);
@@ -440,6 +452,7 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
     per_outfit.push_back({{"id", holdout.outfit_ids[k]},
                           {"class", holdout.outfit_classes[k]},
                           {"chamfer_m2", outfit_sum / measured},
+                          {"fit_chamfer_m2", fit_sum / static_cast<double>(fit_rows.size())},
                           {"poses", measured}});
   }
   if (samples == 0) throw_error("eval-drape", "no outfit has more poses than the fitting poses (" + std::to_string(opt.fit_poses) + ")");
@@ -454,6 +467,10 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
     worst = std::max(worst, v.first / v.second);
   }
   out["per_class_chamfer_m2"] = pc;
+  json pf = json::object();
+  for (auto& [cls, v] : per_class_fit) pf[cls] = v.first / v.second;
+  out["fit_chamfer_m2"] = fit_chamfer_sum / fit_samples;
+  out["per_class_fit_chamfer_m2"] = pf;
   out["per_class_samples"] = pn;
   out["worst_class_chamfer_m2"] = worst;
   out["per_outfit"] = per_outfit;

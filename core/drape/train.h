@@ -97,7 +97,9 @@ struct DrapeEvalOptions {
 };
 // Held-out evaluation (see `pointdrape eval-drape`): JSON with chamfer_m2 (mean
 // over samples of mean squared NN distance each way, summed over both
-// directions, m^2), per_class chamfer, emd_m, samples, outfits.
+// directions, m^2) on the poses after the fitting poses, per_class chamfer, emd_m, samples,
+// outfits, and fit_chamfer_m2 / per_class_fit_chamfer_m2: the same metric on the fitting poses
+// themselves (what the network can drape at all; the gap to chamfer_m2 is the new poses' share).
 std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeEvalOptions& opt,
                        JobContext* ctx = nullptr);
 

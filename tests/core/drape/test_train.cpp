@@ -190,6 +190,13 @@ TEST(DrapeTrain, FitCodeRecoversATrainingOutfit) {
   double sum = 0;
   for (const auto& o : j["per_outfit"]) sum += o["chamfer_m2"].get<double>() * o["poses"].get<int>();
   EXPECT_NEAR(sum / 2, j["chamfer_m2"].get<double>(), 1e-9);
+  // The fitting poses' figure: one fitting pose per outfit, so it is the mean of the outfits'.
+  const double fit_mean =
+      (j["per_outfit"][0]["fit_chamfer_m2"].get<double>() + j["per_outfit"][1]["fit_chamfer_m2"].get<double>()) / 2;
+  EXPECT_NEAR(fit_mean, j["fit_chamfer_m2"].get<double>(), 1e-9);
+  EXPECT_GT(j["fit_chamfer_m2"].get<double>(), 0);
+  EXPECT_LT(j["fit_chamfer_m2"].get<double>(), 5e-3);
+  EXPECT_TRUE(j["per_class_fit_chamfer_m2"].contains("skirt"));
   EXPECT_EQ(j["per_outfit"][1]["id"].get<std::string>(), data.outfit_ids[1]);
 }
 
