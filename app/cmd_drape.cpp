@@ -91,8 +91,10 @@ void add_drape_commands(Commands& c) {
         run_with_progress_bar("train-drape --init", [&](JobContext& ctx) {
           r = init_from_model(model, src, "--init " + o->init, &train, &ctx);
         });
-        log_info("train-drape: network from ", o->init, "; of ", model.outfit_ids.size(), " outfit codes ", r.copied,
-                 " copied by id, ", r.nearest, " started from its best-fitting code");
+        log_info("train-drape: network from ", o->init,
+                 r.grown_blocks ? " with " + std::to_string(r.grown_blocks) + " new blocks appended" : std::string(),
+                 "; of ", model.outfit_ids.size(), " outfit codes ", r.copied, " copied by id, ", r.nearest,
+                 " started from its best-fitting code");
       }
       DrapeTrainLog log;
       run_with_progress_bar("train-drape", [&](JobContext& ctx) {

@@ -175,6 +175,54 @@ DrapeNetImpl::DrapeNetImpl(const DrapeConfig& config) : config_(config) {
   adain_b_ = register_parameter("adain_b", torch::zeros({2 * adain_total_}));
 }
 
+void DrapeNetImpl::grow_from(const DrapeNetImpl& src, float gain, const std::string& where) {
+  const DrapeConfig &c = config_, &o = src.config_;
+  const auto same_head = [](const DrapeHeadSpec& a, const DrapeHeadSpec& b) {
+    return a.dim == b.dim && a.grid == b.grid && a.features == b.features;
+  };
+  bool prefix = o.blocks.size() <= c.blocks.size();
+  for (size_t i = 0; prefix && i < o.blocks.size(); ++i) {
+    prefix = o.blocks[i].size() == c.blocks[i].size();
+    for (size_t h = 0; prefix && h < o.blocks[i].size(); ++h) prefix = same_head(o.blocks[i][h], c.blocks[i][h]);
+  }
+  if (!prefix || c.code_dim != o.code_dim || c.width != o.width || c.output_hidden != o.output_hidden ||
+      c.output_residual != o.output_residual || c.style_mlp != o.style_mlp)
+    throw_error(where, "network config '" + c.name + "' is not '" + o.name +
+                           "' with blocks appended (same code_dim, width, style_mlp, output and first " +
+                           std::to_string(o.blocks.size()) + " blocks)");
+  torch::NoGradGuard ng;
+  // Every parameter but the AdaIN table has the same name and shape in both networks.
+  auto from = src.named_parameters();
+  for (auto& p : named_parameters()) {
+    if (p.key() == "adain_w" || p.key() == "adain_b" || !from.contains(p.key())) continue;
+    p.value().copy_(from[p.key()]);
+  }
+  // The AdaIN table: src's layers are this network's first ones (stem and src's blocks) and its
+  // last (the output layer); the appended blocks' layers lie between.
+  const size_t Ls = src.adain_channels_.size(), Ld = adain_channels_.size();
+  const int Ts = src.adain_total_, Td = adain_total_;
+  const auto copy_layer = [&](int off_src, int off_dst, int n) {
+    for (int half = 0; half < 2; ++half) {  // gammas, then betas
+      adain_w_.narrow(0, half * Td + off_dst, n).copy_(src.adain_w_.narrow(0, half * Ts + off_src, n));
+      adain_b_.narrow(0, half * Td + off_dst, n).copy_(src.adain_b_.narrow(0, half * Ts + off_src, n));
+    }
+  };
+  int off = 0;
+  for (size_t l = 0; l + 1 < Ls; ++l) {
+    copy_layer(off, off, src.adain_channels_[l]);
+    off += src.adain_channels_[l];
+  }
+  copy_layer(Ts - src.adain_channels_[Ls - 1], Td - adain_channels_[Ld - 1], adain_channels_[Ld - 1]);
+  const int C = c.width;
+  for (size_t bi = o.blocks.size(); bi < blocks_.size(); ++bi) {
+    const int u = blocks_[bi].adain_union;
+    adain_w_.narrow(0, u, C).zero_();
+    adain_b_.narrow(0, u, C).fill_(gain - 1.0f);
+    adain_w_.narrow(0, Td + u, C).zero_();
+    adain_b_.narrow(0, Td + u, C).zero_();
+  }
+}
+
 int64_t DrapeNetImpl::num_parameters() const {
   int64_t n = 0;
   for (const auto& p : parameters()) n += p.numel();

@@ -54,6 +54,14 @@ class DrapeNetImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& points, const torch::Tensor& codes);
 
   const DrapeConfig& config() const { return config_; }
+
+  // Growth (`train-drape --init` from a model with fewer blocks): copies src's weights into this
+  // network, whose config must be src's with blocks appended (pd::Error naming `where` otherwise).
+  // Each appended block's output AdaIN starts at scale `gain` (1 + gamma = gain, beta 0, both
+  // independent of the code) and its other weights keep their fresh values, so the grown network
+  // drapes like src up to O(gain) at first while every new weight still gets a gradient
+  // (gain 0 reproduces src exactly, but then the new blocks cannot learn).
+  void grow_from(const DrapeNetImpl& src, float gain, const std::string& where);
   int64_t num_parameters() const;
   // Tests: run the differentiable (autograd) path even with grad mode off, or
   // with frozen weights instead of the fused code-gradient path.

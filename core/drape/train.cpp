@@ -126,21 +126,30 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
     }
     return s.str();
   };
-  if (c.code_dim != o.code_dim || c.width != o.width || c.output_hidden != o.output_hidden ||
-      c.output_residual != o.output_residual || c.style_mlp != o.style_mlp || heads(c) != heads(o))
-    throw_error(where, "network config '" + o.name + "' (width " + std::to_string(o.width) + ", blocks " + heads(o) +
-                           ") differs from '" + c.name + "' (width " + std::to_string(c.width) + ", blocks " +
-                           heads(c) + ")");
+  const bool same_trunk = c.code_dim == o.code_dim && c.width == o.width && c.output_hidden == o.output_hidden &&
+                          c.output_residual == o.output_residual && c.style_mlp == o.style_mlp;
+  const std::string hc = heads(c), ho = heads(o);
+  const bool appended = c.blocks.size() > o.blocks.size() && hc.compare(0, ho.size(), ho) == 0;
+  if (!same_trunk || (hc != ho && !appended))
+    throw_error(where, "network config '" + o.name + "' (width " + std::to_string(o.width) + ", blocks " + ho +
+                           ") differs from '" + c.name + "' (width " + std::to_string(c.width) + ", blocks " + hc +
+                           "), and is not it with blocks appended");
+  InitFromModel r;
+  if (appended) {
+    model.net->grow_from(*src.net, kGrowGain, where);
+    r.grown_blocks = static_cast<int>(c.blocks.size() - o.blocks.size());
+  } else {
+    torch::NoGradGuard ng;
+    // The same config builds the same parameters (names and shapes).
+    auto from = src.net->named_parameters();
+    for (auto& p : model.net->named_parameters()) p.value().copy_(from[p.key()]);
+  }
   torch::NoGradGuard ng;
-  // The same config builds the same parameters (names and shapes).
-  auto from = src.net->named_parameters();
-  for (auto& p : model.net->named_parameters()) p.value().copy_(from[p.key()]);
   const auto class_of = [](const DrapeModel& m, size_t k) {
     return k < m.outfit_classes.size() ? m.outfit_classes[k] : std::string();
   };
   std::map<std::string, int64_t> src_row;
   for (size_t i = 0; i < src.outfit_ids.size(); ++i) src_row[src.outfit_ids[i]] = static_cast<int64_t>(i);
-  InitFromModel r;
   std::vector<int64_t> fresh;
   for (size_t i = 0; i < model.outfit_ids.size(); ++i) {
     auto it = src_row.find(model.outfit_ids[i]);

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "core/drape/network.h"
+#include "core/util/error.h"
 #include "core/util/files.h"
 
 namespace {
@@ -94,6 +95,68 @@ TEST(DrapeNetwork, CodesOutsideTheBallAreClipped) {
   // ... while different codes inside the ball give different outfits.
   torch::Tensor d = net->forward(p, z.narrow(0, 1, 1));
   EXPECT_GT((a - d).abs().max().item<float>(), 1e-5);
+}
+
+// Growth: tiny's two blocks plus a third. With gain 0 the grown network drapes exactly like the
+// source; with a small gain it stays close, and the new block's weights get gradients.
+TEST(DrapeNetwork, GrowFromAppendsBlocksThatStartNearlySilent) {
+  torch::manual_seed(3);
+  pd::DrapeNet src(tiny_config());
+  {
+    torch::NoGradGuard ng;  // a source that does something: the fresh output head is near identity
+    for (auto& p : src->parameters()) p.add_(torch::randn_like(p) * 0.2);
+  }
+  const auto grown_config = [](const std::string& appended) {
+    return pd::parse_drape_config(R"({
+      "name": "tiny_grown", "code_dim": 8, "style_mlp": [32, 32], "width": 16, "output_hidden": 16,
+      "block_types": {"A": [{"dim": 2, "grid": 16, "features": 8}, {"dim": 3, "grid": 8, "features": 8}],
+                      "B": [{"dim": 2, "grid": 8, "features": 4}]},
+      "blocks": ["A", "A", )" + appended + "]}",
+                                  "grown config");
+  };
+  const torch::Tensor p = body_like_cloud(2, 500), z = torch::randn({2, 8}) * 0.5;
+  torch::NoGradGuard ng;
+  const torch::Tensor ref = src->forward(p, z);
+  const double moved = (ref - p).abs().mean().item<double>();
+  ASSERT_GT(moved, 1e-3);
+
+  pd::DrapeNet exact(grown_config("\"B\""));
+  exact->grow_from(*src, 0.0f, "test");
+  EXPECT_TRUE(torch::allclose(exact->forward(p, z), ref, 1e-4, 1e-5));
+  exact->set_force_autograd_path(true);
+  EXPECT_TRUE(torch::allclose(exact->forward(p, z), ref, 1e-4, 1e-5));
+
+  pd::DrapeNet grown(grown_config("\"B\", \"A\""));
+  grown->grow_from(*src, 0.1f, "test");
+  const double diff = (grown->forward(p, z) - ref).abs().mean().item<double>();
+  EXPECT_GT(diff, 0);
+  EXPECT_LT(diff, 0.5 * moved);
+  {
+    torch::AutoGradMode on(true);
+    grown->forward(p, z).pow(2).sum().backward();
+  }
+  for (const char* name : {"b2_union_w", "b2_kv_w", "b3_union_w"}) {
+    const torch::Tensor g = grown->named_parameters()[name].grad();
+    ASSERT_TRUE(g.defined()) << name;
+    EXPECT_GT(g.abs().sum().item<double>(), 0) << name;
+  }
+
+  // Not the source with blocks appended: another first block, or another width.
+  pd::DrapeNet other(pd::parse_drape_config(R"({
+      "name": "reordered", "code_dim": 8, "style_mlp": [32, 32], "width": 16, "output_hidden": 16,
+      "block_types": {"A": [{"dim": 2, "grid": 16, "features": 8}, {"dim": 3, "grid": 8, "features": 8}],
+                      "B": [{"dim": 2, "grid": 8, "features": 4}]},
+      "blocks": ["B", "A", "A"]})", "reordered"));
+  try {
+    other->grow_from(*src, 0.1f, "--init small.pt");
+    FAIL() << "expected an error";
+  } catch (const pd::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--init small.pt"), std::string::npos) << e.what();
+  }
+  pd::DrapeNet smaller(pd::parse_drape_config(R"({"name": "one", "code_dim": 8, "style_mlp": [32, 32], "width": 16,
+      "output_hidden": 16, "block_types": {"A": [{"dim": 2, "grid": 16, "features": 8}, {"dim": 3, "grid": 8, "features": 8}]},
+      "blocks": ["A"]})", "one block"));
+  EXPECT_THROW(smaller->grow_from(*src, 0.1f, "test"), pd::Error);
 }
 
 TEST(DrapeNetwork, ShippedConfigsParse) {

@@ -340,6 +340,19 @@ TEST(DrapeTrain, InitFromModelCopiesTheNetworkAndMatchingCodes) {
   grid["block_types"]["A"][0]["grid"] = 32;  // same parameter shapes, another function
   pd::DrapeModel regrid = pd::make_drape_model(pd::parse_drape_config(grid.dump(), "grid"), 2, 0.1, 1);
   EXPECT_THROW(pd::init_from_model(dst, regrid, "--init grid.pt"), pd::Error);
+
+  // A deeper config (the source's blocks and one more) grows from it; a shallower one does not.
+  nlohmann::json deeper = nlohmann::json::parse(tiny_config().json);
+  deeper["blocks"] = {"A", "A", "A"};
+  pd::DrapeModel deep = pd::make_drape_model(pd::parse_drape_config(deeper.dump(), "deeper"), 3, 0.1, 3);
+  deep.outfit_ids = dst.outfit_ids;
+  deep.outfit_classes = dst.outfit_classes;
+  const pd::InitFromModel g = pd::init_from_model(deep, src, "--init a.pt");
+  EXPECT_EQ(g.grown_blocks, 1);
+  EXPECT_EQ(g.copied, 2);
+  EXPECT_TRUE(torch::equal(deep.codes[0], src.codes[1]));
+  EXPECT_TRUE(torch::equal(deep.net->named_parameters()["b1_kv_w"], src.net->named_parameters()["b1_kv_w"]));
+  EXPECT_THROW(pd::init_from_model(dst, deep, "--init deep.pt"), pd::Error);
 }
 
 // With the training data, a new outfit starts from the code of the source outfit of its class
