@@ -1,8 +1,11 @@
 // Draping network: shapes, canonical frame, equivariance, code projection.
+#include <filesystem>
+
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include "core/drape/network.h"
+#include "core/drape/train.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 
@@ -160,10 +163,16 @@ TEST(DrapeNetwork, GrowFromAppendsBlocksThatStartNearlySilent) {
 }
 
 TEST(DrapeNetwork, ShippedConfigsParse) {
-  for (const char* name : {"configs/drape_fast.json", "configs/drape_paper.json"}) {
-    pd::DrapeConfig c = pd::load_drape_config(pd::asset_path(name));
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(pd::asset_path("configs"))) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("drape_", 0) != 0 || e.path().extension() != ".json") continue;
+    pd::DrapeConfig c = pd::load_drape_config(e.path().string());
     EXPECT_FALSE(c.blocks.empty()) << name;
+    EXPECT_NO_THROW(pd::parse_train_options(c.json, name)) << name;
+    ++n;
   }
+  EXPECT_GE(n, 2);  // drape_fast and drape_paper at least
   EXPECT_THROW(pd::parse_drape_config("{\"blocks\": [\"X\"]}", "bad"), std::exception);
   EXPECT_THROW(pd::parse_drape_config("{nope", "bad"), std::exception);
 }
