@@ -51,7 +51,8 @@ void add_drape_commands(Commands& c) {
     s->add_flag("--resume", o->resume, "Resume from the checkpoint <out>.ckpt when it exists");
     s->add_option("--init", o->init,
                   "Start from this model's network and the codes of outfits with the same id and class (e.g. after "
-                  "extending the dataset); ignored when --resume finds a checkpoint");
+                  "extending the dataset); a --config that is this model's with blocks appended grows it; ignored "
+                  "when --resume finds a checkpoint");
     s->callback([o, s] {
       std::vector<std::string> args;
       for (const auto* opt : s->get_options())
