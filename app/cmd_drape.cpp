@@ -93,7 +93,8 @@ void add_drape_commands(Commands& c) {
           r = init_from_model(model, src, "--init " + o->init, &train, &ctx);
         });
         log_info("train-drape: network from ", o->init,
-                 r.grown_blocks ? " with " + std::to_string(r.grown_blocks) + " new blocks appended" : std::string(),
+                 r.grown_blocks ? " grown by " + std::to_string(r.grown_blocks) + (r.grown_blocks == 1 ? " block" : " blocks")
+                                : std::string(),
                  "; of ", model.outfit_ids.size(), " outfit codes ", r.copied, " copied by id, ", r.nearest,
                  " started from its best-fitting code");
       }
