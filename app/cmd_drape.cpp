@@ -153,7 +153,7 @@ void add_drape_commands(Commands& c) {
     struct Opts {
       std::string a, b;
       int skip_poses = 0, max_outfits = 0;
-      bool json = false;
+      bool json = false, same_sites = false;
     };
     auto o = std::make_shared<Opts>();
     CLI::App* s = c.root.add_subcommand(
@@ -162,14 +162,18 @@ void add_drape_commands(Commands& c) {
     s->add_option("b", o->b, "Dataset folder with the same outfits and poses")->required();
     s->add_option("--skip-poses", o->skip_poses, "Skip the first N pose samples of each outfit")->capture_default_str();
     s->add_option("--max-outfits", o->max_outfits, "Compare at most N outfits (0 = all)");
+    s->add_flag("--same-sites", o->same_sites,
+                "Compare the two drapes at the same surface points, not the stored points (samples of another garment mesh are left out and counted)");
     s->add_flag("--json", o->json, "Print one JSON object");
     s->callback([o] {
-      const SamplingFloor d = dataset_distance(o->a, o->b, o->skip_poses, o->max_outfits);
+      const SamplingFloor d = dataset_distance(o->a, o->b, o->skip_poses, o->max_outfits, o->same_sites);
       nlohmann::json j;
       j["chamfer_m2"] = d.chamfer_m2;
       j["per_class_chamfer_m2"] = d.per_class;
       j["samples"] = d.samples;
-      j["convention"] = "mean over matching samples of the squared Chamfer (both directions summed) of the stored points, m^2";
+      if (o->same_sites) j["skipped_other_mesh"] = d.skipped_other_mesh;
+      j["convention"] = std::string("mean over matching samples of the squared Chamfer (both directions summed) of ") +
+                        (o->same_sites ? "the same surface sites on both drapes" : "the stored points") + ", m^2";
       std::printf("%s\n", (o->json ? j.dump() : j.dump(2)).c_str());
     });
   }

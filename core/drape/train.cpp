@@ -544,14 +544,16 @@ SamplingFloor sampling_floor(const std::string& dataset_dir, int fit_poses, int 
                            });
 }
 
-SamplingFloor dataset_distance(const std::string& dir_a, const std::string& dir_b, int skip_poses, int max_outfits) {
+SamplingFloor dataset_distance(const std::string& dir_a, const std::string& dir_b, int skip_poses, int max_outfits,
+                               bool same_sites) {
   const DatasetInfo info_b = read_dataset_info(dir_b);
   const std::set<std::string> ids_b(info_b.outfit_ids.begin(), info_b.outfit_ids.end());
-  return mean_over_samples(dir_a, skip_poses, max_outfits, false,
-                           [&](const OutfitData& o, const PoseSampleData& s, int, int p) -> double {
+  int64_t other_mesh = 0;
+  SamplingFloor out = mean_over_samples(dir_a, skip_poses, max_outfits, same_sites,
+                           [&](const OutfitData& o, const PoseSampleData& s, int k, int p) -> double {
                              if (!ids_b.count(o.id))
                                throw_error(dir_b, "has no outfit " + o.id + " (expected the same outfits as " + dir_a + ")");
-                             const OutfitData ob = read_outfit(dir_b, o.id, true, false);
+                             const OutfitData ob = read_outfit(dir_b, o.id, true, same_sites);
                              if (p >= static_cast<int>(ob.samples.size()))
                                throw_error(dir_b + "/" + o.id, "has " + std::to_string(ob.samples.size()) +
                                                                      " pose samples, expected at least " + std::to_string(p + 1));
@@ -562,8 +564,19 @@ SamplingFloor dataset_distance(const std::string& dir_a, const std::string& dir_
                                throw_error(dir_b + "/" + o.id, "pose sample " + std::to_string(p) +
                                                                      " is not the same outfit and pose as in " + dir_a);
                              if (s.points.empty() || sb.points.empty()) return -1;
-                             return chamfer_of_clouds(s.points, sb.points);
+                             if (!same_sites) return chamfer_of_clouds(s.points, sb.points);
+                             if (ob.rest.faces != o.rest.faces || sb.vertices.size() != s.vertices.size()) {
+                               ++other_mesh;  // no corresponding sites
+                               return -1;
+                             }
+                             const SurfaceSites sites = sample_surface_sites(
+                                 s.vertices, o.rest.faces, static_cast<int>(s.points.size() / 3),
+                                 0x9e3779b9ull * (k + 1) + 7919ull * (p + 1));
+                             return chamfer_of_clouds(surface_points(s.vertices, o.rest.faces, sites),
+                                                      surface_points(sb.vertices, o.rest.faces, sites));
                            });
+  out.skipped_other_mesh = other_mesh;
+  return out;
 }
 
 }  // namespace pd

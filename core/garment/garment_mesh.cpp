@@ -111,9 +111,9 @@ double mesh_area(const std::vector<float>& positions, const std::vector<int32_t>
   return s;
 }
 
-std::vector<float> sample_surface(const std::vector<float>& positions, const std::vector<int32_t>& faces, int n,
+SurfaceSites sample_surface_sites(const std::vector<float>& positions, const std::vector<int32_t>& faces, int n,
                                   uint64_t seed) {
-  std::vector<float> out(static_cast<size_t>(n) * 3, 0.f);
+  SurfaceSites out;
   const size_t nf = faces.size() / 3;
   std::vector<double> cdf(nf);
   double total = 0;
@@ -121,17 +121,15 @@ std::vector<float> sample_surface(const std::vector<float>& positions, const std
     total += tri_area(positions.data(), faces.data() + 3 * f);
     cdf[f] = total;
   }
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
   if (!(total > 0)) {
-    double c[3] = {0, 0, 0};
-    size_t nv = positions.size() / 3;
-    for (size_t i = 0; i < nv; ++i)
-      for (int k = 0; k < 3; ++k) c[k] += positions[3 * i + k] / std::max<size_t>(nv, 1);
-    for (int i = 0; i < n; ++i)
-      for (int k = 0; k < 3; ++k) out[3 * i + k] = static_cast<float>(c[k]);
+    out.degenerate_points = n;
     return out;
   }
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  out.face.resize(n);
+  out.s.resize(n);
+  out.t.resize(n);
   for (int i = 0; i < n; ++i) {
     double r = U(rng) * total;
     size_t f = std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin();
@@ -141,12 +139,43 @@ std::vector<float> sample_surface(const std::vector<float>& positions, const std
       s = 1 - s;
       t = 1 - t;
     }
+    out.face[i] = static_cast<int32_t>(f);
+    out.s[i] = s;
+    out.t[i] = t;
+  }
+  return out;
+}
+
+std::vector<float> surface_points(const std::vector<float>& positions, const std::vector<int32_t>& faces,
+                                  const SurfaceSites& sites) {
+  if (sites.degenerate_points > 0) {
+    std::vector<float> out(static_cast<size_t>(sites.degenerate_points) * 3, 0.f);
+    double c[3] = {0, 0, 0};
+    size_t nv = positions.size() / 3;
+    for (size_t i = 0; i < nv; ++i)
+      for (int k = 0; k < 3; ++k) c[k] += positions[3 * i + k] / std::max<size_t>(nv, 1);
+    for (int i = 0; i < sites.degenerate_points; ++i)
+      for (int k = 0; k < 3; ++k) out[3 * i + k] = static_cast<float>(c[k]);
+    return out;
+  }
+  const size_t n = sites.face.size();
+  std::vector<float> out(n * 3, 0.f);
+  for (size_t i = 0; i < n; ++i) {
+    const size_t f = static_cast<size_t>(sites.face[i]);
+    if (3 * f + 2 >= faces.size()) throw_error("surface_points", "sample site on face " + std::to_string(f) +
+                                                                     " of a mesh with " + std::to_string(faces.size() / 3) + " faces");
+    const double s = sites.s[i], t = sites.t[i];
     const float* a = positions.data() + 3 * faces[3 * f];
     const float* b = positions.data() + 3 * faces[3 * f + 1];
     const float* c = positions.data() + 3 * faces[3 * f + 2];
     for (int k = 0; k < 3; ++k) out[3 * i + k] = static_cast<float>(a[k] + s * (b[k] - a[k]) + t * (c[k] - a[k]));
   }
   return out;
+}
+
+std::vector<float> sample_surface(const std::vector<float>& positions, const std::vector<int32_t>& faces, int n,
+                                  uint64_t seed) {
+  return surface_points(positions, faces, sample_surface_sites(positions, faces, n, seed));
 }
 
 }  // namespace pd

@@ -31,6 +31,20 @@ void write_obj(const std::string& path, const TriMesh& mesh, const std::string& 
 std::vector<float> sample_surface(const std::vector<float>& positions, const std::vector<int32_t>& faces, int n,
                                   uint64_t seed);
 
+// Where sample_surface's points lie: per point its face and barycentric (s, t), the point being
+// a + s (b - a) + t (c - a). surface_points puts the same sites on another drape of the same mesh
+// (same faces): two drapes compared at corresponding surface points, free of sampling noise.
+// A zero-area mesh gives no sites and `degenerate_points` centroid points.
+struct SurfaceSites {
+  std::vector<int32_t> face;
+  std::vector<double> s, t;
+  int degenerate_points = 0;
+};
+SurfaceSites sample_surface_sites(const std::vector<float>& positions, const std::vector<int32_t>& faces, int n,
+                                  uint64_t seed);
+std::vector<float> surface_points(const std::vector<float>& positions, const std::vector<int32_t>& faces,
+                                  const SurfaceSites& sites);
+
 // Sum of triangle areas (m^2).
 double mesh_area(const std::vector<float>& positions, const std::vector<int32_t>& faces);
 

@@ -205,9 +205,10 @@ TEST(DrapeTrain, FitCodeRecoversATrainingOutfit) {
 namespace {
 // A one-outfit dataset in `dir`: a flat 1 m x 1 m "skirt" sheet with 3 pose samples, the sheet's
 // z = `z_step` x sample, sample s's pose[5] = pose[s], its stored points shifted by `point_shift`
-// along z from sample 1 on.
+// along z from sample 1 on, or its vertices by `vertex_shift` (before sampling, with seed
+// point_seed + sample).
 void write_sheet_dataset(const std::string& dir, float z_step, const std::array<float, 3>& pose,
-                         float point_shift = 0) {
+                         float point_shift = 0, float vertex_shift = 0, uint64_t point_seed = 100) {
   fs::create_directories(dir);
   pd::OutfitData o;
   o.id = "00000";
@@ -218,9 +219,9 @@ void write_sheet_dataset(const std::string& dir, float z_step, const std::array<
   for (int s = 0; s < 3; ++s) {
     pd::PoseSampleData d;
     d.vertices = o.rest.vertices;
-    for (size_t i = 2; i < d.vertices.size(); i += 3) d.vertices[i] = z_step * s;
+    for (size_t i = 2; i < d.vertices.size(); i += 3) d.vertices[i] = z_step * s + (s > 0 ? vertex_shift : 0.f);
     d.pose[5] = pose[s];
-    d.points = pd::sample_surface(d.vertices, o.rest.faces, pd::kDatasetPoints, 100 + s);
+    d.points = pd::sample_surface(d.vertices, o.rest.faces, pd::kDatasetPoints, point_seed + s);
     if (s > 0)
       for (size_t i = 2; i < d.points.size(); i += 3) d.points[i] += point_shift;
     o.samples.push_back(d);
@@ -268,6 +269,36 @@ TEST(DrapeTrain, DatasetDistanceComparesMatchingSamples) {
   EXPECT_NEAR(pd::dataset_distance(a, b, 1).chamfer_m2, 2e-4, 3e-6);
   EXPECT_NEAR(d.per_class.at("skirt"), d.chamfer_m2, 1e-12);
   EXPECT_THROW(pd::dataset_distance(a, c, 0), pd::Error);  // another pose in sample 1
+}
+
+// The same sheet with its points sampled with other seeds: the stored points differ by about the
+// sampling floor, the same sites on both drapes not at all; the sheet's vertices moved 1 cm along
+// its normal from the second pose on: exactly 1 cm each way at the same sites (2e-4 m^2).
+TEST(DrapeTrain, DatasetDistanceAtTheSameSitesSeesOnlyTheDrape) {
+  const TempDir tmp("pd_dsites");
+  const std::string root = tmp.dir.string();
+  const std::string a = root + "/a", b = root + "/b", c = root + "/c", d = root + "/d";
+  write_sheet_dataset(a, 0, {0, 0.1f, 0.2f});
+  write_sheet_dataset(b, 0, {0, 0.1f, 0.2f}, 0, 0, 900);
+  write_sheet_dataset(c, 0, {0, 0.1f, 0.2f}, 0, 0.01f);
+  const double floor = 2.0 / (M_PI * pd::kDatasetPoints);
+  EXPECT_GT(pd::dataset_distance(a, b, 0).chamfer_m2, 0.5 * floor);
+  const pd::SamplingFloor same = pd::dataset_distance(a, b, 0, 0, true);
+  EXPECT_EQ(same.samples, 3);
+  EXPECT_EQ(same.chamfer_m2, 0.0);
+  EXPECT_NEAR(pd::dataset_distance(a, c, 1, 0, true).chamfer_m2, 2e-4, 1e-7);
+  EXPECT_NEAR(pd::dataset_distance(a, c, 0, 0, true).per_class.at("skirt"), 2 * 2e-4 / 3, 1e-7);
+  EXPECT_EQ(same.skipped_other_mesh, 0);
+  // Another garment mesh (the sheet's diagonal flipped): no corresponding sites, so its samples are
+  // left out and counted; the stored points still compare.
+  write_sheet_dataset(d, 0, {0, 0.1f, 0.2f});
+  pd::OutfitData od = pd::read_outfit(d, "00000", true, true);
+  od.rest.faces = {0, 1, 3, 0, 3, 2};
+  pd::write_outfit(d, od);
+  const pd::SamplingFloor other = pd::dataset_distance(a, d, 0, 0, true);
+  EXPECT_EQ(other.samples, 0);
+  EXPECT_EQ(other.skipped_other_mesh, 3);
+  EXPECT_EQ(pd::dataset_distance(a, d, 0).samples, 3);
 }
 
 // A time limit inside an epoch keeps the steps taken but counts only complete epochs, so

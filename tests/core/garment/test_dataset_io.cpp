@@ -106,6 +106,33 @@ TEST(DatasetIO, SamplesAreUniformOnTheSurface) {
   EXPECT_EQ(sample_surface(v, f, 100, 3), sample_surface(v, f, 100, 3));
 }
 
+// The sites of sample_surface put on another drape of the same mesh: every point follows its
+// triangle (here the mesh moved 1 m along z and the big triangle stretched 2x along x).
+TEST(DatasetIO, SurfaceSitesFollowTheMesh) {
+  std::vector<float> v = {0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 0, 0, 5.5f, 0, 0, 5, 0.5f, 0};
+  std::vector<int32_t> f = {0, 1, 2, 3, 4, 5};
+  const SurfaceSites sites = sample_surface_sites(v, f, 500, 3);
+  ASSERT_EQ(sites.face.size(), 500u);
+  const std::vector<float> pts = sample_surface(v, f, 500, 3);
+  EXPECT_EQ(surface_points(v, f, sites), pts);
+  std::vector<float> w = v;
+  for (size_t i = 2; i < w.size(); i += 3) w[i] += 1.0f;
+  for (int i = 0; i < 3; ++i) w[3 * i] *= 2.0f;
+  const std::vector<float> moved = surface_points(w, f, sites);
+  for (int i = 0; i < 500; ++i) {
+    const bool big = sites.face[i] == 0;
+    EXPECT_EQ(big, pts[3 * i] < 2);
+    EXPECT_FLOAT_EQ(moved[3 * i], big ? 2 * pts[3 * i] : pts[3 * i]);
+    EXPECT_FLOAT_EQ(moved[3 * i + 1], pts[3 * i + 1]);
+    EXPECT_FLOAT_EQ(moved[3 * i + 2], pts[3 * i + 2] + 1.0f);
+  }
+  EXPECT_THROW(surface_points(v, {0, 1, 2}, sites), pd::Error);  // a site on a face the mesh lacks
+  // A zero-area mesh: the vertex centroid, as sample_surface gives.
+  const std::vector<float> flat = {0, 0, 0, 1, 0, 0, 2, 0, 0};
+  EXPECT_EQ(surface_points(flat, {0, 1, 2}, sample_surface_sites(flat, {0, 1, 2}, 4, 1)),
+            std::vector<float>({1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0}));
+}
+
 TEST(DatasetIO, TruncatedOrCorruptFilesAreClearErrors) {
   const std::string dir = temp_dir("corrupt");
   write_outfit(dir, small_outfit("00000", 2));
