@@ -5,9 +5,11 @@
 #pragma once
 #include <torch/types.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 namespace pd::drape_ops::kernels {
 
@@ -27,9 +29,64 @@ inline float key_tanh(float x) {
   return x < 0.0f ? -t : t;
 }
 
+// Calls fn(F) with the feature width f as a compile-time constant for the widths the shipped
+// configs use (16 and 32: the per-tap loops then unroll into whole vector operations, no
+// remainder handling), else as the run-time value.
+template <class Fn>
+inline void with_width(int64_t f, Fn&& fn) {
+  if (f == 16)
+    fn(std::integral_constant<int64_t, 16>{});
+  else if (f == 32)
+    fn(std::integral_constant<int64_t, 32>{});
+  else
+    fn(f);
+}
+
 // Bilinear (dim 2) / trilinear (dim 3) taps of one point at grid coordinates
-// g[0..dim): cell indices, weights and (when dw) d weight / d g (2^dim x dim).
-void point_taps(const float* g, int dim, int G, int32_t* idx, float* w, float* dw);
+// g[0..dim): cell indices and weights of the 2^dim corners (coordinates clamped to the grid),
+// and with `dw` the weights' derivatives by each coordinate (2^dim x dim). Inline, with the
+// dimension a compile-time constant for 2 and 3 (the loops unroll: it runs once per point
+// and head).
+template <class Dim>
+inline void point_taps_of(const float* g, Dim dim, int G, int32_t* idx, float* w, float* dw) {
+  const int T = 1 << dim;
+  int i0[3];
+  float t[3];
+  for (int d = 0; d < dim; ++d) {
+    const float x = std::min(std::max(g[d], 0.0f), static_cast<float>(G - 1));
+    int i = static_cast<int>(x);
+    if (i > G - 2) i = G - 2;
+    i0[d] = i;
+    t[d] = x - static_cast<float>(i);
+  }
+  for (int k = 0; k < T; ++k) {
+    int cell = 0;
+    float wk = 1.0f;
+    for (int d = 0; d < dim; ++d) {
+      const int bit = (k >> d) & 1;
+      cell = cell * G + i0[d] + bit;
+      wk *= bit ? t[d] : 1.0f - t[d];
+    }
+    idx[k] = cell;
+    w[k] = wk;
+    if (dw) {
+      for (int d = 0; d < dim; ++d) {
+        float p = 1.0f;
+        for (int e2 = 0; e2 < dim; ++e2) {
+          if (e2 == d) continue;
+          p *= ((k >> e2) & 1) ? t[e2] : 1.0f - t[e2];
+        }
+        dw[k * dim + d] = ((k >> d) & 1) ? p : -p;
+      }
+    }
+  }
+}
+inline void point_taps(const float* g, int dim, int G, int32_t* idx, float* w, float* dw) {
+  if (dim == 2)
+    point_taps_of(g, std::integral_constant<int, 2>{}, G, idx, w, dw);
+  else
+    point_taps_of(g, std::integral_constant<int, 3>{}, G, idx, w, dw);
+}
 
 // out (cells,f) += sum_n sum_t w[n,t] v[n,:] at idx[n,t] (one batch item).
 void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, int64_t cells,

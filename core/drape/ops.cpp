@@ -26,43 +26,6 @@ void check_float3(const torch::Tensor& t, const char* name, int64_t last) {
 }
 
 // ---------------------------------------------------------------- taps
-// Bilinear/trilinear taps of one point at grid coordinates g[0..dim): cell
-// indices and weights of the 2^dim corners (coordinates clamped to the grid),
-// and with `dw` the weights' derivatives by each coordinate (2^dim x dim).
-void point_taps(const float* g, int dim, int G, int32_t* idx, float* w, float* dw) {
-  const int T = 1 << dim;
-  int i0[3];
-  float t[3];
-  for (int d = 0; d < dim; ++d) {
-    const float x = std::min(std::max(g[d], 0.0f), static_cast<float>(G - 1));
-    int i = static_cast<int>(x);
-    if (i > G - 2) i = G - 2;
-    i0[d] = i;
-    t[d] = x - static_cast<float>(i);
-  }
-  for (int k = 0; k < T; ++k) {
-    int cell = 0;
-    float wk = 1.0f;
-    for (int d = 0; d < dim; ++d) {
-      const int bit = (k >> d) & 1;
-      cell = cell * G + i0[d] + bit;
-      wk *= bit ? t[d] : 1.0f - t[d];
-    }
-    idx[k] = cell;
-    w[k] = wk;
-    if (dw) {
-      for (int d = 0; d < dim; ++d) {
-        float p = 1.0f;
-        for (int e2 = 0; e2 < dim; ++e2) {
-          if (e2 == d) continue;
-          p *= ((k >> e2) & 1) ? t[e2] : 1.0f - t[e2];
-        }
-        dw[k * dim + d] = ((k >> d) & 1) ? p : -p;
-      }
-    }
-  }
-}
-
 void taps_kernel(const float* g, int64_t count, int dim, int G, int32_t* idx, float* w, float* dw) {
   const int T = 1 << dim;
   at::parallel_for(0, count, 2048, [&](int64_t b, int64_t e) {
@@ -100,16 +63,18 @@ void splat_rows(int64_t N, int64_t gsz, float* out, Rows&& rows) {
 // out (cells,f) += sum_n sum_t w[n,t] v[n,:] at idx[n,t], for one batch item.
 void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, int64_t cells,
                   float* out) {
-  splat_rows(N, cells * f, out, [&](int64_t b, int64_t e, float* base) {
-    for (int64_t n = b; n < e; ++n) {
-      const float* vn = v + n * f;
-      for (int k = 0; k < T; ++k) {
-        float* dst = base + static_cast<int64_t>(idx[n * T + k]) * f;
-        const float wk = w[n * T + k];
+  with_width(f, [&](auto F) {
+    splat_rows(N, cells * F, out, [&](int64_t b, int64_t e, float* base) {
+      for (int64_t n = b; n < e; ++n) {
+        const float* vn = v + n * F;
+        for (int k = 0; k < T; ++k) {
+          float* dst = base + static_cast<int64_t>(idx[n * T + k]) * F;
+          const float wk = w[n * T + k];
 #pragma omp simd
-        for (int64_t c = 0; c < f; ++c) dst[c] += wk * vn[c];
+          for (int64_t c = 0; c < F; ++c) dst[c] += wk * vn[c];
+        }
       }
-    }
+    });
   });
 }
 
@@ -167,17 +132,19 @@ void slice_key_grad_kernel(const float* grid, const float* pv, const int32_t* id
 
 // out (N,f) = sum_t w[n,t] grid[idx[n,t],:].
 void slice_kernel(const float* grid, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, float* out) {
-  at::parallel_for(0, N, 512, [&](int64_t b, int64_t e) {
-    for (int64_t n = b; n < e; ++n) {
-      float* o = out + n * f;
-      for (int64_t c = 0; c < f; ++c) o[c] = 0.0f;
-      for (int k = 0; k < T; ++k) {
-        const float* src = grid + static_cast<int64_t>(idx[n * T + k]) * f;
-        const float wk = w[n * T + k];
+  with_width(f, [&](auto F) {
+    at::parallel_for(0, N, 512, [&](int64_t b, int64_t e) {
+      for (int64_t n = b; n < e; ++n) {
+        float* o = out + n * F;
+        for (int64_t c = 0; c < F; ++c) o[c] = 0.0f;
+        for (int k = 0; k < T; ++k) {
+          const float* src = grid + static_cast<int64_t>(idx[n * T + k]) * F;
+          const float wk = w[n * T + k];
 #pragma omp simd
-        for (int64_t c = 0; c < f; ++c) o[c] += wk * src[c];
+          for (int64_t c = 0; c < F; ++c) o[c] += wk * src[c];
+        }
       }
-    }
+    });
   });
 }
 
@@ -611,17 +578,19 @@ void head_slice_infer(const torch::Tensor& grid_in, const Taps& taps, const torc
     const int32_t* idx = taps.idx[b].data_ptr<int32_t>();
     const float* w = taps.w[b].data_ptr<float>();
     float* op = out[b].data_ptr<float>() + col;
-    at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
-      for (int64_t n = n0; n < n1; ++n) {
-        float* o = op + n * F;
-        for (int64_t c = 0; c < f; ++c) o[c] = 0.0f;
-        for (int k = 0; k < T; ++k) {
-          const float* src = gp + static_cast<int64_t>(idx[n * T + k]) * f;
-          const float wk = w[n * T + k];
+    with_width(f, [&](auto fw) {
+      at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
+        for (int64_t n = n0; n < n1; ++n) {
+          float* o = op + n * F;
+          for (int64_t c = 0; c < fw; ++c) o[c] = 0.0f;
+          for (int k = 0; k < T; ++k) {
+            const float* src = gp + static_cast<int64_t>(idx[n * T + k]) * fw;
+            const float wk = w[n * T + k];
 #pragma omp simd
-          for (int64_t c = 0; c < f; ++c) o[c] += wk * src[c];
+            for (int64_t c = 0; c < fw; ++c) o[c] += wk * src[c];
+          }
         }
-      }
+      });
     });
     strided_moments(op, F, N, f, mean.data(), var.data());
     adain_affine(mean.data(), var.data(), gamma[b].data_ptr<float>(), beta[b].data_ptr<float>(), f, scale.data(),
