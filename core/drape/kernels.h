@@ -92,7 +92,9 @@ inline void point_taps(const float* g, int dim, int G, int32_t* idx, float* w, f
 void splat_kernel(const float* v, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, int64_t cells,
                   float* out);
 // out (N,f) = sum_t w[n,t] grid[idx[n,t],:].
-void slice_kernel(const float* grid, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, float* out);
+// Output rows have stride ldo (0 = f: a dense (N,f) out).
+void slice_kernel(const float* grid, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, float* out,
+                  int64_t ldo = 0);
 // grad_g (N,dim) = sum_t dw[n,t,:] * <grid[idx[n,t]], pv[n]>.
 void key_grad_kernel(const float* grid, const float* pv, const int32_t* idx, const float* dw, int64_t N, int T,
                      int dim, int64_t f, float* grad_g);

@@ -136,12 +136,14 @@ void slice_key_grad_kernel(const float* grid, const float* pv, const int32_t* id
   });
 }
 
-// out (N,f) = sum_t w[n,t] grid[idx[n,t],:].
-void slice_kernel(const float* grid, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, float* out) {
+// out (N,f), rows ldo apart (0: f) = sum_t w[n,t] grid[idx[n,t],:].
+void slice_kernel(const float* grid, const int32_t* idx, const float* w, int64_t N, int T, int64_t f, float* out,
+                  int64_t ldo) {
+  if (ldo == 0) ldo = f;
   with_width(f, [&](auto F) {
     at::parallel_for(0, N, 512, [&](int64_t b, int64_t e) {
       for (int64_t n = b; n < e; ++n) {
-        float* o = out + n * F;
+        float* o = out + n * ldo;
         for (int64_t c = 0; c < F; ++c) o[c] = 0.0f;
         for (int k = 0; k < T; ++k) {
           const float* src = grid + static_cast<int64_t>(idx[n * T + k]) * F;
@@ -584,20 +586,7 @@ void head_slice_infer(const torch::Tensor& grid_in, const Taps& taps, const torc
     const int32_t* idx = taps.idx[b].data_ptr<int32_t>();
     const float* w = taps.w[b].data_ptr<float>();
     float* op = out[b].data_ptr<float>() + col;
-    with_width(f, [&](auto fw) {
-      at::parallel_for(0, N, 512, [&](int64_t n0, int64_t n1) {
-        for (int64_t n = n0; n < n1; ++n) {
-          float* o = op + n * F;
-          for (int64_t c = 0; c < fw; ++c) o[c] = 0.0f;
-          for (int k = 0; k < T; ++k) {
-            const float* src = gp + static_cast<int64_t>(idx[n * T + k]) * fw;
-            const float wk = w[n * T + k];
-#pragma omp simd
-            for (int64_t c = 0; c < fw; ++c) o[c] += wk * src[c];
-          }
-        }
-      });
-    });
+    slice_kernel(gp, idx, w, N, T, f, op, F);
     strided_moments(op, F, N, f, mean.data(), var.data());
     adain_affine(mean.data(), var.data(), gamma[b].data_ptr<float>(), beta[b].data_ptr<float>(), f, scale.data(),
                  shift.data());
