@@ -549,11 +549,12 @@ SamplingFloor dataset_distance(const std::string& dir_a, const std::string& dir_
   const DatasetInfo info_b = read_dataset_info(dir_b);
   const std::set<std::string> ids_b(info_b.outfit_ids.begin(), info_b.outfit_ids.end());
   int64_t other_mesh = 0;
+  OutfitData ob;  // b's copy of the outfit being compared, read once per outfit
   SamplingFloor out = mean_over_samples(dir_a, skip_poses, max_outfits, same_sites,
                            [&](const OutfitData& o, const PoseSampleData& s, int k, int p) -> double {
                              if (!ids_b.count(o.id))
                                throw_error(dir_b, "has no outfit " + o.id + " (expected the same outfits as " + dir_a + ")");
-                             const OutfitData ob = read_outfit(dir_b, o.id, true, same_sites);
+                             if (ob.id != o.id) ob = read_outfit(dir_b, o.id, true, same_sites);
                              if (p >= static_cast<int>(ob.samples.size()))
                                throw_error(dir_b + "/" + o.id, "has " + std::to_string(ob.samples.size()) +
                                                                      " pose samples, expected at least " + std::to_string(p + 1));
