@@ -45,6 +45,17 @@ if(MATIO_FOUND AND TARGET pd_garment)
   endif()
 endif()
 pd_stage(pd_drape drape pd_garment)
+# The draping kernels (core/drape/ops.cpp) are built for AVX2 + FMA on x86-64; every DrapeNet
+# checks the CPU first (drape_ops::kernel_isa_problem: a clear error, not SIGILL).
+# -DPOINTDRAPE_KERNELS_AVX2=OFF builds them for the x86-64 baseline (about 1.15x slower).
+option(POINTDRAPE_KERNELS_AVX2 "Build the draping kernels for AVX2 + FMA (x86-64)" ON)
+if(TARGET pd_drape AND POINTDRAPE_KERNELS_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64"
+   AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  get_target_property(_pd_drape_type pd_drape TYPE)
+  if(NOT _pd_drape_type STREQUAL "INTERFACE_LIBRARY")
+    target_compile_definitions(pd_drape PUBLIC PD_DRAPE_KERNELS_AVX2=1)
+  endif()
+endif()
 
 # Image I/O (core/io/image_*.cpp) needs OpenCV: not part of the training path.
 file(GLOB PD_IMAGE_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/image_*.cpp)

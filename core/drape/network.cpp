@@ -118,7 +118,32 @@ int DrapeNetImpl::add_adain(int channels) {
   return off;
 }
 
+namespace drape_ops {
+std::string kernel_isa_problem(bool has_avx2, bool has_fma) {
+#if PD_DRAPE_KERNELS_AVX2
+  if (has_avx2 && has_fma) return {};
+  std::string missing = !has_avx2 && !has_fma ? "AVX2 and FMA" : !has_avx2 ? "AVX2" : "FMA";
+  return "this CPU lacks " + missing +
+         ", which this build's draping kernels need (x86-64 with AVX2 and FMA: Intel since 2013, AMD since 2015)";
+#else
+  (void)has_avx2;
+  (void)has_fma;
+  return {};
+#endif
+}
+
+std::string kernel_isa_problem() {
+#if PD_DRAPE_KERNELS_AVX2
+  __builtin_cpu_init();
+  return kernel_isa_problem(__builtin_cpu_supports("avx2"), __builtin_cpu_supports("fma"));
+#else
+  return {};
+#endif
+}
+}  // namespace drape_ops
+
 DrapeNetImpl::DrapeNetImpl(const DrapeConfig& config) : config_(config) {
+  if (const std::string why = drape_ops::kernel_isa_problem(); !why.empty()) throw_error("draping network", why);
   const int C = config.width;
   int prev = config.code_dim;
   for (size_t i = 0; i < config.style_mlp.size(); ++i) {

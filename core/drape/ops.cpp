@@ -12,6 +12,13 @@
 
 #include "core/util/error.h"
 
+// The kernels below are built for AVX2 + FMA (x86-64-v3): 0.85x the forward time of the
+// baseline build (docs/BENCHMARKS.md). Nothing here runs before kernel_isa_problem() has been
+// checked: every DrapeNet checks it when constructed (network.cpp, built for the baseline).
+#if PD_DRAPE_KERNELS_AVX2
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+#endif
 namespace pd::drape_ops {
 namespace kernels {
 
@@ -708,3 +715,7 @@ torch::Tensor adain(const torch::Tensor& x, const torch::Tensor& gamma, const to
 }
 
 }  // namespace pd::drape_ops
+
+#if PD_DRAPE_KERNELS_AVX2
+#pragma GCC pop_options
+#endif

@@ -7,6 +7,7 @@
 // (g0,g1,g2) in grid coordinates (0..G-1 per axis). A grid tensor viewed as
 // (B,G,G,[G,]f) and permuted is a channels-last NCHW / NCDHW tensor for conv.
 #pragma once
+#include <string>
 #include <torch/types.h>
 
 namespace pd::drape_ops {
@@ -66,5 +67,11 @@ void head_slice_infer(const torch::Tensor& grid, const Taps& taps, const torch::
 // x += ReLU(AdaIN(u)) in place (the block's union + residual). x, u (B,N,C).
 void adain_relu_residual_infer(const torch::Tensor& u, const torch::Tensor& gamma, const torch::Tensor& beta,
                                torch::Tensor& x);
+
+// The CPU features the kernels of ops.cpp are built for (PD_DRAPE_KERNELS_AVX2: AVX2 and FMA on
+// x86-64 with GCC/Clang). Empty when this CPU has them (or nothing is required), else what it
+// lacks, for a pd::Error before any kernel runs. `has_avx2` / `has_fma` default to this CPU's.
+std::string kernel_isa_problem();
+std::string kernel_isa_problem(bool has_avx2, bool has_fma);
 
 }  // namespace pd::drape_ops

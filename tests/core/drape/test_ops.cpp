@@ -197,3 +197,18 @@ TEST(DrapeOps, GridKeysMatchReferenceAndGradients) {
   }
 }
 }  // namespace
+
+// The kernels' CPU requirement: a DrapeNet on a CPU without it is a clear error, not SIGILL.
+TEST(DrapeOps, KernelIsaProblemNamesWhatTheCpuLacks) {
+  using pd::drape_ops::kernel_isa_problem;
+  EXPECT_EQ(kernel_isa_problem(true, true), "");
+#if PD_DRAPE_KERNELS_AVX2
+  const std::string no_avx2 = kernel_isa_problem(false, true), no_fma = kernel_isa_problem(true, false);
+  EXPECT_NE(no_avx2.find("lacks AVX2,"), std::string::npos) << no_avx2;
+  EXPECT_NE(no_fma.find("lacks FMA,"), std::string::npos) << no_fma;
+  EXPECT_NE(kernel_isa_problem(false, false).find("lacks AVX2 and FMA"), std::string::npos);
+  EXPECT_EQ(kernel_isa_problem(), "");  // the machine running the tests runs the kernels too
+#else
+  EXPECT_EQ(kernel_isa_problem(false, false), "");
+#endif
+}
