@@ -47,7 +47,7 @@ endif()
 pd_stage(pd_drape drape pd_garment)
 # The draping kernels (core/drape/ops.cpp) are built for AVX2 + FMA on x86-64; every DrapeNet
 # checks the CPU first (drape_ops::kernel_isa_problem: a clear error, not SIGILL).
-# -DPOINTDRAPE_KERNELS_AVX2=OFF builds them for the x86-64 baseline (about 1.25x slower).
+# -DPOINTDRAPE_KERNELS_AVX2=OFF builds them for the x86-64 baseline (1.06-1.25x slower, by host).
 option(POINTDRAPE_KERNELS_AVX2 "Build the draping kernels for AVX2 + FMA (x86-64)" ON)
 if(TARGET pd_drape AND POINTDRAPE_KERNELS_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64"
    AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

@@ -12,7 +12,7 @@
 
 #include "core/util/error.h"
 
-// The kernels below are built for AVX2 + FMA (x86-64-v3): 0.80x the forward time of the
+// The kernels below are built for AVX2 + FMA (x86-64-v3): 0.80-0.94x the forward time of the
 // baseline build (docs/BENCHMARKS.md). Nothing here runs before kernel_isa_problem() has been
 // checked: every DrapeNet checks it when constructed (network.cpp, built for the baseline).
 #if PD_DRAPE_KERNELS_AVX2
