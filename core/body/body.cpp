@@ -9,6 +9,7 @@
 #include "core/body/posing.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "core/util/json.h"
 
 namespace pd {
 
@@ -87,6 +88,7 @@ PresetTable parse_presets(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw_error(path, std::string("invalid JSON: ") + e.what());
   }
+  check_config_version(j, path);
   if (!j.contains("presets") || !j["presets"].is_array()) throw_error(path, "expected a \"presets\" array");
   for (const auto& p : j["presets"]) {
     if (!p.contains("name") || !p["name"].is_string()) throw_error(path, "every preset needs a \"name\" string");

@@ -10,6 +10,7 @@
 #include "core/body/marching_cubes.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "core/util/json.h"
 #include "core/util/job.h"
 #include "core/util/log.h"
 
@@ -23,6 +24,7 @@ MakeBodyOptions MakeBodyOptions::from_json_file(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw_error(path, std::string("invalid JSON: ") + e.what());
   }
+  check_config_version(j, path);
   try {
     if (j.contains("seed")) o.seed = j["seed"].get<uint64_t>();
     if (j.contains("voxel")) o.voxel = j["voxel"].get<double>();

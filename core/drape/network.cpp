@@ -63,6 +63,7 @@ constexpr int64_t kSerialInferencePoints = 16384;  // single forwards up to this
 
 DrapeConfig parse_drape_config(const std::string& text, const std::string& where) {
   json j = parse_json(text, where);
+  check_config_version(j, where);
   DrapeConfig c;
   c.json = text;
   auto get_int = [&](const json& o, const char* key, int def, int lo) {

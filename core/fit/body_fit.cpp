@@ -270,6 +270,7 @@ BodyFitOptions load_body_fit_options(const std::string& path_in) {
   BodyFitOptions o;
   if (path_in.empty() && !std::filesystem::exists(path)) return o;
   nlohmann::json j = parse_json(read_file(path), path);
+  check_config_version(j, path);
   read_opt(j, "focal", o.focal, path);
   read_opt(j, "rho", o.rho, path);
   read_opt(j, "zero_weight_keypoints", o.zero_weight_keypoints, path);

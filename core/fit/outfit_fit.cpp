@@ -87,6 +87,7 @@ OutfitFitOptions load_outfit_fit_options(const std::string& path_in) {
   OutfitFitOptions o;
   if (path_in.empty() && !std::filesystem::exists(path)) return o;
   nlohmann::json j = parse_json(read_file(path), path);
+  check_config_version(j, path);
   read_opt(j, "starts", o.starts, path);
   read_opt(j, "coarse_iterations", o.coarse_iterations, path);
   read_opt(j, "refine_iterations", o.refine_iterations, path);

@@ -9,6 +9,7 @@
 #include "core/body/body_model.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "core/util/json.h"
 
 namespace pd {
 namespace {
@@ -702,13 +703,16 @@ const std::vector<std::string>& outfit_classes() {
 
 json load_garment_config(const std::string& path) {
   const std::string p = path.empty() ? asset_path("configs/garments.json") : path;
+  json j;
   try {
-    return json::parse(read_file(p));
+    j = json::parse(read_file(p));
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
     throw_error(p, std::string("invalid JSON: ") + e.what());
   }
+  check_config_version(j, p);
+  return j;
 }
 
 std::string sample_outfit_class(const json& config, std::mt19937_64& rng) {

@@ -29,4 +29,17 @@ void read_opt(const nlohmann::json& j, const char* key, T& value, const std::str
   }
 }
 
+// Every config file (assets/configs, assets/poses) carries "version": 1. A config without the key
+// is read as version 1 (configs written before the key, and those stored inside model files);
+// any other value is a pd::Error naming the file, so a config of a newer format is never misread.
+constexpr int kConfigVersion = 1;
+inline void check_config_version(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object()) throw_error(where, "expected a JSON object");
+  if (!j.contains("version")) return;
+  const nlohmann::json& v = j.at("version");
+  if (!v.is_number_integer() || v.get<long long>() != kConfigVersion)
+    throw_error(where + ": key 'version'", "expected " + std::to_string(kConfigVersion) +
+                                               " (the config format this build reads), got " + v.dump());
+}
+
 }  // namespace pd
