@@ -47,6 +47,7 @@ struct GuiArgs {
   bool no_state = false;
   std::string pose;
   bool show_points = false;
+  bool headless = false;
   std::string session, dataset;
 };
 
@@ -71,6 +72,8 @@ std::function<int()> add_gui_commands(Commands& c) {
   c.root.add_option("--frames", gui->frames, "GUI: render this many frames (once the body has loaded), then exit")
       ->check(CLI::PositiveNumber);
   c.root.add_option("--window", gui->size, "GUI: window size WIDTHxHEIGHT (default: the last one used)");
+  c.root.add_flag("--headless", gui->headless,
+                  "GUI: with --frames/--screenshot, draw on EGL into an offscreen framebuffer (no X display, no input)");
   c.root.add_flag("--no-state", gui->no_state, "GUI: neither load nor save the UI state (ui_state.json)");
   c.root.add_option("--pose", gui->pose, "GUI: start in this pose preset (t-pose, walk, sit, ...)");
   c.root.add_flag("--show-points", gui->show_points, "GUI: start with the 8192 drape points shown");
@@ -202,6 +205,7 @@ std::function<int()> add_gui_commands(Commands& c) {
     opt.frames = gui->frames;
     opt.screenshot_path = gui->screenshot;
     if (!gui->screenshot.empty() && opt.frames == 0) opt.frames = 5;
+    opt.headless = gui->headless;  // run_gui: pd::Error without --frames/--screenshot
     if (!gui->size.empty()) parse_size("--window", gui->size, opt.width, opt.height);
     if (!gui->no_state) opt.state_file = ui::default_state_file();
     opt.session_dir = gui->session;

@@ -34,4 +34,7 @@ endif()
 if(POINTDRAPE_GUI)
   pd_test_folder(render pd_render)
   pd_test_folder(ui pd_ui)
+  # The GUI on EGL headless, in its own process: tests/ui/ uses GLX (GLFW under xvfb), and
+  # GLVND may hang switching from EGL to GLX in one process.
+  pd_test_folder(ui_headless pd_ui)
 endif()

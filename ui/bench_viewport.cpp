@@ -71,7 +71,7 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
     s.view.show_points = true;
     s.view.show_outfit = false;  // the body and its points only (bench outfit-panel adds the outfit)
     s.view.point_size_px = 3.0f;
-    s.current_step = 6;
+    s.current_step = Step::PoseShape;
     // The camera turns every frame so the whole scene is re-rendered (no cached frame).
     s.turntable_deg_per_s = 90.0f;
   };
@@ -85,7 +85,7 @@ std::string bench_viewport_json(int width, int height, int frames, int warmup) {
 std::string bench_outfit_panel_json(int width, int height, int frames, int warmup, bool any_body, double fps_cap) {
   GuiOptions opt = bench_options("bench outfit-panel", width, height, frames, warmup);
   opt.configure = [any_body](AppState& s) {
-    s.current_step = step_index("Outfit");  // its panel is drawn
+    s.current_step = Step::Outfit;  // its panel is drawn
     s.view.show_body = true;
     s.view.show_outfit = true;
     s.outfit.allow_other_body = any_body;
@@ -138,7 +138,7 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
   opt.skip_unchanged = skip_unchanged;
   if (app_pacing) fps_cap = 0;
   opt.configure = [&](AppState& s) {
-    s.current_step = step_index("Input");
+    s.current_step = Step::Input;
     if (!outfit_config.empty()) s.fit.outfit_config = outfit_config;
   };
   using clk = std::chrono::steady_clock;
@@ -156,7 +156,7 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
   opt.on_frame = [&](AppState& s, int i) {
     if (fps_cap > 0 && i > 0) std::this_thread::sleep_until(frame_start + std::chrono::duration<double>(1.0 / fps_cap));
     const clk::time_point now = clk::now();
-    const bool outfit_phase = fit_running(s) && s.steps["Outfit"] == StepState::Running;
+    const bool outfit_phase = fit_running(s) && s.steps[Step::Outfit] == StepState::Running;
     if (outfit_phase && updates > 0) {
       frame_ms.push_back(std::chrono::duration<double, std::milli>(now - frame_start).count());
       outfit_frame_index.push_back(i - 1);  // the frame that just ended

@@ -1,5 +1,7 @@
 // Dataset step logic (no ImGui): a garment dataset folder (core/garment/dataset_io.h), one
 // outfit sample shown with the body posed from the sample's parameters.
+#include "ui/dataset.h"
+
 #include <algorithm>
 
 #include "core/util/error.h"
@@ -81,7 +83,7 @@ bool show_dataset_sample(AppState& s, int outfit, int pose) {
     s.preset.clear();
     sync_euler_from_params(s);
     s.pose_dirty = true;
-    s.steps["Dataset"] = StepState::Done;
+    s.steps[Step::Dataset] = StepState::Done;
     return true;
   } catch (const std::exception& e) {
     fail(s, e.what());
@@ -99,7 +101,7 @@ void close_dataset(AppState& s) {
   d.frame = GarmentFrame{};
   ++d.frame_version;
   d.error.clear();
-  s.steps["Dataset"] = StepState::NotStarted;
+  s.steps[Step::Dataset] = StepState::NotStarted;
 }
 
 }  // namespace pd::ui

@@ -1,6 +1,8 @@
 // Fit logic (no ImGui): pd::run_fit (core/fit/fit_session.h) as a pd::Job. The body fit's
 // and the outfit fit's states arrive through Snapshots and are shown as they come: the
 // posed body follows the body fit, the outfit points follow every outfit-fit iteration.
+#include "ui/fit.h"
+
 #include <filesystem>
 
 #include "core/fit/fit_session.h"
@@ -30,18 +32,20 @@ void start_fit(AppState& s) {
   // The photo, mask and keypoints as the Input/Mask/Keypoints steps hold them now: the current
   // mask and person are written to <out>/edited_inputs/ and fitted from there.
   const PhotoInputs& ph = s.photo;
+  const MaskEdit& me = s.mask_edit;
+  const KeypointsEdit& ke = s.keypoints_edit;
   if (!ph.rgb.empty()) {
     req.image = ph.is_video ? ph.source : ph.image_file;
     req.frame = ph.is_video ? ph.frame : 0;
     const std::string edited = (std::filesystem::path(out) / "edited_inputs").string();
-    if (!ph.mask.empty()) {
+    if (!me.mask.empty()) {
       req.mask = edited + "/mask.png";
-      save_mask(req.mask, Mask{ph.mask.width, ph.mask.height, ph.mask.data});  // atomic
+      save_mask(req.mask, Mask{me.mask.width, me.mask.height, me.mask.data});  // atomic
       req.mask_options.format = MaskFormat::Binary;
     }
-    if (!ph.people.empty()) {
+    if (!ke.people.empty()) {
       req.keypoints = edited + "/keypoints.json";
-      write_openpose(req.keypoints, {ph.people[ph.person]});  // atomic
+      write_openpose(req.keypoints, {ke.people[ke.person]});  // atomic
       req.person = 0;
     }
   }
@@ -59,8 +63,8 @@ void start_fit(AppState& s) {
   f.body_stage = f.outfit_iteration = f.outfit_total = 0;
   f.last_out_dir = out;
   f.reported = false;
-  s.steps["Body"] = StepState::Running;
-  s.steps["Outfit"] = StepState::Stale;
+  s.steps[Step::Body] = StepState::Running;
+  s.steps[Step::Outfit] = StepState::Stale;
   log_info("fitting ", req.image, " (mask ", req.mask, ", keypoints ", req.keypoints, ") -> ", out);
   std::shared_ptr<FitChannels> ch = f.channels;
   f.job.start("fit", [req, out, ch](JobContext& ctx) {
@@ -87,8 +91,8 @@ void update_fit(AppState& s) {
   }
   OutfitFitState o;
   if (ch.outfit.take_if_newer(ch.outfit_seen, o)) {
-    if (s.steps["Body"] == StepState::Running) s.steps["Body"] = StepState::Done;
-    s.steps["Outfit"] = StepState::Running;
+    if (s.steps[Step::Body] == StepState::Running) s.steps[Step::Body] = StepState::Done;
+    s.steps[Step::Outfit] = StepState::Running;
     if (!o.points.empty()) {
       s.outfit.points = std::move(o.points);
       ++s.outfit.points_version;
@@ -111,16 +115,16 @@ void update_fit(AppState& s) {
   switch (f.job.state()) {
     case Job::State::Done:
       log_info("fit finished in ", f.job.elapsed_s(), " s; session ", f.last_out_dir);
-      s.steps["Body"] = StepState::Done;
-      s.steps["Outfit"] = StepState::Done;
+      s.steps[Step::Body] = StepState::Done;
+      s.steps[Step::Outfit] = StepState::Done;
       guarded(s, "Opening the fitted session", [&] { open_session(s, f.last_out_dir); });
       break;
     case Job::State::Cancelled:
       log_warning("fit cancelled");
-      s.steps["Body"] = s.steps["Outfit"] = StepState::Stale;
+      s.steps[Step::Body] = s.steps[Step::Outfit] = StepState::Stale;
       break;
     case Job::State::Failed:
-      s.steps["Body"] = s.steps["Outfit"] = StepState::NotStarted;
+      s.steps[Step::Body] = s.steps[Step::Outfit] = StepState::NotStarted;
       report_error(s, "Fitting", f.job.error());
       break;
     default: break;

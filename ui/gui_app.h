@@ -1,5 +1,5 @@
-// The GUI main loop: a GLFW window with Dear ImGui panels around the 3D viewport.
-// The same loop serves the interactive app, `--screenshot/--frames`, the GUI
+// The GUI: Dear ImGui panels around the 3D viewport in a GLFW window (or headless on EGL).
+// The same loop (ui/frame_loop.h) serves the interactive app, `--screenshot/--frames`, the GUI
 // tests (a few frames, image handed back) and `bench viewport`.
 #pragma once
 #include <algorithm>
@@ -25,6 +25,8 @@ struct GuiOptions {
   bool skip_unchanged = true;   // a frame that would draw the same pixels as the one on screen is not drawn
   bool app_pacing = false;      // frames mode: pace the frames as the interactive app does (wait for
                                 // input until the next frame is due) instead of drawing back to back
+  bool headless = false;        // EGL surfaceless + an offscreen framebuffer instead of a GLFW window: no X
+                                // needed, no input (needs frames > 0; the viewport's frame cache is off)
 
   std::string state_file;       // UI state JSON loaded at start and saved at exit; "" = none
   std::function<void(AppState&)> configure;  // applied after the state is loaded (tests, bench)
@@ -59,7 +61,8 @@ uint64_t imgui_frame_hash(int fb_width, int fb_height);
 // runs), 0 = draw now.
 double frame_wait_seconds(bool background, double since_frame_start_s);
 
-// Runs until the window closes (or `frames` frames). Throws pd::Error when no window can be opened.
+// Loads the UI state, opens the context (window or headless), runs the frame loop until the window
+// closes (or `frames` frames), saves the state. Throws pd::Error when no window / EGL context opens.
 GuiResult run_gui(const GuiOptions& options);
 
 // `pointdrape bench viewport`: the real window at width x height with the body

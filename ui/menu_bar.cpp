@@ -11,8 +11,8 @@ void draw_menu_bar(AppState& s) {
     if (ImGui::MenuItem("Open body model...", "Ctrl+O")) s.show_open_body = true;
     if (ImGui::MenuItem("Default body")) guarded(s, "Loading the default body", [&] { request_body(s, ""); });
     // No native file dialog: these open the step whose panel has the folder field.
-    if (ImGui::MenuItem("Fit a photo / open a fit session...")) s.current_step = step_index("Input");
-    if (ImGui::MenuItem("Browse a garment dataset...")) s.current_step = step_index("Dataset");
+    if (ImGui::MenuItem("Fit a photo / open a fit session...")) s.current_step = Step::Input;
+    if (ImGui::MenuItem("Browse a garment dataset...")) s.current_step = Step::Dataset;
     ImGui::Separator();
     if (ImGui::MenuItem("Save settings", "Ctrl+S", false, !s.state_file.empty()))
       guarded(s, "Saving settings", [&] {
@@ -29,7 +29,7 @@ void draw_menu_bar(AppState& s) {
     ImGui::MenuItem("Drape points", "P", &s.view.show_points);
     ImGui::MenuItem("Skeleton", "K", &s.view.show_skeleton);
     ImGui::MenuItem("Outfit", nullptr, &s.view.show_outfit);
-    ImGui::MenuItem("Image view (session camera)", nullptr, &s.view.image_view, !s.session.image_rgba.empty());
+    ImGui::MenuItem("Image view (session camera)", nullptr, &s.view.image_view, !s.overlays.image_rgba.empty());
     ImGui::MenuItem("Colour body by part", nullptr, &s.view.color_body_by_part);
     ImGui::Separator();
     if (ImGui::MenuItem("Frame body", "F")) s.frame_camera = true;

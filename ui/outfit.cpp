@@ -1,4 +1,6 @@
 // Outfit step logic (no ImGui): the outfit code and its live drape on the posed body.
+#include "ui/outfit.h"
+
 #include <cmath>
 
 #include "core/util/error.h"
@@ -71,7 +73,7 @@ void update_outfit(AppState& s) {
     o.model = std::move(info);
     if (o.model.status == DrapeModelInfo::Status::Failed) {
       o.error = o.model.error;
-      s.steps["Outfit"] = StepState::NotStarted;
+      s.steps[Step::Outfit] = StepState::NotStarted;
     } else if (o.model.status == DrapeModelInfo::Status::Ready) {
       o.error.clear();
       if (static_cast<int>(o.code.size()) != o.model.code_dim) {
@@ -96,7 +98,7 @@ void update_outfit(AppState& s) {
       o.points = std::move(r.points);
       ++o.points_version;
       if (o.error.rfind("drape failed", 0) == 0) o.error.clear();
-      s.steps["Outfit"] = StepState::Done;
+      s.steps[Step::Outfit] = StepState::Done;
     }
   }
   o.drapes_per_s = s.drape_worker.drapes_per_second(1.0);

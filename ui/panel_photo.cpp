@@ -34,7 +34,7 @@ bool path_row(const char* id, const char* hint, std::string& value, const char* 
 }
 
 void overlay_controls(AppState& s, bool mask) {
-  SessionView& v = s.session;
+  PhotoOverlays& v = s.overlays;
   ImGui::Checkbox("Image view", &s.view.image_view);
   tooltip("Look through the working camera at the photo (off: the orbit camera)");
   ImGui::SameLine();
@@ -78,18 +78,19 @@ void draw_photo_inputs(AppState& s) {
                "Cloth segmentation: binary PNG, a CIHP/LIP label map, or the paper's RGBA format (Mask step: format, "
                "classes, GrabCut, strokes)"))
     import_mask(s, f.mask);
-  error_text(p.mask_error);
+  error_text(s.mask_edit.mask_error);
   if (path_row("keypoints", "OpenPose keypoints JSON (default: the sample's)", f.keypoints, "Import",
                "OpenPose BODY_25 or COCO-18 JSON of the same image (Keypoints step: person, drag, place)"))
     import_keypoints(s, f.keypoints);
-  error_text(p.keypoints_error);
+  error_text(s.keypoints_edit.keypoints_error);
 }
 
 void draw_mask_panel(AppState& s) {
-  PhotoInputs& p = s.photo;
-  if (p.rgb.empty()) {
+  const PhotoInputs& ph = s.photo;
+  MaskEdit& p = s.mask_edit;
+  if (ph.rgb.empty()) {
     ImGui::TextWrapped("Load a photo in the Input step first.");
-    error_text(p.error);
+    error_text(ph.error);
     return;
   }
   if (ImGui::CollapsingHeader("Import", ImGuiTreeNodeFlags_DefaultOpen)) {
@@ -160,10 +161,11 @@ void draw_mask_panel(AppState& s) {
 }
 
 void draw_keypoints_panel(AppState& s) {
-  PhotoInputs& p = s.photo;
-  if (p.rgb.empty()) {
+  const PhotoInputs& ph = s.photo;
+  KeypointsEdit& p = s.keypoints_edit;
+  if (ph.rgb.empty()) {
     ImGui::TextWrapped("Load a photo in the Input step first.");
-    error_text(p.error);
+    error_text(ph.error);
     return;
   }
   if (path_row("kpfile", "OpenPose JSON", s.fit.keypoints, "Import", "BODY_25 or COCO-18; several people: pick one"))

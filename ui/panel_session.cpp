@@ -7,6 +7,7 @@ namespace pd::ui {
 
 void draw_session_panel(AppState& s) {
   SessionView& v = s.session;
+  PhotoOverlays& ov = s.overlays;
   if (!ImGui::CollapsingHeader("Fit session", ImGuiTreeNodeFlags_DefaultOpen)) return;
   static std::string dir;
   if (dir.empty()) dir = v.dir;
@@ -28,7 +29,7 @@ void draw_session_panel(AppState& s) {
     return;
   }
   ImGui::TextWrapped("%s", v.dir.c_str());
-  ImGui::Text("%dx%d image, %zu keypoints, %zu fitted points", v.image_width, v.image_height, v.keypoints_px.size() / 3,
+  ImGui::Text("%dx%d image, %zu keypoints, %zu fitted points", ov.image_width, ov.image_height, ov.keypoints_px.size() / 3,
               v.fitted_points.size() / 3);
   ImGui::Text("mask IoU %.3f, keypoint error %.1f px", v.mask_iou, v.reproj_px);
   tooltip("From the fit: IoU of the projected visible outfit points' coverage with the cloth mask, and the mean "
@@ -38,14 +39,14 @@ void draw_session_panel(AppState& s) {
   ImGui::Checkbox("Image view", &s.view.image_view);
   tooltip("Look through the session camera at the photo (off: the orbit camera)");
   ImGui::SameLine();
-  ImGui::Checkbox("Photo", &v.show_image);
-  ImGui::Checkbox("Mask", &v.show_mask);
+  ImGui::Checkbox("Photo", &ov.show_image);
+  ImGui::Checkbox("Mask", &ov.show_mask);
   tooltip("The cloth mask the outfit was fitted to (green)");
   ImGui::SameLine();
   ImGui::SetNextItemWidth(ImGui::GetContentRegionAvail().x - ImGui::CalcTextSize("alpha").x);
-  ImGui::SliderFloat("alpha", &v.mask_alpha, 0.0f, 1.0f, "%.2f");
+  ImGui::SliderFloat("alpha", &ov.mask_alpha, 0.0f, 1.0f, "%.2f");
   tooltip("Opacity of the mask overlay");
-  ImGui::Checkbox("Keypoints", &v.show_keypoints);
+  ImGui::Checkbox("Keypoints", &ov.show_keypoints);
   tooltip("The 2D keypoints the body was fitted to (magenta)");
   if (!v.code.empty() && ImGui::Button("Back to the fitted pose")) {
     s.params = v.body;

@@ -11,15 +11,14 @@
 namespace pd::ui {
 
 struct WorkflowStep {
-  std::string name;         // "Input", "Mask", ... as in DESIGN.md
+  Step step;                // its name is step_name(step) ("Input", "Mask", ... as in DESIGN.md)
   std::string description;  // tooltip
   std::function<void(AppState&)> draw;  // right-panel controls; empty: not implemented yet (disabled)
 };
 
-// The numbered workflow (left panel), in order.
+// The numbered workflow (left panel), in order: workflow_steps()[i].step == Step(i).
 const std::vector<WorkflowStep>& workflow_steps();
-// Index of the step called `name` in workflow_steps() (pd::Error for an unknown name).
-int step_index(const std::string& name);
+const WorkflowStep& workflow_step(Step step);
 
 void draw_step_list(AppState& s);    // steps.cpp: left panel content
 void draw_body_panel(AppState& s);   // panel_body.cpp: body model file and its facts
@@ -42,6 +41,5 @@ void handle_shortcuts(AppState& s);  // menu_bar.cpp
 
 // Small helpers shared by panels.
 void tooltip(const char* text);  // tooltip on the last item when hovered
-const char* step_state_name(StepState st);
 
 }  // namespace pd::ui

@@ -1,12 +1,13 @@
 // Fit session logic (no ImGui): a session folder written by `pointdrape fit`
 // (core/fit/fit_session.h) -> photo backdrop through the session camera, cloth-mask
 // overlay, keypoints, the fitted body and the fitted outfit (re-draped live from its code).
+#include "ui/session.h"
+
 #include <filesystem>
 
 #include "core/fit/fit_session.h"
 #include "core/util/error.h"
 #include "ui/app_state.h"
-#include "ui/panels.h"
 
 namespace pd::ui {
 namespace {
@@ -41,31 +42,32 @@ void open_session(AppState& s, const std::string& dir) {
     throw_error(dir + "/session.json", "missing: a fit session folder is written by `pointdrape fit --out DIR`");
   const FitSession fs_ = load_session(dir);  // pd::Error naming file and field
   SessionView v;
+  PhotoOverlays ov;  // what the image view shows of it
   v.dir = dir;
-  v.camera = to_render_camera(fs_.camera_original);
-  v.image_width = fs_.image_width;
-  v.image_height = fs_.image_height;
-  if (v.image_width <= 0 || v.image_height <= 0 || fs_.camera_original.width != v.image_width ||
-      fs_.camera_original.height != v.image_height)
-    throw_error(dir + "/session.json", "field 'image_size' (" + std::to_string(v.image_width) + "x" +
-                                           std::to_string(v.image_height) + ") does not match camera_original (" +
+  ov.camera = to_render_camera(fs_.camera_original);
+  ov.image_width = fs_.image_width;
+  ov.image_height = fs_.image_height;
+  if (ov.image_width <= 0 || ov.image_height <= 0 || fs_.camera_original.width != ov.image_width ||
+      fs_.camera_original.height != ov.image_height)
+    throw_error(dir + "/session.json", "field 'image_size' (" + std::to_string(ov.image_width) + "x" +
+                                           std::to_string(ov.image_height) + ") does not match camera_original (" +
                                            std::to_string(fs_.camera_original.width) + "x" +
                                            std::to_string(fs_.camera_original.height) + ")");
   // The photo (the inputs are referenced by absolute path).
   const std::string& image_path = fs_.inputs.image;
   const ImageU8 image = is_video_file(image_path) ? read_video_frame(image_path, fs_.inputs.frame) : load_image(image_path);
-  if (image.width != v.image_width || image.height != v.image_height)
+  if (image.width != ov.image_width || image.height != ov.image_height)
     throw_error(image_path, "image is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                                ", the session expects " + std::to_string(v.image_width) + "x" +
-                                std::to_string(v.image_height));
-  v.image_rgba = to_rgba(image);
+                                ", the session expects " + std::to_string(ov.image_width) + "x" +
+                                std::to_string(ov.image_height));
+  ov.image_rgba = to_rgba(image);
   // The cloth mask as a tinted overlay (alpha = mask); a missing mask file is only a warning.
   if (!fs_.inputs.mask.empty()) {
     try {
-      const Mask m = load_cloth_mask(fs_.inputs.mask, fs_.inputs.mask_options, v.image_width, v.image_height);
-      v.mask_rgba.assign(m.data.size() * 4, 0);
+      const Mask m = load_cloth_mask(fs_.inputs.mask, fs_.inputs.mask_options, ov.image_width, ov.image_height);
+      ov.mask_rgba.assign(m.data.size() * 4, 0);
       for (size_t i = 0; i < m.data.size(); ++i) {
-        uint8_t* p = &v.mask_rgba[i * 4];
+        uint8_t* p = &ov.mask_rgba[i * 4];
         p[0] = 40, p[1] = 220, p[2] = 90, p[3] = m.data[i] ? 255 : 0;
       }
     } catch (const std::exception& e) {
@@ -75,14 +77,14 @@ void open_session(AppState& s, const std::string& dir) {
   // Keypoints: stored in crop pixels; shown in the original image on their camera rays at the
   // body's depth (the camera translation's z), so they project exactly onto their pixels.
   const double depth = std::max(0.1, fs_.camera_original.t[2]);
-  const render::PinholeCamera& c = v.camera;
+  const render::PinholeCamera& c = ov.camera;
   for (const Keypoint& k : fs_.keypoints_crop.points) {
     if (k.confidence <= 0) continue;
     const auto uv = fs_.crop.to_original(k.x, k.y);
-    v.keypoints_px.insert(v.keypoints_px.end(), {float(uv[0]), float(uv[1]), k.confidence});
+    ov.keypoints_px.insert(ov.keypoints_px.end(), {float(uv[0]), float(uv[1]), k.confidence});
     const glm::vec3 cam(float((uv[0] - c.cx) / c.fx * depth), float((uv[1] - c.cy) / c.fy * depth), float(depth));
     const glm::vec3 w = glm::transpose(c.R) * (cam - c.t);
-    v.keypoints_world.insert(v.keypoints_world.end(), {w.x, w.y, w.z});
+    ov.keypoints_world.insert(ov.keypoints_world.end(), {w.x, w.y, w.z});
   }
   v.fitted_points = fs_.points;
   v.code = fs_.code;
@@ -91,11 +93,11 @@ void open_session(AppState& s, const std::string& dir) {
   v.model_source = fs_.model_source;
   v.mask_iou = fs_.mask_iou;
   v.reproj_px = fs_.reproj_px;
-  v.show_image = s.session.show_image;
-  v.show_mask = s.session.show_mask;
-  v.show_keypoints = s.session.show_keypoints;
-  v.mask_alpha = s.session.mask_alpha;
-  v.version = s.session.version + 1;
+  ov.show_image = s.overlays.show_image;
+  ov.show_mask = s.overlays.show_mask;
+  ov.show_keypoints = s.overlays.show_keypoints;
+  ov.mask_alpha = s.overlays.mask_alpha;
+  ov.version = s.overlays.version + 1;
 
   // Everything read: apply (a failure above leaves the state as it was).
   const bool other_body = !v.body_path.empty() && v.body_path != s.loaded_body_path &&
@@ -122,12 +124,13 @@ void open_session(AppState& s, const std::string& dir) {
   }
   s.session = std::move(v);
   s.session.error.clear();
+  s.overlays = std::move(ov);
   s.view.image_view = true;
   s.view.show_outfit = true;
-  s.steps["Input"] = StepState::Done;
-  s.current_step = step_index("Input");
-  log_info("fit session ", dir, ": ", s.session.image_width, "x", s.session.image_height, " image, ",
-           s.session.keypoints_px.size() / 3, " keypoints, ", s.session.fitted_points.size() / 3, " outfit points");
+  s.steps[Step::Input] = StepState::Done;
+  s.current_step = Step::Input;
+  log_info("fit session ", dir, ": ", s.overlays.image_width, "x", s.overlays.image_height, " image, ",
+           s.overlays.keypoints_px.size() / 3, " keypoints, ", s.session.fitted_points.size() / 3, " outfit points");
 }
 
 }  // namespace pd::ui

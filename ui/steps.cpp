@@ -1,52 +1,36 @@
 #include <imgui.h>
 
-#include "core/util/error.h"
 #include "ui/panels.h"
 
 namespace pd::ui {
 
 const std::vector<WorkflowStep>& workflow_steps() {
   static const std::vector<WorkflowStep> steps = {
-      {"Input", "Fit a photo (image, cloth mask, keypoints), or open a fit session folder",
+      {Step::Input, "Fit a photo (image, cloth mask, keypoints), or open a fit session folder",
        [](AppState& s) {
          draw_fit_panel(s);
          draw_session_panel(s);
        }},
-      {"Mask", "Import or draw the clothing segmentation mask (GrabCut from a box, brush strokes)", draw_mask_panel},
-      {"Keypoints", "Import (OpenPose JSON), drag or place 2D body keypoints", draw_keypoints_panel},
-      {"Body", "The body model: the bundled default body or your own SMPL-format .npz", draw_body_panel},
-      {"Outfit", "The outfit code: sliders, random and training outfits; re-draped live on the posed body",
+      {Step::Mask, "Import or draw the clothing segmentation mask (GrabCut from a box, brush strokes)", draw_mask_panel},
+      {Step::Keypoints, "Import (OpenPose JSON), drag or place 2D body keypoints", draw_keypoints_panel},
+      {Step::Body, "The body model: the bundled default body or your own SMPL-format .npz", draw_body_panel},
+      {Step::Outfit, "The outfit code: sliders, random and training outfits; re-draped live on the posed body",
        draw_outfit_panel},
-      {"Appearance", "Capture the outfit's appearance (neural point descriptors)", {}},
-      {"Pose & Shape", "Pose the body (joint rotations, presets) and change its shape (betas)",
+      {Step::Appearance, "Capture the outfit's appearance (neural point descriptors)", {}},
+      {Step::PoseShape, "Pose the body (joint rotations, presets) and change its shape (betas)",
        [](AppState& s) {
          draw_pose_panel(s);
          draw_shape_panel(s);
        }},
-      {"Render", "Render the view to an image file", draw_render_panel},
-      {"Export", "Export the point cloud (PLY), the scene (glTF) or renders", {}},
-      {"Dataset", "Browse a garment dataset folder: outfits, poses, garment meshes and their sampled points",
+      {Step::Render, "Render the view to an image file", draw_render_panel},
+      {Step::Export, "Export the point cloud (PLY), the scene (glTF) or renders", {}},
+      {Step::Dataset, "Browse a garment dataset folder: outfits, poses, garment meshes and their sampled points",
        draw_dataset_panel},
   };
   return steps;
 }
 
-int step_index(const std::string& name) {
-  const auto& steps = workflow_steps();
-  for (size_t i = 0; i < steps.size(); ++i)
-    if (steps[i].name == name) return static_cast<int>(i);
-  throw_error("workflow step", "no step named '" + name + "'");
-}
-
-const char* step_state_name(StepState st) {
-  switch (st) {
-    case StepState::NotStarted: return "not started";
-    case StepState::Running: return "running";
-    case StepState::Done: return "done";
-    case StepState::Stale: return "stale";
-  }
-  return "";
-}
+const WorkflowStep& workflow_step(Step step) { return workflow_steps().at(static_cast<size_t>(step)); }
 
 void tooltip(const char* text) {
   if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
@@ -63,12 +47,12 @@ void draw_step_list(AppState& s) {
   for (int i = 0; i < static_cast<int>(steps.size()); ++i) {
     const WorkflowStep& st = steps[i];
     const bool available = static_cast<bool>(st.draw);
-    auto it = s.steps.find(st.name);
+    auto it = s.steps.find(st.step);
     const StepState state = it == s.steps.end() ? StepState::NotStarted : it->second;
     ImGui::PushID(i);
     if (!available) ImGui::BeginDisabled();
-    const std::string label = std::to_string(i + 1) + ". " + st.name;
-    if (ImGui::Selectable(label.c_str(), s.current_step == i, 0, ImVec2(0, 0))) s.current_step = i;
+    const std::string label = std::to_string(i + 1) + ". " + step_name(st.step);
+    if (ImGui::Selectable(label.c_str(), s.current_step == st.step, 0, ImVec2(0, 0))) s.current_step = st.step;
     if (!available) ImGui::EndDisabled();
     if (available)
       tooltip(st.description.c_str());

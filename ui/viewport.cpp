@@ -46,7 +46,7 @@ void Viewport::sync(AppState& s, const Rect& r) {
     sc.garment.set_geometry(f.vertices, render::vertex_normals(f.vertices, faces));
     sc.garment_points.set_points(f.points);
   }
-  const SessionView& sv = s.session;
+  const PhotoOverlays& sv = s.overlays;
   const bool all = session_version_ != sv.version;
   if (all) {
     session_version_ = sv.version;
@@ -78,11 +78,11 @@ void Viewport::sync(AppState& s, const Rect& r) {
     sc.keypoints.set_lines(sv.keypoint_lines_world, line_rgb);
   }
   const ViewOptions& v = s.view;
-  const bool has_image = !s.session.image_rgba.empty();
-  sc.backdrop.visible = has_image && s.session.show_image && image_view(s);
-  sc.mask.visible = sc.backdrop.visible && s.session.show_mask && !s.session.mask_rgba.empty();
-  sc.mask.opacity = s.session.mask_alpha;
-  sc.keypoints.visible = has_image && s.session.show_keypoints && image_view(s);
+  const bool has_image = !s.overlays.image_rgba.empty();
+  sc.backdrop.visible = has_image && s.overlays.show_image && image_view(s);
+  sc.mask.visible = sc.backdrop.visible && s.overlays.show_mask && !s.overlays.mask_rgba.empty();
+  sc.mask.opacity = s.overlays.mask_alpha;
+  sc.keypoints.visible = has_image && s.overlays.show_keypoints && image_view(s);
   sc.keypoints.point_size_px = 7.0f;
   sc.outfit.visible = v.show_outfit && !s.outfit.points.empty();
   sc.outfit.size_px = v.point_size_px;
@@ -96,7 +96,7 @@ void Viewport::sync(AppState& s, const Rect& r) {
   sc.garment_points.coloring = render::PointColoring::Uniform;
   sc.garment_points.color = {0.10f, 0.30f, 0.55f};
   // Mask / Keypoints in the image view: the photo alone is edited (no body, outfit or skeleton over it).
-  const bool editing = image_view(s) && (s.current_step == step_index("Mask") || s.current_step == step_index("Keypoints"));
+  const bool editing = image_view(s) && (s.current_step == Step::Mask || s.current_step == Step::Keypoints);
   if (editing) sc.outfit.visible = sc.garment.visible = sc.garment_points.visible = false;
   sc.body.visible = v.show_body && body_ && !editing;
   sc.body.color_by_part = v.color_body_by_part;
@@ -107,7 +107,7 @@ void Viewport::sync(AppState& s, const Rect& r) {
   sc.background = {v.background[0], v.background[1], v.background[2]};
 }
 
-bool Viewport::image_view(const AppState& s) { return s.view.image_view && !s.session.image_rgba.empty(); }
+bool Viewport::image_view(const AppState& s) { return s.view.image_view && !s.overlays.image_rgba.empty(); }
 
 render::PinholeCamera Viewport::view_camera(const AppState& s, int w, int h) const {
   return image_view(s) ? scene_.backdrop.camera : s.camera.pinhole(w, h);
@@ -128,10 +128,11 @@ glm::vec2 Viewport::image_to_window(const render::PinholeCamera& c, const Rect& 
 }
 
 void Viewport::handle_photo_input(AppState& s, const Rect& r) {
-  PhotoInputs& p = s.photo;
-  const bool mask_step = s.current_step == step_index("Mask");
-  const bool kp_step = s.current_step == step_index("Keypoints");
-  if ((!mask_step && !kp_step) || p.rgb.empty() || s.session.image_width != p.width) return;
+  const PhotoInputs& ph = s.photo;
+  const MaskEdit& p = s.mask_edit;
+  const bool mask_step = s.current_step == Step::Mask;
+  const bool kp_step = s.current_step == Step::Keypoints;
+  if ((!mask_step && !kp_step) || ph.rgb.empty() || s.overlays.image_width != ph.width) return;
   const render::PinholeCamera& c = scene_.backdrop.camera;
   ImGuiIO& io = ImGui::GetIO();
   const bool over = r.contains(io.MousePos.x, io.MousePos.y) && !io.WantCaptureMouse;
@@ -182,6 +183,13 @@ void Viewport::handle_input(AppState& s, const Rect& r) {
 }
 
 namespace {
+// The framebuffer the frame is drawn into (0: the window's; headless: an offscreen one).
+GLuint bound_framebuffer() {
+  GLint fbo = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &fbo);
+  return static_cast<GLuint>(fbo);
+}
+
 struct PixelRect {
   int x, y, w, h;  // GL: y from the bottom of the framebuffer
 };
@@ -217,20 +225,22 @@ void Viewport::draw(AppState& s, const Rect& r, float sx, float sy, int fb_heigh
   if (!s.render_request.path.empty()) {
     const AppState::RenderRequest req = s.render_request;
     s.render_request = {};
+    const GLuint frame_target = bound_framebuffer();
     guarded(s, "Rendering " + req.path, [&] {
       render::save_png(render_offscreen(s, req.width, req.height), req.path);
       log_info("rendered ", req.width, "x", req.height, " to ", req.path);
     });
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glBindFramebuffer(GL_FRAMEBUFFER, frame_target);
   }
 }
 
 render::RgbaImage Viewport::render_offscreen(AppState& s, int width, int height, int samples) {
+  const GLuint frame_target = bound_framebuffer();
   render::Framebuffer fb(width, height, samples);
   fb.bind();
   scene_.draw(view_camera(s, width, height), 0, 0, width, height);
   render::RgbaImage img = fb.read();
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glBindFramebuffer(GL_FRAMEBUFFER, frame_target);
   return img;
 }
 

@@ -138,7 +138,7 @@ TEST(Gui, ViewportFrameCacheRerendersOnlyOnChange) {
     GuiOptions opt = pd::ui::testing::window_options(12, 900, 600);
     opt.frame_cache = cache;
     opt.skip_unchanged = false;  // every frame draws the viewport (kept or fresh)
-    opt.configure = [](AppState& s) { s.current_step = 6; };  // Pose & Shape: the body, no photo
+    opt.configure = [](AppState& s) { s.current_step = Step::PoseShape; };  // Pose & Shape: the body, no photo
     opt.on_frame = std::move(on_frame);
     pd::render::RgbaImage shot;
     opt.on_screenshot = [&](const pd::render::RgbaImage& img) { shot = img; };
@@ -190,7 +190,7 @@ TEST(Gui, AppPacingWaitsBetweenFramesWhenNothingHappens) {
   auto run = [](bool paced) {
     GuiOptions opt = pd::ui::testing::window_options(8, 900, 600);
     opt.app_pacing = paced;
-    opt.configure = [](AppState& s) { s.current_step = 6; };
+    opt.configure = [](AppState& s) { s.current_step = Step::PoseShape; };
     const GuiResult r = run_gui(opt);
     EXPECT_TRUE(r.body_loaded);
     EXPECT_EQ(r.frame_ms.size(), 8u);
@@ -212,7 +212,7 @@ TEST(Gui, UnchangedFramesAreNotRedrawn) {
   auto run = [](bool skip, std::function<void(AppState&, int)> on_frame, GuiResult* out) {
     GuiOptions opt = pd::ui::testing::window_options(12, 900, 600);
     opt.skip_unchanged = skip;
-    opt.configure = [](AppState& s) { s.current_step = 6; };  // Pose & Shape: the body, no photo
+    opt.configure = [](AppState& s) { s.current_step = Step::PoseShape; };  // Pose & Shape: the body, no photo
     opt.on_frame = std::move(on_frame);
     pd::render::RgbaImage shot;
     opt.on_screenshot = [&](const pd::render::RgbaImage& img) { shot = img; };

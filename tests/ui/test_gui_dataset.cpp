@@ -74,7 +74,7 @@ TEST(GuiDataset, OpensADatasetAndDrawsTheGarment) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   TinyDataset ds("pd_gui_dataset");
   auto configure_common = [](AppState& s) {
-    s.current_step = 9;  // Dataset
+    s.current_step = Step::Dataset;
     s.view.show_outfit = false;  // only the dataset's layers differ between the two runs
     s.view.background = {0.0f, 0.0f, 0.0f};
   };

@@ -31,7 +31,7 @@ TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
   opt.height = 700;
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_fit.png");
   opt.configure = [&](AppState& s) {
-    s.current_step = 0;  // Input: fit + session
+    s.current_step = Step::Input;  // fit + session
     s.fit.outfit_config = (tmp.dir / "short.json").string();
     s.fit.out_dir = (tmp.dir / "session").string();
   };
@@ -49,7 +49,7 @@ TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
       frame_ms_while_running.push_back(std::chrono::duration<double, std::milli>(now - t_prev).count());
       clouds_while_running += s.outfit.points_version != last_points;
       // The Input step shows the photo through the working camera during the whole fit.
-      photo_frames_while_running += Viewport::image_view(s) && s.session.image_width == 600 && s.session.show_image;
+      photo_frames_while_running += Viewport::image_view(s) && s.overlays.image_width == 600 && s.overlays.show_image;
       body_updates_while_running += s.pose_version != last_pose;
       last_points = s.outfit.points_version;
       last_pose = s.pose_version;

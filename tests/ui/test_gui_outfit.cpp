@@ -28,7 +28,7 @@ TEST(GuiOutfit, CodeChangesRedrapeLiveOnTheWorker) {
   GuiOptions opt = window_options(frames, 1100, 760);
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_outfit.png");
   opt.configure = [](AppState& s) {
-    s.current_step = 4;  // Outfit
+    s.current_step = Step::Outfit;
     s.view.show_outfit = true;
     s.outfit.allow_other_body = true;  // independent of whether assets/models matches assets/body
     s.outfit.code = {0.3f, -0.2f, 0.1f, 0.0f, 0.2f, -0.1f, 0.0f, 0.1f};
@@ -122,7 +122,7 @@ TEST(GuiOutfit, MissingModelShowsTheErrorAndTheAppStaysUsable) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   GuiOptions opt = window_options(5, 900, 640);
   opt.configure = [](AppState& s) {
-    s.current_step = 4;
+    s.current_step = Step::Outfit;
     s.outfit.model_path = "/nonexistent/pd_model.pt";
   };
   bool checked = false;

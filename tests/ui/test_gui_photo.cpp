@@ -80,11 +80,11 @@ TEST(GuiPhoto, FirstLaunchOpensInputWithTheSampleAndALaterLaunchRestoresTheStep)
   bool checked = false;
   opt.on_exit = [&](AppState& s, Viewport& v) {
     checked = true;
-    EXPECT_EQ(s.current_step, step_index("Input"));
+    EXPECT_EQ(s.current_step, Step::Input);
     EXPECT_TRUE(s.photo.error.empty()) << s.photo.error;
     EXPECT_EQ(s.photo.width, 600);
     EXPECT_EQ(s.photo.height, 800);
-    EXPECT_GT(s.photo.mask.count(), 1000u);
+    EXPECT_GT(s.mask_edit.mask.count(), 1000u);
     ASSERT_NE(current_person(s), nullptr);
     EXPECT_GE(current_person(s)->num_detected(), 15);
     EXPECT_TRUE(Viewport::image_view(s));
@@ -95,19 +95,19 @@ TEST(GuiPhoto, FirstLaunchOpensInputWithTheSampleAndALaterLaunchRestoresTheStep)
     EXPECT_EQ(sc.backdrop.camera.height, 800);
     EXPECT_FALSE(sc.mask.empty());
     EXPECT_TRUE(sc.keypoints.visible);
-    EXPECT_FALSE(s.session.keypoint_lines_world.empty()) << "no skeleton between the keypoints";
+    EXPECT_FALSE(s.overlays.keypoint_lines_world.empty()) << "no skeleton between the keypoints";
   };
   run_gui(opt);
   ASSERT_TRUE(checked);
   // The saved step comes back on the next launch (here: Outfit, edited into the saved state).
   nlohmann::json j = nlohmann::json::parse(pd::read_file(opt.state_file));
-  EXPECT_EQ(j.at("current_step").get<int>(), step_index("Input"));
-  j["current_step"] = step_index("Outfit");
+  EXPECT_EQ(j.at("current_step").get<std::string>(), "Input");  // saved by name
+  j["current_step"] = "Outfit";
   pd::write_file_atomic(opt.state_file, j.dump());
   checked = false;
   opt.on_exit = [&](AppState& s, Viewport& v) {
     checked = true;
-    EXPECT_EQ(s.current_step, step_index("Outfit"));
+    EXPECT_EQ(s.current_step, Step::Outfit);
     EXPECT_TRUE(v.scene().backdrop.empty()) << "the photo is loaded only by the photo steps";
   };
   run_gui(opt);
@@ -126,10 +126,10 @@ TEST(GuiPhoto, AChosenImageFolderOrVideoIsTheBackdropAtOnce) {
   opt.on_frame = [&](AppState& s, int i) {
     if (i == 0) {
       EXPECT_TRUE(load_photo(s, (tmp.dir / "frames").string())) << s.photo.error;
-      v0 = s.session.version;
+      v0 = s.overlays.version;
     } else if (i == 2) {
       EXPECT_TRUE(set_photo_frame(s, 1)) << s.photo.error;
-      EXPECT_GT(s.session.version, v0);
+      EXPECT_GT(s.overlays.version, v0);
     }
   };
   bool checked = false;
@@ -166,12 +166,12 @@ TEST(GuiPhoto, MaskImportErrorsKeepThePreviousMask) {
   std::ofstream(tmp.dir / "garbage.png") << "not a png";
   AppState s;
   EXPECT_FALSE(import_mask(s, (tmp.dir / "good.png").string()));  // no photo yet
-  EXPECT_NE(s.photo.mask_error.find("photo"), std::string::npos) << s.photo.mask_error;
+  EXPECT_NE(s.mask_edit.mask_error.find("photo"), std::string::npos) << s.mask_edit.mask_error;
   ASSERT_TRUE(load_photo(s, (tmp.dir / "photo.png").string())) << s.photo.error;
-  ASSERT_TRUE(import_mask(s, (tmp.dir / "good.png").string())) << s.photo.mask_error;
-  const MaskImage good = s.photo.mask;
+  ASSERT_TRUE(import_mask(s, (tmp.dir / "good.png").string())) << s.mask_edit.mask_error;
+  const MaskImage good = s.mask_edit.mask;
   EXPECT_EQ(good.count(), size_t(kW / 4) * (kH / 4));
-  EXPECT_FALSE(s.session.mask_rgba.empty());
+  EXPECT_FALSE(s.overlays.mask_rgba.empty());
   struct Case { const char* file; std::vector<std::string> words; };
   const std::vector<Case> cases = {{"small.png", {"small.png", "160", "320"}},
                                    {"empty.png", {"empty.png", "empty"}},
@@ -180,22 +180,22 @@ TEST(GuiPhoto, MaskImportErrorsKeepThePreviousMask) {
   for (const Case& c : cases) {
     EXPECT_FALSE(import_mask(s, (tmp.dir / c.file).string())) << c.file;
     for (const std::string& w : c.words)
-      EXPECT_NE(s.photo.mask_error.find(w), std::string::npos) << c.file << ": " << s.photo.mask_error;
-    EXPECT_EQ(s.photo.mask.data, good.data) << c.file << " replaced the mask";
+      EXPECT_NE(s.mask_edit.mask_error.find(w), std::string::npos) << c.file << ": " << s.mask_edit.mask_error;
+    EXPECT_EQ(s.mask_edit.mask.data, good.data) << c.file << " replaced the mask";
   }
   // A label map with the clothing-class chooser: only the chosen ids are cloth.
   pd::ImageU8 labels{kW, kH, 1, std::vector<uint8_t>(size_t(kW) * kH, 0)};
   for (int x = 0; x < kW; ++x) labels.at(x, 10) = 5, labels.at(x, 20) = 13;  // upper-clothes, face
   pd::save_image((tmp.dir / "labels.png").string(), labels);
-  s.photo.mask_format = 2;
-  ASSERT_TRUE(import_mask(s, (tmp.dir / "labels.png").string())) << s.photo.mask_error;
-  EXPECT_EQ(s.photo.mask.count(), size_t(kW));
-  EXPECT_EQ(s.photo.mask.data[size_t(10) * kW], 1);
-  EXPECT_EQ(s.photo.mask.data[size_t(20) * kW], 0);
+  s.mask_edit.mask_format = 2;
+  ASSERT_TRUE(import_mask(s, (tmp.dir / "labels.png").string())) << s.mask_edit.mask_error;
+  EXPECT_EQ(s.mask_edit.mask.count(), size_t(kW));
+  EXPECT_EQ(s.mask_edit.mask.data[size_t(10) * kW], 1);
+  EXPECT_EQ(s.mask_edit.mask.data[size_t(20) * kW], 0);
   // Undo goes back to the previous import; saving writes a PNG that reads back the same.
   ASSERT_TRUE(undo_mask(s));
-  EXPECT_EQ(s.photo.mask.data, good.data);
-  ASSERT_TRUE(save_mask_file(s, (tmp.dir / "out" / "saved.png").string())) << s.photo.mask_error;
+  EXPECT_EQ(s.mask_edit.mask.data, good.data);
+  ASSERT_TRUE(save_mask_file(s, (tmp.dir / "out" / "saved.png").string())) << s.mask_edit.mask_error;
   const pd::Mask back = pd::load_cloth_mask((tmp.dir / "out" / "saved.png").string());
   EXPECT_EQ(back.data, good.data);
 }
@@ -206,28 +206,28 @@ TEST(GuiPhoto, GrabCutFromADraggedBoxRunsAsAJobThenStrokesAndUndo) {
   pd::save_image((tmp.dir / "photo.png").string(), rectangle_image());
   GuiOptions opt = window_options(400, 1000, 700);  // ends early (quit)
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_mask_grabcut.png");
-  opt.configure = [](AppState& s) { s.current_step = step_index("Mask"); s.view.show_body = false; };
+  opt.configure = [](AppState& s) { s.current_step = Step::Mask; s.view.show_body = false; };
   int released_at = -1, mask_at = -1, frames_while_running = 0;
   MaskImage after_grabcut, after_stroke;
   opt.on_frame = [&](AppState& s, int i) {
     if (i == 0) {
       ASSERT_TRUE(load_photo(s, (tmp.dir / "photo.png").string())) << s.photo.error;
-      s.photo.tool = MaskTool::Box;
+      s.mask_edit.tool = MaskTool::Box;
       mask_tool_press(s, kRx0 - 12, kRy0 - 12);  // the mouse, in image pixels
     } else if (i == 1) {
       mask_tool_drag(s, 180, 150);
     } else if (i == 2) {
       mask_tool_release(s, kRx1 + 12, kRy1 + 12);
       released_at = i;
-      EXPECT_TRUE(s.photo.mask.empty()) << "GrabCut ran on the UI thread";
+      EXPECT_TRUE(s.mask_edit.mask.empty()) << "GrabCut ran on the UI thread";
     } else if (mask_at < 0) {
       frames_while_running += grabcut_running(s);
-      if (!s.photo.mask.empty()) {
+      if (!s.mask_edit.mask.empty()) {
         mask_at = i;
-        after_grabcut = s.photo.mask;
+        after_grabcut = s.mask_edit.mask;
         // A background stroke across the rectangle, with the brush.
-        s.photo.tool = MaskTool::Background;
-        s.photo.brush_px = 6;
+        s.mask_edit.tool = MaskTool::Background;
+        s.mask_edit.brush_px = 6;
         mask_tool_press(s, kRx0 + 10, 120);
       } else if (i > 390) {
         s.quit = true;
@@ -236,7 +236,7 @@ TEST(GuiPhoto, GrabCutFromADraggedBoxRunsAsAJobThenStrokesAndUndo) {
       mask_tool_drag(s, 160, 120);
     } else if (i == mask_at + 2) {
       mask_tool_release(s, kRx1 - 10, 120);
-      after_stroke = s.photo.mask;
+      after_stroke = s.mask_edit.mask;
     } else if (i == mask_at + 3) {
       s.quit = true;
     }
@@ -244,8 +244,8 @@ TEST(GuiPhoto, GrabCutFromADraggedBoxRunsAsAJobThenStrokesAndUndo) {
   bool checked = false;
   opt.on_exit = [&](AppState& s, Viewport& v) {
     checked = true;
-    ASSERT_GT(mask_at, released_at) << "no GrabCut result: " << s.photo.mask_error;
-    EXPECT_TRUE(s.photo.mask_error.empty()) << s.photo.mask_error;
+    ASSERT_GT(mask_at, released_at) << "no GrabCut result: " << s.mask_edit.mask_error;
+    EXPECT_TRUE(s.mask_edit.mask_error.empty()) << s.mask_edit.mask_error;
     const double iou = rectangle_iou(after_grabcut);
     std::printf("GrabCut IoU %.3f, result %d frames after the release (%d frames while running)\n", iou,
                 mask_at - released_at, frames_while_running);
@@ -258,14 +258,14 @@ TEST(GuiPhoto, GrabCutFromADraggedBoxRunsAsAJobThenStrokesAndUndo) {
     EXPECT_EQ(after_stroke.data[size_t(120) * kW + 160], 0);
     EXPECT_EQ(after_stroke.data[size_t(100) * kW + 160], 1);
     ASSERT_TRUE(undo_mask(s));
-    EXPECT_EQ(s.photo.mask.data, after_grabcut.data);
+    EXPECT_EQ(s.mask_edit.mask.data, after_grabcut.data);
     // Re-run with a foreground stroke on the current mask: a job again.
     mask_stroke_begin(s, 160, 120, true);
     mask_stroke_end(s);
-    ASSERT_TRUE(start_grabcut(s, {0, 0, 0, 0})) << s.photo.mask_error;
-    s.photo.grabcut_job.wait();
+    ASSERT_TRUE(start_grabcut(s, {0, 0, 0, 0})) << s.mask_edit.mask_error;
+    s.mask_edit.grabcut_job.wait();
     update_photo(s);
-    EXPECT_GT(rectangle_iou(s.photo.mask), 0.8);
+    EXPECT_GT(rectangle_iou(s.mask_edit.mask), 0.8);
   };
   run_gui(opt);
   EXPECT_TRUE(checked);
@@ -276,14 +276,14 @@ TEST(GuiPhoto, KeypointsDragUndoMissingSaveAndTheFitUsesThem) {
   TempDir tmp("pd_gui_keypoints");
   GuiOptions opt = window_options(8, 1000, 700);
   opt.configure = [&](AppState& s) {
-    s.current_step = step_index("Keypoints");  // loads the sample inputs
+    s.current_step = Step::Keypoints;  // loads the sample inputs
     s.fit.out_dir = (tmp.dir / "session").string();
   };
   pd::Keypoint wrist0{};
   opt.on_frame = [&](AppState& s, int i) {
     const int kWrist = 4;
     if (i == 0) {
-      ASSERT_NE(current_person(s), nullptr) << s.photo.keypoints_error;
+      ASSERT_NE(current_person(s), nullptr) << s.keypoints_edit.keypoints_error;
       wrist0 = current_person(s)->points[kWrist];
       ASSERT_GT(wrist0.confidence, 0);
       EXPECT_EQ(keypoint_at(s, wrist0.x + 3, wrist0.y - 2, 8), kWrist);  // image-space hit test
@@ -308,10 +308,10 @@ TEST(GuiPhoto, KeypointsDragUndoMissingSaveAndTheFitUsesThem) {
     EXPECT_FALSE(v.scene().body.visible) << "the body covers the photo while the keypoints are edited";
     // The shown keypoint moved too: it projects onto its new pixel through the working camera.
     bool found = false;
-    for (size_t k = 0; k < s.session.keypoints_px.size() / 3; ++k)
-      if (s.session.keypoints_px[k * 3] == p->points[kWrist].x) {
+    for (size_t k = 0; k < s.overlays.keypoints_px.size() / 3; ++k)
+      if (s.overlays.keypoints_px[k * 3] == p->points[kWrist].x) {
         const glm::vec2 uv = v.scene().backdrop.camera.project(
-            {s.session.keypoints_world[k * 3], s.session.keypoints_world[k * 3 + 1], s.session.keypoints_world[k * 3 + 2]});
+            {s.overlays.keypoints_world[k * 3], s.overlays.keypoints_world[k * 3 + 1], s.overlays.keypoints_world[k * 3 + 2]});
         EXPECT_NEAR(uv.x, wrist0.x + 40, 0.05);
         EXPECT_NEAR(uv.y, wrist0.y + 25, 0.05);
         found = true;
@@ -326,20 +326,20 @@ TEST(GuiPhoto, KeypointsDragUndoMissingSaveAndTheFitUsesThem) {
     const pd::Keypoint nose = p->points[kNose];
     set_keypoint(s, kNose, nose.x, nose.y, 0.0f);
     EXPECT_EQ(keypoint_at(s, nose.x, nose.y, 4), -1);
-    s.photo.selected = kNose;
-    s.photo.placing = true;
+    s.keypoints_edit.selected = kNose;
+    s.keypoints_edit.placing = true;
     keypoint_press(s, 100, 90, 8);
     EXPECT_FLOAT_EQ(p->points[kNose].x, 100);
     EXPECT_FLOAT_EQ(p->points[kNose].confidence, 1.0f);
     // Save + load round trip.
     const std::string out = (tmp.dir / "kp" / "edited.json").string();
-    ASSERT_TRUE(save_keypoints_file(s, out)) << s.photo.keypoints_error;
+    ASSERT_TRUE(save_keypoints_file(s, out)) << s.keypoints_edit.keypoints_error;
     const auto people = pd::read_openpose_people(out);
-    ASSERT_EQ(people.size(), s.photo.people.size());
+    ASSERT_EQ(people.size(), s.keypoints_edit.people.size());
     for (int k = 0; k < pd::kBody25Count; ++k) {
-      EXPECT_NEAR(people[s.photo.person].points[k].x, p->points[k].x, 1e-3) << k;
-      EXPECT_NEAR(people[s.photo.person].points[k].y, p->points[k].y, 1e-3) << k;
-      EXPECT_NEAR(people[s.photo.person].points[k].confidence, p->points[k].confidence, 1e-4) << k;
+      EXPECT_NEAR(people[s.keypoints_edit.person].points[k].x, p->points[k].x, 1e-3) << k;
+      EXPECT_NEAR(people[s.keypoints_edit.person].points[k].y, p->points[k].y, 1e-3) << k;
+      EXPECT_NEAR(people[s.keypoints_edit.person].points[k].confidence, p->points[k].confidence, 1e-4) << k;
     }
     // The fit takes the current keypoints and mask (written next to its session).
     mask_stroke_begin(s, 5, 5, true);
@@ -350,7 +350,7 @@ TEST(GuiPhoto, KeypointsDragUndoMissingSaveAndTheFitUsesThem) {
     const auto fitted = pd::read_openpose((tmp.dir / "session" / "edited_inputs" / "keypoints.json").string(), 0);
     EXPECT_FLOAT_EQ(fitted.points[kNose].x, 100);
     const pd::Mask m = pd::load_cloth_mask((tmp.dir / "session" / "edited_inputs" / "mask.png").string());
-    EXPECT_EQ(m.data, s.photo.mask.data);
+    EXPECT_EQ(m.data, s.mask_edit.mask.data);
   };
   run_gui(opt);
   EXPECT_TRUE(checked);
@@ -367,16 +367,16 @@ TEST(GuiPhoto, SeveralPeoplePickTheLargestAndSwitch) {
   pd::save_image((tmp.dir / "photo.png").string(), rectangle_image());
   AppState s;
   ASSERT_TRUE(load_photo(s, (tmp.dir / "photo.png").string()));
-  ASSERT_TRUE(import_keypoints(s, (tmp.dir / "two.json").string())) << s.photo.keypoints_error;
-  EXPECT_EQ(s.photo.people.size(), 2u);
-  EXPECT_EQ(s.photo.person, 1);
-  EXPECT_EQ(s.session.keypoints_px.size(), 25u * 3);
-  EXPECT_FLOAT_EQ(s.session.keypoints_px[0], 50.0f);
+  ASSERT_TRUE(import_keypoints(s, (tmp.dir / "two.json").string())) << s.keypoints_edit.keypoints_error;
+  EXPECT_EQ(s.keypoints_edit.people.size(), 2u);
+  EXPECT_EQ(s.keypoints_edit.person, 1);
+  EXPECT_EQ(s.overlays.keypoints_px.size(), 25u * 3);
+  EXPECT_FLOAT_EQ(s.overlays.keypoints_px[0], 50.0f);
   ASSERT_TRUE(select_person(s, 0));
-  EXPECT_FLOAT_EQ(s.session.keypoints_px[0], 10.0f);
+  EXPECT_FLOAT_EQ(s.overlays.keypoints_px[0], 10.0f);
   EXPECT_FALSE(select_person(s, 2));
   std::ofstream(tmp.dir / "bad.json") << R"({"people": [{"pose_keypoints_2d": [1, 2, 3]}]})";
   EXPECT_FALSE(import_keypoints(s, (tmp.dir / "bad.json").string()));
-  EXPECT_NE(s.photo.keypoints_error.find("bad.json"), std::string::npos) << s.photo.keypoints_error;
-  EXPECT_EQ(s.photo.people.size(), 2u) << "a bad file replaced the keypoints";
+  EXPECT_NE(s.keypoints_edit.keypoints_error.find("bad.json"), std::string::npos) << s.keypoints_edit.keypoints_error;
+  EXPECT_EQ(s.keypoints_edit.people.size(), 2u) << "a bad file replaced the keypoints";
 }

@@ -110,10 +110,10 @@ TEST(GuiSession, OpensThePhotoMaskKeypointsAndRetargetsLive) {
     EXPECT_FALSE(sc.mask.empty());
     EXPECT_TRUE(sc.mask.visible);
     // Keypoints lie on their camera rays: they project back onto their original-image pixels.
-    ASSERT_EQ(s.session.keypoints_world.size(), 6u * 3);
+    ASSERT_EQ(s.overlays.keypoints_world.size(), 6u * 3);
     for (int k = 0; k < 6; ++k) {
       const glm::vec2 uv = sc.backdrop.camera.project(
-          {s.session.keypoints_world[k * 3], s.session.keypoints_world[k * 3 + 1], s.session.keypoints_world[k * 3 + 2]});
+          {s.overlays.keypoints_world[k * 3], s.overlays.keypoints_world[k * 3 + 1], s.overlays.keypoints_world[k * 3 + 2]});
       const auto orig = ts.session.crop.to_original(ts.session.keypoints_crop.points[k].x, ts.session.keypoints_crop.points[k].y);
       EXPECT_NEAR(uv.x, orig[0], 0.05) << k;
       EXPECT_NEAR(uv.y, orig[1], 0.05) << k;

@@ -1,0 +1,20 @@
+// The persisted part of AppState <-> ui_state.json in pd::state_dir(): window size, body file,
+// pose, view options, camera, current step (by name), outfit code, dataset folder, fit inputs,
+// overlay options.
+#pragma once
+#include <string>
+
+namespace pd::ui {
+
+struct AppState;
+
+// Persisted state <-> JSON text. from_json ignores unknown keys and keeps
+// defaults for missing or malformed ones (and says which in the log).
+std::string state_to_json(const AppState& s);
+void state_from_json(AppState& s, const std::string& json_text);
+void save_state(const AppState& s);  // atomic; no-op when s.state_file is empty
+void load_state(AppState& s);        // missing file: defaults; bad file: defaults + warning
+
+std::string default_state_file();  // pd::state_dir()/ui_state.json
+
+}  // namespace pd::ui
