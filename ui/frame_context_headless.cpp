@@ -29,6 +29,7 @@ class HeadlessContext : public FrameContext {
   void init_imgui_platform() override {
     ImGuiIO& io = ImGui::GetIO();
     io.BackendPlatformName = "pointdrape_headless";
+    io.KeyMap[ImGuiKey_Space] = ' ';  // keyboard navigation wants Space mapped; no key is ever down
     last_ = clock::now();
   }
   void shutdown_imgui_platform() override { ImGui::GetIO().BackendPlatformName = nullptr; }

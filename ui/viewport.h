@@ -18,7 +18,8 @@ class Viewport {
   void sync(AppState& s, const Rect& r);
   // Mouse: left drag orbit, right/middle (or Shift+left) drag pan, wheel zoom. Only when ImGui does not want the mouse.
   void handle_input(AppState& s, const Rect& r);
-  // Draws into the default framebuffer; `scale` = framebuffer pixels per window unit, fb_height in pixels.
+  // Draws into the bound framebuffer (the frame's target: the window's, or headless an offscreen one; with
+  // the frame cache on it must be framebuffer 0); `scale` = framebuffer pixels per window unit, fb_height in pixels.
   void draw(AppState& s, const Rect& r, float scale_x, float scale_y, int fb_height);
   // True when draw() with these arguments would put the same pixels at the same place as the
   // last draw() (the kept frame is current, nothing to save or render offscreen).
