@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
+#include <string>
 
+#include "core/io/image_io.h"
 #include "core/util/error.h"
 #include "render/image.h"
 #include "ui/app_state.h"
@@ -81,4 +84,49 @@ TEST(GuiHeadless, NeedsAFrameCount) {
   opt.headless = true;
   opt.frames = 0;  // would run forever: nothing can close a headless loop
   EXPECT_THROW(run_gui(opt), pd::Error);
+}
+
+TEST(GuiHeadless, OffscreenRenderAndViewSaveKeepDrawingIntoTheFrameTarget) {
+  const std::string dir = ::testing::TempDir();
+  const std::string view_png = dir + "/pd_headless_view.png", render_png = dir + "/pd_headless_render.png";
+  std::remove(view_png.c_str());
+  std::remove(render_png.c_str());
+  pd::render::RgbaImage shot;
+  GuiOptions opt;
+  opt.headless = true;
+  opt.frames = 3;
+  opt.width = 800;
+  opt.height = 600;
+  opt.configure = [](AppState& s) {
+    s.current_step = Step::PoseShape;
+    s.view.background = {0.0f, 0.4f, 0.0f};
+  };
+  // The last frame saves the viewport and renders the view offscreen, then is read back.
+  opt.on_frame = [&](AppState& s, int i) {
+    if (i != 2) return;
+    s.save_view_path = view_png;
+    s.render_request = {render_png, 160, 120};
+  };
+  opt.on_screenshot = [&](const pd::render::RgbaImage& img) { shot = img; };
+  const GuiResult r = run_gui(opt);
+  ASSERT_TRUE(r.body_loaded);
+  const pd::ImageU8 render = pd::load_image(render_png);
+  EXPECT_EQ(render.width, 160);
+  EXPECT_EQ(render.height, 120);
+  // The saved view: the viewport's pixels, green around the light body.
+  const pd::ImageU8 view = pd::load_image(view_png);
+  ASSERT_GT(view.width, 100);
+  ASSERT_EQ(view.channels, 3);
+  long green_px = 0;
+  for (size_t i = 0; i + 2 < view.data.size(); i += 3)
+    green_px += view.data[i] < 30 && view.data[i + 1] > 80 && view.data[i + 1] < 125 && view.data[i + 2] < 30;
+  const double green_fraction = double(green_px) / (double(view.width) * view.height);
+  EXPECT_GT(green_fraction, 0.4) << "the saved view is not the viewport";
+  EXPECT_LT(green_fraction, 0.96) << "no body in the saved view";
+  // ImGui drew the panels' widgets after the offscreen render: the frame target was bound again
+  // (their backgrounds are cleared before the viewport, so the widgets tell).
+  ASSERT_EQ(shot.width, 800);
+  const uint8_t* bg = shot.at(100, 540);  // the step list's empty lower part
+  const uint8_t panel_bg[3] = {bg[0], bg[1], bg[2]};
+  EXPECT_GT(distinct_fraction(shot, 530, 40, 795, 400, panel_bg), 0.05) << "no widgets after the offscreen render";
 }
