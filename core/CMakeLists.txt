@@ -29,7 +29,14 @@ target_compile_definitions(pd_util PRIVATE
   POINTDRAPE_INSTALL_ASSETS="${POINTDRAPE_INSTALL_ASSETS}"
   POINTDRAPE_VERSION="${PROJECT_VERSION}")
 
-pd_stage(pd_io io pd_util ZLIB::ZLIB)
+# geom: plain C++ (the pinhole camera, axis-angle rotations, the CPU rasteriser) - no torch.
+file(GLOB PD_GEOM_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/geom/*.cpp)
+add_library(pd_geom STATIC ${PD_GEOM_SRC})
+target_include_directories(pd_geom PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(pd_geom PUBLIC pd_util)
+target_compile_options(pd_geom PRIVATE -Wall -Wextra)
+
+pd_stage(pd_io io pd_util pd_geom ZLIB::ZLIB)
 pd_stage(pd_body body pd_io)
 pd_stage(pd_garment garment pd_body)
 # CLOTH3D info.mat reading (libmatio, optional).
@@ -65,6 +72,9 @@ if(OpenCV_FOUND AND PD_IMAGE_SRC)
   target_include_directories(pd_image PUBLIC ${OpenCV_INCLUDE_DIRS})
   set(PD_HAVE_IMAGE ON PARENT_SCOPE)
   set(PD_HAVE_IMAGE ON)
+  # Garment previews write PNG through core/io (without OpenCV only PPM: a clear error for PNG).
+  target_link_libraries(pd_garment PUBLIC pd_image)
+  target_compile_definitions(pd_garment PRIVATE POINTDRAPE_HAVE_IMAGE=1)
   pd_stage(pd_fit fit pd_drape pd_image)
   pd_stage(pd_appearance appearance pd_fit)
 else()
@@ -74,7 +84,7 @@ else()
 endif()
 
 add_library(pd_core INTERFACE)
-target_link_libraries(pd_core INTERFACE pd_util pd_io pd_body pd_garment pd_drape)
+target_link_libraries(pd_core INTERFACE pd_util pd_geom pd_io pd_body pd_garment pd_drape)
 if(PD_HAVE_IMAGE)
   target_link_libraries(pd_core INTERFACE pd_image pd_fit pd_appearance)
   target_compile_definitions(pd_core INTERFACE POINTDRAPE_HAVE_IMAGE=1)

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <limits>
 
-#include "core/body/body_model.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/log.h"
@@ -12,22 +11,7 @@
 
 namespace pd::render {
 
-std::vector<int> drape_point_parts(const Body& body) {
-  const BodyModel& m = body.model();
-  const std::vector<int>& parts = body.parts();
-  std::vector<int> out;
-  if (!m.drape_pairs.defined() || !m.drape_indices.defined()) return out;
-  auto pairs = m.drape_pairs.to(torch::kLong).contiguous();
-  auto idx = m.drape_indices.to(torch::kLong).contiguous();
-  const int64_t* p = pairs.data_ptr<int64_t>();
-  const int64_t* ix = idx.data_ptr<int64_t>();
-  out.resize(static_cast<size_t>(idx.numel()));
-  for (size_t k = 0; k < out.size(); ++k) {
-    const int64_t v = p[ix[k] * 2];
-    out[k] = (v >= 0 && v < static_cast<int64_t>(parts.size())) ? parts[static_cast<size_t>(v)] : 0;
-  }
-  return out;
-}
+std::vector<int> drape_point_parts(const Body& body) { return body.drape_point_parts(); }
 
 void set_skeleton_overlay(OverlayLayer& overlay, const std::vector<float>& joints) {
   const int n = static_cast<int>(joints.size() / 3);

@@ -5,6 +5,20 @@
 
 namespace pd::render {
 
+PinholeCamera PinholeCamera::from(const Camera& c) {
+  PinholeCamera p;
+  p.width = c.width;
+  p.height = c.height;
+  p.fx = static_cast<float>(c.fx);
+  p.fy = static_cast<float>(c.fy);
+  p.cx = static_cast<float>(c.cx);
+  p.cy = static_cast<float>(c.cy);
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) p.R[k][r] = static_cast<float>(c.R[r * 3 + k]);  // glm: [column][row]
+  p.t = {static_cast<float>(c.t[0]), static_cast<float>(c.t[1]), static_cast<float>(c.t[2])};
+  return p;
+}
+
 glm::vec2 PinholeCamera::project(const glm::vec3& world) const {
   glm::vec3 c = to_camera(world);
   return {fx * c.x / c.z + cx, fy * c.y / c.z + cy};

@@ -1,8 +1,12 @@
 // Cameras. Every view is a pinhole camera in OpenCV convention (x right, y down,
 // z forward; pixel (0,0) is the centre of the top-left pixel); the GL matrices
 // are derived from it, never the reverse. World frame: metres, +Y up.
+// PinholeCamera is the GL view (float, glm) of the core camera pd::Camera
+// (core/geom/camera.h), which owns project/unproject for the rest of the program.
 #pragma once
 #include <glm/glm.hpp>
+
+#include "core/geom/camera.h"
 
 namespace pd::render {
 
@@ -12,6 +16,9 @@ struct PinholeCamera {
   float cx = 319.5f, cy = 239.5f;      // principal point, pixels
   glm::mat3 R{1.0f};                   // world -> camera rotation
   glm::vec3 t{0.0f};                   // world -> camera translation: X_cam = R X + t
+
+  // The GL view of a core camera: the same numbers in float.
+  static PinholeCamera from(const Camera& camera);
 
   glm::vec3 to_camera(const glm::vec3& world) const { return R * world + t; }
   // OpenCV pixel coordinates of a world point (undefined for points behind the camera).

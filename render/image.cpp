@@ -1,49 +1,46 @@
 #include "render/image.h"
 
-#include <stb_image.h>
-#include <stb_image_write.h>
-
+#include "core/io/image.h"
 #include "core/util/error.h"
-#include "core/util/files.h"
 
 namespace pd::render {
-
-namespace {
-void append_bytes(void* context, void* data, int size) {
-  static_cast<std::string*>(context)->append(static_cast<const char*>(data), static_cast<size_t>(size));
-}
-}  // namespace
 
 void save_png(const RgbaImage& image, const std::string& path, bool keep_alpha) {
   if (image.width <= 0 || image.height <= 0 ||
       image.rgba.size() != static_cast<size_t>(image.width) * image.height * 4)
     throw_error(path, "cannot save an empty or malformed image");
-  std::string bytes;
-  int ok = 0;
+  ImageU8 out;
+  out.width = image.width;
+  out.height = image.height;
+  out.channels = keep_alpha ? 4 : 3;
   if (keep_alpha) {
-    ok = stbi_write_png_to_func(append_bytes, &bytes, image.width, image.height, 4, image.rgba.data(),
-                                image.width * 4);
+    out.data = image.rgba;
   } else {
-    std::vector<uint8_t> rgb(static_cast<size_t>(image.width) * image.height * 3);
-    for (size_t i = 0, n = rgb.size() / 3; i < n; ++i)
-      for (int c = 0; c < 3; ++c) rgb[i * 3 + c] = image.rgba[i * 4 + c];
-    ok = stbi_write_png_to_func(append_bytes, &bytes, image.width, image.height, 3, rgb.data(), image.width * 3);
+    out.data.resize(static_cast<size_t>(image.width) * image.height * 3);
+    for (size_t i = 0, n = out.data.size() / 3; i < n; ++i)
+      for (int c = 0; c < 3; ++c) out.data[i * 3 + c] = image.rgba[i * 4 + c];
   }
-  if (!ok) throw_error(path, "PNG encoding failed");
-  write_file_atomic(path, bytes);
+  save_image(path, out);  // core/io: PNG by extension, atomic
 }
 
 RgbaImage load_image(const std::string& path) {
-  std::string bytes = read_file(path);
-  int w = 0, h = 0, n = 0;
-  unsigned char* data = stbi_load_from_memory(reinterpret_cast<const unsigned char*>(bytes.data()),
-                                              static_cast<int>(bytes.size()), &w, &h, &n, 4);
-  if (!data) throw_error(path, std::string("not a readable PNG/JPEG image: ") + stbi_failure_reason());
+  const ImageU8 in = pd::load_image(path, /*keep_channels=*/true);  // pd::Error naming the path
   RgbaImage img;
-  img.width = w;
-  img.height = h;
-  img.rgba.assign(data, data + static_cast<size_t>(w) * h * 4);
-  stbi_image_free(data);
+  img.width = in.width;
+  img.height = in.height;
+  img.rgba.assign(static_cast<size_t>(in.width) * in.height * 4, 255);
+  const int n = in.channels;
+  for (size_t i = 0, count = img.rgba.size() / 4; i < count; ++i) {
+    const uint8_t* p = &in.data[i * n];
+    uint8_t* q = &img.rgba[i * 4];
+    if (n >= 3) {
+      for (int c = 0; c < 3; ++c) q[c] = p[c];
+    } else {
+      q[0] = q[1] = q[2] = p[0];  // grey
+    }
+    if (n == 4) q[3] = p[3];
+    if (n == 2) q[3] = p[1];
+  }
   return img;
 }
 

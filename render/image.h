@@ -1,4 +1,5 @@
-// 8-bit RGBA images on the render side (read-backs, screenshots, backdrops) and PNG I/O.
+// 8-bit RGBA images on the render side (read-backs, screenshots, backdrops) and their PNG
+// I/O through core/io (OpenCV; core/io/image.h).
 #pragma once
 #include <cstdint>
 #include <string>

@@ -23,6 +23,7 @@ function(pd_test_folder dir)
 endfunction()
 
 pd_test_folder(core/util pd_util)
+pd_test_folder(core/geom pd_geom)
 pd_test_folder(core/io pd_io)
 pd_test_folder(core/body pd_body)
 pd_test_folder(core/garment pd_garment)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "core/geom/rotation.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "render/body_view.h"
@@ -50,10 +51,8 @@ glm::mat3 rot_y(float a) { return glm::mat3(std::cos(a), 0, -std::sin(a), 0, 1, 
 glm::mat3 rot_z(float a) { return glm::mat3(std::cos(a), std::sin(a), 0, -std::sin(a), std::cos(a), 0, 0, 0, 1); }
 
 glm::mat3 axis_angle_matrix(const std::array<float, 3>& aa) {
-  glm::vec3 v(aa[0], aa[1], aa[2]);
-  float angle = glm::length(v);
-  if (angle < 1e-8f) return glm::mat3(1.0f);
-  return glm::mat3_cast(glm::angleAxis(angle, v / angle));
+  const std::array<double, 9> R = axis_angle_to_matrix(aa.data());  // row-major; glm is [column][row]
+  return glm::mat3(R[0], R[3], R[6], R[1], R[4], R[7], R[2], R[5], R[8]);
 }
 }  // namespace
 

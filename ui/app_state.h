@@ -14,6 +14,7 @@
 #include "core/body/body.h"
 #include "core/garment/dataset_io.h"
 #include "core/io/keypoints.h"
+#include "core/io/mask.h"
 #include "core/util/job.h"
 #include "core/util/log.h"
 #include "render/camera.h"
@@ -99,7 +100,7 @@ struct FitRun {
 struct SessionView {
   std::string dir;           // the open session folder ("" = none)
   std::string error;         // the last open error (also in the modal)
-  render::PinholeCamera camera;  // the session camera in original-image pixels
+  Camera camera;  // the session camera in original-image pixels
   int image_width = 0, image_height = 0;
   std::vector<uint8_t> image_rgba;   // the photo
   std::vector<uint8_t> mask_rgba;    // the cloth mask, tinted, alpha = mask (empty: none)
@@ -118,13 +119,8 @@ struct SessionView {
   unsigned long mask_version = 0, keypoints_version = 0;  // only the mask / the keypoints changed
 };
 
-// A binary mask the UI edits (rows top to bottom, 0/1); torch-free twin of pd::Mask.
-struct MaskImage {
-  int width = 0, height = 0;
-  std::vector<uint8_t> data;
-  bool empty() const { return data.empty(); }
-  size_t count() const;  // pixels set
-};
+// The binary mask the UI edits (rows top to bottom, 0/1).
+using MaskImage = Mask;
 
 enum class MaskTool : int { Box = 0, Foreground = 1, Background = 2 };
 
@@ -147,7 +143,7 @@ struct PhotoInputs {
   std::string mask_source;         // file it came from ("" = drawn / none)
   bool mask_edited = false;        // changed since it was imported (GrabCut, strokes)
   int mask_format = 0;             // pd::MaskFormat as int: 0 auto, 1 binary, 2 labels, 3 rgba
-  std::vector<int> mask_classes = {5, 6, 7, 9, 10, 12};  // label-map ids that are cloth
+  std::vector<int> mask_classes = kClothingLabelIds;  // label-map ids that are cloth
   std::string mask_error;          // last mask error (shown in the Mask panel)
   std::deque<MaskImage> mask_undo; // previous masks, newest last (at most kMaskUndo)
   MaskTool tool = MaskTool::Box;

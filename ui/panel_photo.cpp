@@ -110,7 +110,7 @@ void draw_mask_panel(AppState& s) {
           }
           if (id % 2 == 1 && id != 19) ImGui::SameLine(ImGui::GetContentRegionAvail().x * 0.5f);
         }
-        if (ImGui::SmallButton("Default {5,6,7,9,10,12}")) p.mask_classes = {5, 6, 7, 9, 10, 12};
+        if (ImGui::SmallButton("Default {5,6,7,9,10,12}")) p.mask_classes = kClothingLabelIds;
         ImGui::TreePop();
       }
     }

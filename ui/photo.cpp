@@ -6,7 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "core/io/image_io.h"
+#include "core/io/image.h"
 #include "core/io/keypoints.h"
 #include "core/io/mask.h"
 #include "core/util/error.h"
@@ -19,17 +19,11 @@ namespace {
 
 // The working camera of a photo before any fit: a front view (pi about X) at 5000 px per
 // 512 px of image height, the body (1.9 m tall around y = -0.1) filling the height.
-render::PinholeCamera photo_camera(int w, int h) {
-  render::PinholeCamera c;
-  c.width = w;
-  c.height = h;
-  c.fx = c.fy = 5000.0f * h / 512.0f;
-  c.cx = 0.5f * (w - 1);
-  c.cy = 0.5f * (h - 1);
-  c.R = glm::mat3(1.0f);
-  c.R[1][1] = -1.0f;
-  c.R[2][2] = -1.0f;
-  c.t = {0.0f, -0.1f, c.fy * 1.9f / h};
+Camera photo_camera(int w, int h) {
+  Camera c = Camera::front_view(w, h, 5000.0 * h / 512.0);
+  c.cx = 0.5 * (w - 1);
+  c.cy = 0.5 * (h - 1);
+  c.t = {0.0, -0.1, c.fy * 1.9 / h};
   return c;
 }
 
@@ -37,8 +31,6 @@ std::string size_str(int w, int h) { return std::to_string(w) + "x" + std::to_st
 
 ImageU8 photo_image(const PhotoInputs& p) { return ImageU8{p.width, p.height, 3, p.rgb}; }
 
-MaskImage from_mask(const Mask& m) { return MaskImage{m.width, m.height, m.data}; }
-Mask to_mask(const MaskImage& m) { return Mask{m.width, m.height, m.data}; }
 
 // The mask as the tinted overlay the viewport draws.
 void show_mask(AppState& s) {
@@ -52,10 +44,10 @@ void show_mask(AppState& s) {
   ++v.mask_version;
 }
 
-glm::vec3 on_ray(const render::PinholeCamera& c, float u, float v) {
-  const float depth = std::max(0.1f, c.t.z);
-  const glm::vec3 cam((u - c.cx) / c.fx * depth, (v - c.cy) / c.fy * depth, depth);
-  return glm::transpose(c.R) * (cam - c.t);
+// The world point of pixel (u, v) at the body's depth (the camera translation's z).
+glm::vec3 on_ray(const Camera& c, float u, float v) {
+  const auto w = c.unproject(u, v, std::max(0.1, c.t[2]));
+  return glm::vec3(float(w[0]), float(w[1]), float(w[2]));
 }
 
 // The current person's keypoints (and skeleton) on their camera rays.
@@ -108,7 +100,6 @@ void push_keypoint_undo(PhotoInputs& p) {
 
 }  // namespace
 
-size_t MaskImage::count() const { return static_cast<size_t>(std::count(data.begin(), data.end(), uint8_t(1))); }
 
 bool is_photo_step(int step) {
   return step == step_index("Input") || step == step_index("Mask") || step == step_index("Keypoints");
@@ -252,7 +243,7 @@ bool import_mask(AppState& s, const std::string& path) {
     opt.classes = p.mask_classes;
     // pd::Error for an unreadable file, a size other than the photo's, an empty mask.
     const Mask m = load_cloth_mask(path, opt, p.width, p.height);
-    set_mask(s, from_mask(m));
+    set_mask(s, m);
     p.mask_source = path;
     p.mask_edited = false;
     p.mask_error.clear();
@@ -270,7 +261,7 @@ bool save_mask_file(AppState& s, const std::string& path) {
   PhotoInputs& p = s.photo;
   try {
     if (p.mask.empty()) throw_error(path, "no mask to save");
-    save_mask(path, to_mask(p.mask));  // atomic
+    save_mask(path, p.mask);  // atomic
     p.mask_error.clear();
     log_info("mask saved to ", path);
     return true;
@@ -323,7 +314,7 @@ bool start_grabcut(AppState& s, std::array<int, 4> box) {
       throw_error("GrabCut", "no mask to refine: drag a box first");
     }
     auto image = std::make_shared<ImageU8>(photo_image(p));
-    auto init = std::make_shared<Mask>(to_mask(p.mask));
+    auto init = std::make_shared<Mask>(p.mask);
     GrabCutInput in;
     if (from_box) in.box = box;
     in.stroke_radius = p.brush_px;
@@ -337,7 +328,7 @@ bool start_grabcut(AppState& s, std::array<int, 4> box) {
       if (use_init) gi.init = init.get();
       const Mask m = grabcut_mask(*image, gi);
       ctx.check_cancelled();
-      out->publish(from_mask(m));
+      out->publish(m);
     });
     return true;
   } catch (const std::exception& e) {

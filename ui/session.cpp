@@ -11,20 +11,6 @@
 namespace pd::ui {
 namespace {
 
-render::PinholeCamera to_render_camera(const Camera& c) {
-  render::PinholeCamera p;
-  p.width = c.width;
-  p.height = c.height;
-  p.fx = static_cast<float>(c.fx);
-  p.fy = static_cast<float>(c.fy);
-  p.cx = static_cast<float>(c.cx);
-  p.cy = static_cast<float>(c.cy);
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) p.R[k][r] = static_cast<float>(c.R[r * 3 + k]);  // glm: [column][row]
-  p.t = {static_cast<float>(c.t[0]), static_cast<float>(c.t[1]), static_cast<float>(c.t[2])};
-  return p;
-}
-
 std::vector<uint8_t> to_rgba(const ImageU8& img) {
   std::vector<uint8_t> out(size_t(img.width) * img.height * 4, 255);
   for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
@@ -42,7 +28,7 @@ void open_session(AppState& s, const std::string& dir) {
   const FitSession fs_ = load_session(dir);  // pd::Error naming file and field
   SessionView v;
   v.dir = dir;
-  v.camera = to_render_camera(fs_.camera_original);
+  v.camera = fs_.camera_original;
   v.image_width = fs_.image_width;
   v.image_height = fs_.image_height;
   if (v.image_width <= 0 || v.image_height <= 0 || fs_.camera_original.width != v.image_width ||
@@ -75,14 +61,12 @@ void open_session(AppState& s, const std::string& dir) {
   // Keypoints: stored in crop pixels; shown in the original image on their camera rays at the
   // body's depth (the camera translation's z), so they project exactly onto their pixels.
   const double depth = std::max(0.1, fs_.camera_original.t[2]);
-  const render::PinholeCamera& c = v.camera;
   for (const Keypoint& k : fs_.keypoints_crop.points) {
     if (k.confidence <= 0) continue;
     const auto uv = fs_.crop.to_original(k.x, k.y);
     v.keypoints_px.insert(v.keypoints_px.end(), {float(uv[0]), float(uv[1]), k.confidence});
-    const glm::vec3 cam(float((uv[0] - c.cx) / c.fx * depth), float((uv[1] - c.cy) / c.fy * depth), float(depth));
-    const glm::vec3 w = glm::transpose(c.R) * (cam - c.t);
-    v.keypoints_world.insert(v.keypoints_world.end(), {w.x, w.y, w.z});
+    const auto w = v.camera.unproject(uv[0], uv[1], depth);
+    v.keypoints_world.insert(v.keypoints_world.end(), {float(w[0]), float(w[1]), float(w[2])});
   }
   v.fitted_points = fs_.points;
   v.code = fs_.code;

@@ -52,14 +52,14 @@ void Viewport::sync(AppState& s, const Rect& r) {
     session_version_ = sv.version;
     if (!sv.image_rgba.empty()) {
       sc.backdrop.set_image(sv.image_width, sv.image_height, sv.image_rgba);
-      sc.backdrop.camera = sv.camera;
+      sc.backdrop.camera = render::PinholeCamera::from(sv.camera);
     }
   }
   if (all || mask_version_ != sv.mask_version) {
     mask_version_ = sv.mask_version;
     if (!sv.mask_rgba.empty()) {
       sc.mask.set_image(sv.image_width, sv.image_height, sv.mask_rgba);
-      sc.mask.camera = sv.camera;
+      sc.mask.camera = render::PinholeCamera::from(sv.camera);
     }
   }
   if (all || keypoints_version_ != sv.keypoints_version) {

@@ -58,6 +58,23 @@ PosedBody Body::pose(const BodyParams& params) const {
   return out;
 }
 
+std::vector<int> Body::drape_point_parts() const {
+  const BodyModel& m = model();
+  const std::vector<int>& parts = this->parts();
+  std::vector<int> out;
+  if (!m.drape_pairs.defined() || !m.drape_indices.defined()) return out;
+  auto pairs = m.drape_pairs.to(torch::kLong).contiguous();
+  auto idx = m.drape_indices.to(torch::kLong).contiguous();
+  const int64_t* p = pairs.data_ptr<int64_t>();
+  const int64_t* ix = idx.data_ptr<int64_t>();
+  out.resize(static_cast<size_t>(idx.numel()));
+  for (size_t k = 0; k < out.size(); ++k) {
+    const int64_t v = p[ix[k] * 2];
+    out[k] = (v >= 0 && v < static_cast<int64_t>(parts.size())) ? parts[static_cast<size_t>(v)] : 0;
+  }
+  return out;
+}
+
 std::vector<float> Body::drape_points(const PosedBody& posed) const {
   const size_t n = impl_->drape_a.size();
   std::vector<float> out(n * 3);

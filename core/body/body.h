@@ -8,6 +8,11 @@
 
 namespace pd {
 
+// SMPL's skeleton: 24 joints in SMPL's order (joint 0 = pelvis, the root).
+constexpr int kNumJoints = 24;
+extern const int kSmplParents[kNumJoints];      // -1 for the root
+extern const char* const kSmplJointNames[kNumJoints];
+
 struct BodyParams {
   std::array<float, 72> pose{};   // 24 axis-angle vectors, radians, parent frame
   std::array<float, 10> betas{};  // first 10 shape coefficients (extra ones zero)
@@ -37,12 +42,18 @@ class Body {
   PosedBody pose(const BodyParams& params) const;  // no autograd, fast path
   // Draping-network input cloud of a posed body: 8192*3 floats.
   std::vector<float> drape_points(const PosedBody& posed) const;
+  // Body part (BodyPart label) of each of those 8192 points: the part of the first vertex
+  // of its pair; empty when the model has no draping input.
+  std::vector<int> drape_point_parts() const;
   const BodyModel& model() const;  // torch-side model (include body_model.h to use)
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// The default body shipped in assets/body/ (asset_path("body/default.npz")).
+std::string default_body_path();
 
 // Named pose presets from assets/poses/presets.json ("t-pose", "a-pose", "walk", ...).
 std::vector<std::string> pose_preset_names();

@@ -235,6 +235,7 @@ void save_body_model(const BodyModel& m, const std::string& path) {
 torch::Tensor axis_angle_to_matrix(const torch::Tensor& aa) {
   // R = cos(t) I + (sin t / t) K + ((1 - cos t) / t^2) a a^T with K = [a]x, t = |a|;
   // Taylor series below t^2 < 1e-6 keep it finite and differentiable at zero.
+  // The scalar twin (same formula) is core/geom/rotation.h.
   torch::Tensor x = aa.select(-1, 0), y = aa.select(-1, 1), z = aa.select(-1, 2);
   torch::Tensor t2 = x * x + y * y + z * z;
   const double small = 1e-6;

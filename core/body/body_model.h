@@ -11,11 +11,9 @@
 
 #include <torch/types.h>
 
-namespace pd {
+#include "core/body/body.h"  // kNumJoints, kSmplParents, kSmplJointNames
 
-constexpr int kNumJoints = 24;
-extern const int kSmplParents[kNumJoints];      // -1 for the root
-extern const char* const kSmplJointNames[kNumJoints];
+namespace pd {
 
 // Part labels stored per vertex in `parts`.
 enum class BodyPart : int { Torso = 0, Head = 1, LeftHand = 2, RightHand = 3, LeftFoot = 4, RightFoot = 5,
@@ -60,8 +58,7 @@ struct BodyModel {
 BodyModel load_body_model(const std::string& path);
 void save_body_model(const BodyModel& model, const std::string& path);  // atomic, deterministic bytes
 
-// The default body shipped in assets/body/ (asset_path("body/default.npz")).
-std::string default_body_path();
+// default_body_path(): core/body/body.h.
 
 struct LbsOutput {
   torch::Tensor vertices;  // (N,V,3)

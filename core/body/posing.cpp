@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/body/body_model.h"
+#include "core/geom/rotation.h"
 
 namespace pd {
 
@@ -39,28 +40,6 @@ PosingData make_posing_data(const BodyModel& m) {
   return d;
 }
 
-namespace {
-
-void rodrigues(const float* aa, double R[9]) {
-  double x = aa[0], y = aa[1], z = aa[2];
-  double t2 = x * x + y * y + z * z;
-  double A, B;
-  if (t2 < 1e-12) {
-    A = 1.0 - t2 / 6.0;
-    B = 0.5 - t2 / 24.0;
-  } else {
-    double t = std::sqrt(t2);
-    A = std::sin(t) / t;
-    B = (1.0 - std::cos(t)) / t2;
-  }
-  double C = 1.0 - B * t2;
-  R[0] = C + B * x * x; R[1] = B * x * y - A * z; R[2] = B * x * z + A * y;
-  R[3] = B * x * y + A * z; R[4] = C + B * y * y; R[5] = B * y * z - A * x;
-  R[6] = B * x * z - A * y; R[7] = B * y * z + A * x; R[8] = C + B * z * z;
-}
-
-}  // namespace
-
 void pose_fast(const PosingData& d, const BodyParams& p, std::vector<float>& vertices, std::vector<float>& joints) {
   const int V = d.V, B = d.B;
   std::vector<float> vs(static_cast<size_t>(V) * 3);
@@ -78,7 +57,10 @@ void pose_fast(const PosingData& d, const BodyParams& p, std::vector<float>& ver
     for (int k = 0; k < 3; ++k) J[j][k] = a[k];
   }
   double R[kNumJoints][9];
-  for (int j = 0; j < kNumJoints; ++j) rodrigues(&p.pose[3 * j], R[j]);
+  for (int j = 0; j < kNumJoints; ++j) {
+    const std::array<double, 9> Rj = axis_angle_to_matrix(&p.pose[3 * j]);
+    std::copy(Rj.begin(), Rj.end(), R[j]);
+  }
   if (!d.posedirs.empty()) {
     float feat[207];
     for (int j = 1; j < kNumJoints; ++j)

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "core/body/body_model.h"
 #include "core/drape/ops.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
@@ -22,18 +23,6 @@ using nlohmann::json;
 
 torch::Tensor uniform_param(std::initializer_list<int64_t> shape, double bound) {
   return torch::empty(shape).uniform_(-bound, bound);
-}
-
-// Rodrigues (B,3) -> (B,3,3), safe at zero.
-torch::Tensor rotation_from_axis_angle(const torch::Tensor& aa) {
-  torch::Tensor theta = aa.norm(2, -1, true).clamp_min(1e-8);  // (B,1)
-  torch::Tensor k = aa / theta;
-  torch::Tensor kx = k.select(-1, 0), ky = k.select(-1, 1), kz = k.select(-1, 2);
-  torch::Tensor zero = torch::zeros_like(kx);
-  torch::Tensor K = torch::stack({zero, -kz, ky, kz, zero, -kx, -ky, kx, zero}, -1).view({-1, 3, 3});
-  torch::Tensor s = torch::sin(theta).unsqueeze(-1), c = torch::cos(theta).unsqueeze(-1);
-  torch::Tensor I = torch::eye(3, aa.options()).expand_as(K);
-  return I + s * K + (1 - c) * torch::bmm(K, K);
 }
 
 // Point-wise linear map x (B,N,C) -> (B,N,K) = x w^T as a 1x1 convolution of the
@@ -378,7 +367,7 @@ CanonicalFrame canonical_frame(const torch::Tensor& body_points, const torch::Te
   if (global_orient.dim() != 2 || global_orient.size(1) != 3 || global_orient.size(0) != body_points.size(0))
     throw_error("canonical_frame", "global orientation must be (B,3) axis-angle");
   CanonicalFrame f;
-  f.R = rotation_from_axis_angle(global_orient.to(torch::kFloat32));
+  f.R = axis_angle_to_matrix(global_orient.to(torch::kFloat32));  // (B,3,3)
   f.t = body_points.to(torch::kFloat32).mean(1, true);
   return f;
 }

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "core/body/body.h"
-#include "core/fit/camera.h"
+#include "core/geom/camera.h"
 #include "core/io/keypoints.h"
 #include "core/util/job.h"
 

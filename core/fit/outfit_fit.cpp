@@ -11,6 +11,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/drape/network.h"
+#include "core/geom/raster.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/log.h"
@@ -73,11 +75,6 @@ std::vector<uint8_t> visibility_of(const torch::Tensor& uvz, const DepthMap& dm,
 std::vector<float> to_vector(const torch::Tensor& t) {
   auto c = t.detach().to(torch::kFloat32).contiguous();
   return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
-}
-
-torch::Tensor project_ball(const torch::Tensor& z) {
-  auto n = z.norm(2, -1, true).clamp_min(1.0);
-  return z / n;
 }
 
 }  // namespace
@@ -182,18 +179,11 @@ Mask splat_points_mask(const std::vector<float>& points, const std::vector<uint8
   m.height = cam.height;
   m.data.assign(size_t(m.width) * m.height, 0);
   const size_t N = points.size() / 3;
-  int r = int(std::ceil(radius));
   for (size_t i = 0; i < N; ++i) {
     if (!visible.empty() && !visible[i]) continue;
     auto p = cam.project({points[3 * i], points[3 * i + 1], points[3 * i + 2]});
     if (!(p[2] > 0)) continue;
-    for (int dy = -r; dy <= r; ++dy)
-      for (int dx = -r; dx <= r; ++dx) {
-        int x = int(std::lround(p[0])) + dx, y = int(std::lround(p[1])) + dy;
-        if (x < 0 || y < 0 || x >= m.width || y >= m.height) continue;
-        double ex = x - p[0], ey = y - p[1];
-        if (ex * ex + ey * ey <= radius * radius) m.at(x, y) = 1;
-      }
+    raster_point(p[0], p[1], radius, m.width, m.height, [&](int, int, size_t pix) { m.data[pix] = 1; });
   }
   return m;
 }
@@ -346,7 +336,7 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
         adam.zero_grad();
         GroupStep st = group_step(zs[g]);
         const size_t br = std::min_element(st.losses.begin(), st.losses.end()) - st.losses.begin();
-        const torch::Tensor zb = project_ball(zs[g].detach()[static_cast<int64_t>(br)]).clone();
+        const torch::Tensor zb = project_to_unit_ball(zs[g].detach()[static_cast<int64_t>(br)]).clone();
         g_loss[g][it] = st.losses[br];
         g_code[g][it] = zb;
         if (g == 0) {
@@ -430,7 +420,7 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
     double l = chamfer(uvz.slice(1, 0, 2), visibility_of(uvz, depth, opt.visibility_tolerance)).item<double>();
     if (l < best_loss) {
       best_loss = l;
-      best_code = project_ball(z.detach()[0]).clone();
+      best_code = project_to_unit_ball(z.detach()[0]).clone();
     }
   }
   torch::NoGradGuard ng;

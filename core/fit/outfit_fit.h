@@ -13,7 +13,7 @@
 
 #include <torch/types.h>
 
-#include "core/fit/camera.h"
+#include "core/geom/camera.h"
 #include "core/fit/visibility.h"
 #include "core/io/mask.h"
 #include "core/util/job.h"

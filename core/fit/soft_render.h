@@ -1,13 +1,14 @@
 // Small CPU renderer for previews, overlays and the synthetic sample photo:
 // z-buffered triangles with per-vertex colours, Lambert + ambient lighting,
-// and points drawn as depth-tested discs. Camera convention of core/fit/camera.h.
+// and points drawn as depth-tested discs (core/geom/raster.h). Camera convention of
+// core/geom/camera.h.
 #pragma once
 #include <array>
 #include <cstdint>
 #include <vector>
 
-#include "core/fit/camera.h"
-#include "core/io/image_io.h"
+#include "core/geom/camera.h"
+#include "core/io/image.h"
 
 namespace pd {
 

@@ -1,22 +1,18 @@
 // Body-depth visibility of points (FACTS, "Outfit code fitting"): the posed body
-// mesh is rasterised on the CPU into a depth map (camera z, metres) through the
+// mesh is rasterised on the CPU (core/geom/raster.h) into a depth map (camera z, metres) through the
 // fitted camera; a point is visible when no body covers its pixel, or when its depth
 // is at most body depth + tolerance (in front of, or on, the body). Hard mask.
 #pragma once
 #include <cstdint>
-#include <limits>
 #include <vector>
 
-#include "core/fit/camera.h"
+#include "core/geom/camera.h"
+#include "core/geom/raster.h"
 
 namespace pd {
 
-struct DepthMap {
-  int width = 0, height = 0;
-  std::vector<float> depth;  // height*width camera z; +inf where no triangle covers the pixel
-  float at(int x, int y) const { return depth[size_t(y) * width + x]; }
-  size_t covered() const;  // pixels with a finite depth
-};
+// height*width camera z (metres); +inf where no triangle covers the pixel.
+using DepthMap = DepthBuffer;
 
 // Z-buffer of triangles `faces` (F*3 vertex ids) over `vertices` (V*3, world frame),
 // sampled at pixel centres (integer coordinates), size = camera.width x camera.height.

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <limits>
 
-#include <zlib.h>
-
 #include "core/body/body.h"
-#include "core/body/body_model.h"
 #include "core/garment/dataset_io.h"
+#include "core/geom/raster.h"
+#include "core/io/image.h"
+#include "core/util/error.h"
 #include "core/util/files.h"
 
 namespace pd {
@@ -27,7 +27,9 @@ std::vector<uint8_t> render_preview(const std::vector<PreviewMesh>& meshes, int 
   const float scale = size / std::max(extent, 1e-6f);
   const float cy = 0.5f * (lo[1] + hi[1]);
   for (int view = 0; view < 2; ++view) {
-    std::vector<float> zbuf(static_cast<size_t>(size) * size, -std::numeric_limits<float>::max());
+    // Orthographic: the nearer surface has the larger coordinate along the view axis,
+    // stored negated so that the depth buffer's smaller-is-nearer test applies.
+    DepthBuffer zbuf(size, size);
     const float cx = view == 0 ? 0.5f * (lo[0] + hi[0]) : 0.5f * (lo[2] + hi[2]);
     for (const auto& m : meshes) {
       auto proj = [&](int v, float& px, float& py, float& pz) {
@@ -49,25 +51,15 @@ std::vector<uint8_t> render_preview(const std::vector<PreviewMesh>& meshes, int 
         if (nl < 1e-12f) continue;
         float facing = std::abs(view == 0 ? n[2] : n[0]) / nl;
         float shade = 0.35f + 0.65f * facing;
-        float den = (y[1] - y[2]) * (x[0] - x[2]) + (x[2] - x[1]) * (y[0] - y[2]);
-        if (std::abs(den) < 1e-9f) continue;
-        int i0 = std::max(0, static_cast<int>(std::floor(std::min({x[0], x[1], x[2]}))));
-        int i1 = std::min(size - 1, static_cast<int>(std::ceil(std::max({x[0], x[1], x[2]}))));
-        int j0 = std::max(0, static_cast<int>(std::floor(std::min({y[0], y[1], y[2]}))));
-        int j1 = std::min(size - 1, static_cast<int>(std::ceil(std::max({y[0], y[1], y[2]}))));
-        for (int j = j0; j <= j1; ++j)
-          for (int i = i0; i <= i1; ++i) {
-            float l0 = ((y[1] - y[2]) * (i - x[2]) + (x[2] - x[1]) * (j - y[2])) / den;
-            float l1 = ((y[2] - y[0]) * (i - x[2]) + (x[0] - x[2]) * (j - y[2])) / den;
-            float l2 = 1 - l0 - l1;
-            if (l0 < 0 || l1 < 0 || l2 < 0) continue;
-            float zz = l0 * z[0] + l1 * z[1] + l2 * z[2];
-            size_t q = static_cast<size_t>(j) * size + i;
-            if (zz <= zbuf[q]) continue;
-            zbuf[q] = zz;
-            uint8_t* px = &img[(static_cast<size_t>(j) * W + view * size + i) * 3];
-            for (int k = 0; k < 3; ++k) px[k] = static_cast<uint8_t>(std::clamp(255.f * m.rgb[k] * shade, 0.f, 255.f));
-          }
+        uint8_t rgb[3];
+        for (int k = 0; k < 3; ++k) rgb[k] = static_cast<uint8_t>(std::clamp(255.f * m.rgb[k] * shade, 0.f, 255.f));
+        const double su[3] = {x[0], x[1], x[2]}, sv[3] = {y[0], y[1], y[2]};
+        raster_triangle(su, sv, size, size, [&](const TriangleFragment& t) {
+          const float zz = static_cast<float>(t.w[0] * z[0] + t.w[1] * z[1] + t.w[2] * z[2]);
+          if (!zbuf.test_and_set(t.pixel, -zz)) return;
+          uint8_t* px = &img[(static_cast<size_t>(t.y) * W + view * size + t.x) * 3];
+          for (int k = 0; k < 3; ++k) px[k] = rgb[k];
+        });
       }
     }
   }
@@ -80,43 +72,16 @@ void write_ppm(const std::string& path, const std::vector<uint8_t>& rgb, int wid
   write_file_atomic(path, s);
 }
 
-static void put_be32(std::string& s, uint32_t v) {
-  for (int k = 3; k >= 0; --k) s.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
-}
-
-void write_png(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height) {
-  std::string raw;
-  raw.reserve(static_cast<size_t>(height) * (3 * width + 1));
-  for (int y = 0; y < height; ++y) {
-    raw.push_back(0);
-    raw.append(reinterpret_cast<const char*>(&rgb[static_cast<size_t>(y) * width * 3]), 3 * static_cast<size_t>(width));
-  }
-  uLongf zlen = compressBound(raw.size());
-  std::string z(zlen, '\0');
-  compress2(reinterpret_cast<Bytef*>(&z[0]), &zlen, reinterpret_cast<const Bytef*>(raw.data()), raw.size(), 6);
-  z.resize(zlen);
-  std::string png("\x89PNG\r\n\x1a\n", 8);
-  auto chunk = [&](const char* type, const std::string& data) {
-    put_be32(png, static_cast<uint32_t>(data.size()));
-    std::string td = std::string(type, 4) + data;
-    png += td;
-    put_be32(png, static_cast<uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(td.data()), td.size())));
-  };
-  std::string ihdr;
-  put_be32(ihdr, width);
-  put_be32(ihdr, height);
-  ihdr += std::string("\x08\x02\x00\x00\x00", 5);
-  chunk("IHDR", ihdr);
-  chunk("IDAT", z);
-  chunk("IEND", "");
-  write_file_atomic(path, png);
-}
-
 void write_preview(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height) {
-  if (path.size() > 4 && path.substr(path.size() - 4) == ".png")
-    write_png(path, rgb, width, height);
-  else
+  if (path.size() > 4 && path.substr(path.size() - 4) == ".png") {
+#ifdef POINTDRAPE_HAVE_IMAGE
+    save_image(path, ImageU8{width, height, 3, rgb});  // core/io (OpenCV), atomic
+#else
+    throw_error(path, "PNG previews need OpenCV (image I/O, this build has none): write a .ppm preview");
+#endif
+  } else {
     write_ppm(path, rgb, width, height);
+  }
 }
 
 void preview_dataset_sample(const std::string& dataset_dir, int outfit_index, int pose_index,

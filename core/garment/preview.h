@@ -1,6 +1,6 @@
-// Debug preview of one dataset sample: a software-rasterised, orthographic
-// front + side view of the posed body (grey) and the draped garment (colour),
-// written as PNG or binary PPM. Torch-free; no GL.
+// Debug preview of one dataset sample: an orthographic front + side view of the posed
+// body (grey) and the draped garment (colour), rasterised on the CPU (core/geom/raster.h),
+// written as PNG (through core/io, when the build has OpenCV) or binary PPM. No GL.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -17,8 +17,8 @@ struct PreviewMesh {
 // Renders `meshes` into a (2*size) x size RGB image (front view | side view from +X).
 std::vector<uint8_t> render_preview(const std::vector<PreviewMesh>& meshes, int size);
 void write_ppm(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height);
-// 8-bit RGB PNG (zlib); write_preview picks PNG or PPM by the extension.
-void write_png(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height);
+// PNG (".png": core/io's OpenCV writer; pd::Error when the build has no OpenCV) or PPM
+// (any other extension) by the extension; atomic.
 void write_preview(const std::string& path, const std::vector<uint8_t>& rgb, int width, int height);
 
 // Renders outfit `outfit_index`, sample `pose_index` of a dataset with `body_path` (empty = default body).

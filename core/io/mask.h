@@ -1,13 +1,13 @@
 // Cloth segmentation masks: import (binary PNG, human-parsing label maps, the
 // paper's RGBA samples), checks, and the GrabCut helper of the GUI mask tool.
-// Implemented in core/io/image_mask.cpp (needs OpenCV: library pd_image).
+// Torch-free; implemented in core/io/image_mask.cpp (needs OpenCV: library pd_image).
 #pragma once
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "core/io/image_io.h"
+#include "core/io/image.h"
 
 namespace pd {
 
@@ -15,12 +15,17 @@ namespace pd {
 struct Mask {
   int width = 0, height = 0;
   std::vector<uint8_t> data;  // height*width, 0 or 1
+  bool empty() const { return data.empty(); }
   uint8_t at(int x, int y) const { return data[size_t(y) * width + x]; }
   uint8_t& at(int x, int y) { return data[size_t(y) * width + x]; }
   size_t count() const;       // number of cloth pixels
   // {x0, y0, x1, y1} of the cloth pixels (x1, y1 exclusive); zeros when empty.
   std::array<int, 4> bbox() const;
 };
+
+// CIHP/LIP human-parsing label ids that are clothing (FACTS): upper clothes 5, dress 6,
+// coat 7, pants 9, jumpsuits 10, skirt 12 (11 scarf optional).
+inline const std::vector<int> kClothingLabelIds = {5, 6, 7, 9, 10, 12};
 
 enum class MaskFormat {
   Auto,     // decided from the file: see load_cloth_mask
@@ -31,7 +36,7 @@ enum class MaskFormat {
 
 struct MaskOptions {
   MaskFormat format = MaskFormat::Auto;
-  std::vector<int> classes = {5, 6, 7, 9, 10, 12};  // CIHP/LIP clothing ids (FACTS); 11 scarf optional
+  std::vector<int> classes = kClothingLabelIds;  // label-map ids that are cloth
   int threshold = 127;
   bool allow_empty = false;  // an empty mask is an error unless set
 };

@@ -12,6 +12,7 @@
 #include "core/body/body_model.h"
 #include "core/body/make_body.h"
 #include "core/body/marching_cubes.h"
+#include "core/geom/rotation.h"
 #include "core/io/npy_tensor.h"
 #include "core/io/npz.h"
 #include "core/util/error.h"
@@ -163,6 +164,27 @@ TEST(Lbs, AxisAngleIsARotation) {
   EXPECT_NEAR(torch::det(R[2]).item<double>(), 1.0, 1e-12);
   // The axis is fixed by the rotation.
   EXPECT_TRUE(torch::allclose(torch::matmul(R[2], aa[2]), aa[2], 0, 1e-12));
+}
+
+TEST(Lbs, ScalarAxisAngleAgreesWithTorch) {
+  // The torch-free Rodrigues (core/geom/rotation.h) and the torch one are the same
+  // formula: random vectors, tiny angles around the series switch (t^2 = 1e-6) and zero.
+  torch::manual_seed(7);
+  torch::Tensor aa = torch::cat({torch::randn({64, 3}, torch::kFloat64) * 2.0,
+                                 torch::randn({32, 3}, torch::kFloat64) * 1e-3,
+                                 torch::randn({16, 3}, torch::kFloat64) * 1e-6,
+                                 torch::tensor({{0.0, 0.0, 0.0}, {1e-3, 0.0, 0.0}, {0.0, 0.0, M_PI}}, torch::kFloat64)});
+  torch::Tensor R = pd::axis_angle_to_matrix(aa).contiguous();
+  for (int64_t i = 0; i < aa.size(0); ++i) {
+    const double* a = aa[i].contiguous().data_ptr<double>();
+    const std::array<double, 9> r = pd::axis_angle_to_matrix(a);
+    const std::array<double, 9> rf = pd::axis_angle_to_matrix(std::array<float, 3>{float(a[0]), float(a[1]), float(a[2])}.data());
+    const torch::Tensor Rf = pd::axis_angle_to_matrix(aa[i].to(torch::kFloat32)).to(torch::kFloat64).contiguous();
+    for (int k = 0; k < 9; ++k) {
+      EXPECT_NEAR(r[k], R[i].view({9})[k].item<double>(), 1e-12) << "vector " << i << " entry " << k;
+      EXPECT_NEAR(rf[k], Rf.view({9})[k].item<double>(), 1e-6) << "float vector " << i << " entry " << k;
+    }
+  }
 }
 
 TEST(Body, FastPathMatchesTorchLbs) {

@@ -1,4 +1,4 @@
-#include "core/fit/camera.h"
+#include "core/geom/camera.h"
 
 #include <nlohmann/json.hpp>
 
@@ -26,6 +26,12 @@ std::array<double, 3> Camera::to_camera(const std::array<double, 3>& X) const {
 std::array<double, 3> Camera::project(const std::array<double, 3>& X) const {
   auto c = to_camera(X);
   return {fx * c[0] / c[2] + cx, fy * c[1] / c[2] + cy, c[2]};
+}
+
+std::array<double, 3> Camera::unproject(double u, double v, double z_cam) const {
+  const double c[3] = {(u - cx) / fx * z_cam - t[0], (v - cy) / fy * z_cam - t[1], z_cam - t[2]};
+  return {R[0] * c[0] + R[3] * c[1] + R[6] * c[2], R[1] * c[0] + R[4] * c[1] + R[7] * c[2],
+          R[2] * c[0] + R[5] * c[1] + R[8] * c[2]};
 }
 
 Camera Camera::transformed(double scale, double dx, double dy, int new_width, int new_height) const {

@@ -1,0 +1,38 @@
+// Pinhole camera, OpenCV convention: camera x right, y down, z forward;
+// extrinsics R, t map world (body frame: metres, +Y up, body faces +Z) to camera:
+// X_cam = R * X_world + t; u = fx * x/z + cx, v = fy * y/z + cy (pixels of the image
+// the camera belongs to, pixel centres at integers). Torch-free: core/fit, render/
+// (which builds its GL view from it) and ui/ share this one camera type.
+#pragma once
+#include <array>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace pd {
+
+struct Camera {
+  int width = 0, height = 0;   // image size in pixels
+  double fx = 5000, fy = 5000, cx = 0, cy = 0;
+  std::array<double, 9> R{1, 0, 0, 0, 1, 0, 0, 0, 1};  // row-major world -> camera
+  std::array<double, 3> t{0, 0, 0};                     // metres
+
+  // FACTS default: focal 5000 px, principal point at the image centre, and the
+  // camera looking at the body's front: R = rotation by pi about X (world +Y up ->
+  // image up, world +Z -> towards the camera), t = (0, 0, depth).
+  static Camera front_view(int width, int height, double focal = 5000.0, double depth = 20.0);
+
+  std::array<double, 3> to_camera(const std::array<double, 3>& X) const;
+  // Projects a world point: {u, v, z_cam}.
+  std::array<double, 3> project(const std::array<double, 3>& X) const;
+  // Inverse of project: the world point on the ray through pixel (u, v) at camera depth
+  // z_cam (metres), X = R^T ((u - cx) / fx * z_cam, (v - cy) / fy * z_cam, z_cam) - t).
+  std::array<double, 3> unproject(double u, double v, double z_cam) const;
+  // Same camera for an image resized by `scale` and shifted by (dx, dy): u' = scale*u + dx.
+  Camera transformed(double scale, double dx, double dy, int new_width, int new_height) const;
+};
+
+nlohmann::json camera_to_json(const Camera& c);
+Camera camera_from_json(const nlohmann::json& j, const std::string& where);  // pd::Error naming the field
+
+}  // namespace pd

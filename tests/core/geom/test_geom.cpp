@@ -1,0 +1,184 @@
+// core/geom: the pinhole camera's project/unproject and the CPU rasteriser.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "core/geom/camera.h"
+#include "core/geom/raster.h"
+#include "core/geom/rotation.h"
+
+namespace {
+
+pd::Camera test_camera() {
+  pd::Camera c = pd::Camera::front_view(64, 48, 100.0, 5.0);
+  c.cx = 30.5;
+  c.cy = 20.0;
+  c.R = pd::axis_angle_to_matrix(0.1, 2.9, -0.2);  // rotated, still looking at the origin from +-Z
+  c.t = {0.05, -0.1, 5.0};
+  return c;
+}
+
+}  // namespace
+
+TEST(Camera, UnprojectInvertsProject) {
+  const pd::Camera c = test_camera();
+  for (auto X : {std::array<double, 3>{0, 0, 0}, {0.3, -0.2, 0.4}, {-0.5, 0.6, -0.3}}) {
+    const auto p = c.project(X);
+    const auto Y = c.unproject(p[0], p[1], p[2]);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(Y[k], X[k], 1e-12);
+  }
+  // A pixel at another depth stays on the same ray: it projects back to the same pixel.
+  const auto Y = c.unproject(12.25, 33.5, 2.0);
+  const auto q = c.project(Y);
+  EXPECT_NEAR(q[0], 12.25, 1e-9);
+  EXPECT_NEAR(q[1], 33.5, 1e-9);
+  EXPECT_NEAR(q[2], 2.0, 1e-12);
+}
+
+TEST(Rotation, AxisAngleIsARotationAboutItsAxis) {
+  const auto R = pd::axis_angle_to_matrix(0.0, 0.0, M_PI / 2);  // +X -> +Y
+  EXPECT_NEAR(R[0], 0.0, 1e-15);
+  EXPECT_NEAR(R[3], 1.0, 1e-15);
+  const auto I = pd::axis_angle_to_matrix(0.0, 0.0, 0.0);
+  for (int k = 0; k < 9; ++k) EXPECT_DOUBLE_EQ(I[k], k % 4 == 0 ? 1.0 : 0.0);
+  const double a[3] = {0.3, -1.2, 2.0};
+  const auto Q = pd::axis_angle_to_matrix(a);
+  for (int r = 0; r < 3; ++r) EXPECT_NEAR(Q[3 * r] * a[0] + Q[3 * r + 1] * a[1] + Q[3 * r + 2] * a[2], a[r], 1e-12);
+}
+
+TEST(Raster, TriangleCoversThePixelCentresInsideIt) {
+  // Right triangle (0,0) (4,0) (0,4): centres with x + y <= 4, x, y >= 0 -> 15 pixels.
+  const double u[3] = {0, 4, 0}, v[3] = {0, 0, 4};
+  std::vector<int> hit(8 * 8, 0);
+  double wsum_err = 0;
+  pd::raster_triangle(u, v, 8, 8, [&](const pd::TriangleFragment& f) {
+    ++hit[f.pixel];
+    EXPECT_EQ(f.pixel, size_t(f.y) * 8 + f.x);
+    wsum_err = std::max(wsum_err, std::abs(f.w[0] + f.w[1] + f.w[2] - 1.0));
+    // Barycentrics reproduce the pixel centre.
+    EXPECT_NEAR(f.w[0] * u[0] + f.w[1] * u[1] + f.w[2] * u[2], f.x, 1e-12);
+    EXPECT_NEAR(f.w[0] * v[0] + f.w[1] * v[1] + f.w[2] * v[2], f.y, 1e-12);
+  });
+  int n = 0;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) {
+      EXPECT_EQ(hit[y * 8 + x], x + y <= 4 ? 1 : 0) << x << "," << y;
+      n += hit[y * 8 + x];
+    }
+  EXPECT_EQ(n, 15);
+  EXPECT_LT(wsum_err, 1e-12);
+  // Either winding covers the same pixels; a degenerate triangle covers none.
+  const double u2[3] = {0, 0, 4}, v2[3] = {0, 4, 0};
+  int n2 = 0;
+  pd::raster_triangle(u2, v2, 8, 8, [&](const pd::TriangleFragment&) { ++n2; });
+  EXPECT_EQ(n2, 15);
+  const double ud[3] = {0, 2, 4}, vd[3] = {0, 2, 4};
+  int nd = 0;
+  pd::raster_triangle(ud, vd, 8, 8, [&](const pd::TriangleFragment&) { ++nd; });
+  EXPECT_EQ(nd, 0);
+}
+
+TEST(Raster, TrianglesAreClippedToTheImage) {
+  // A triangle much larger than the image covers every pixel once, none outside.
+  const double u[3] = {-100, 300, -100}, v[3] = {-100, -100, 300};
+  std::vector<int> hit(10 * 6, 0);
+  pd::raster_triangle(u, v, 10, 6, [&](const pd::TriangleFragment& f) {
+    ASSERT_GE(f.x, 0);
+    ASSERT_LT(f.x, 10);
+    ASSERT_GE(f.y, 0);
+    ASSERT_LT(f.y, 6);
+    ++hit[f.pixel];
+  });
+  for (int h : hit) EXPECT_EQ(h, 1);
+  // Entirely outside: nothing.
+  const double uo[3] = {20, 30, 20}, vo[3] = {1, 1, 5};
+  int n = 0;
+  pd::raster_triangle(uo, vo, 10, 6, [&](const pd::TriangleFragment&) { ++n; });
+  EXPECT_EQ(n, 0);
+}
+
+TEST(Raster, MeshDepthKeepsTheNearestSurfaceWithPerspectiveDepth) {
+  // Two screen-filling quads through a camera, the near one (z = 2) drawn second, then a
+  // third one (z = 3) drawn last: the depth buffer keeps 2 everywhere they overlap.
+  pd::Camera cam = pd::Camera::front_view(16, 16, 20.0, 0.0);
+  cam.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  auto quad = [](double z, double half) {
+    return std::vector<float>{float(-half), float(-half), float(z), float(half), float(-half), float(z),
+                              float(half),  float(half),  float(z), float(-half), float(half), float(z)};
+  };
+  std::vector<float> V;
+  for (double z : {4.0, 2.0, 3.0}) {
+    auto q = quad(z, z);  // each covers the same screen square: |u - cx| <= 20 px
+    V.insert(V.end(), q.begin(), q.end());
+  }
+  std::vector<unsigned> F;
+  for (unsigned k = 0; k < 3; ++k)
+    for (unsigned id : {0u, 1u, 2u, 0u, 2u, 3u}) F.push_back(4 * k + id);
+  pd::DepthBuffer depth(16, 16);
+  std::vector<size_t> face_at(256, 99);
+  pd::raster_mesh(pd::project_points(cam, V), F, 16, 16, 1e-3, "test", [&](const pd::MeshFragment& f) {
+    if (depth.test_and_set(f.pixel, f.depth)) face_at[f.pixel] = f.face;
+  });
+  EXPECT_EQ(depth.covered(), 256u);
+  for (size_t p = 0; p < 256; ++p) {
+    EXPECT_FLOAT_EQ(depth.depth[p], 2.0f);
+    EXPECT_TRUE(face_at[p] == 2 || face_at[p] == 3);
+  }
+  // A tilted triangle: perspective-correct depth is the ray's hit, not the screen-linear mix.
+  const std::vector<float> T = {-1, -1, 2, 1, -1, 2, 0, 1, 6};
+  pd::DepthBuffer d2(16, 16);
+  const pd::ScreenPoints s = pd::project_points(cam, T);
+  pd::raster_mesh(s, {0, 1, 2}, 16, 16, 1e-3, "test", [&](const pd::MeshFragment& f) {
+    d2.test_and_set(f.pixel, f.depth);
+    // The world point of the fragment lies on the triangle's plane: y = (z - 2) / 2 - 1.
+    const auto X = cam.unproject(f.x, f.y, f.depth);
+    EXPECT_NEAR(X[1], (X[2] - 2.0) / 2.0 - 1.0, 1e-5);
+    const auto p = f.triangle->attribute_weights(f.w);
+    EXPECT_NEAR(p[0] + p[1] + p[2], 1.0, 1e-12);
+  });
+  EXPECT_GT(d2.covered(), 0u);
+  // Near culling and bad face ids.
+  const std::vector<float> behind = {-1, -1, -2, 1, -1, -2, 0, 1, -2};
+  int n = 0;
+  pd::raster_mesh(pd::project_points(cam, behind), {0, 1, 2}, 16, 16, 1e-3, "test",
+                  [&](const pd::MeshFragment&) { ++n; });
+  EXPECT_EQ(n, 0);
+  EXPECT_THROW(pd::raster_mesh(s, {0, 1, 7}, 16, 16, 1e-3, "test", [](const pd::MeshFragment&) {}), std::exception);
+}
+
+TEST(Raster, PointsAreDiscsOfTheirPixelRadius) {
+  std::vector<int> hit(20 * 20, 0);
+  pd::raster_point(10.0, 10.0, 2.0, 20, 20, [&](int x, int y, size_t p) {
+    EXPECT_EQ(p, size_t(y) * 20 + x);
+    ++hit[p];
+  });
+  int n = 0;
+  for (int y = 0; y < 20; ++y)
+    for (int x = 0; x < 20; ++x) {
+      const int d2 = (x - 10) * (x - 10) + (y - 10) * (y - 10);
+      EXPECT_EQ(hit[y * 20 + x], d2 <= 4 ? 1 : 0) << x << "," << y;
+      n += hit[y * 20 + x];
+    }
+  EXPECT_EQ(n, 13);  // radius 2 on integer centres: 1 + 4 + 4 + 4
+  // Radius 0.5 at a pixel centre: that pixel only; a fractional radius uses its ceiling's window.
+  int one = 0;
+  pd::raster_point(3.0, 4.0, 0.5f, 20, 20, [&](int x, int y, size_t) {
+    EXPECT_EQ(x, 3);
+    EXPECT_EQ(y, 4);
+    ++one;
+  });
+  EXPECT_EQ(one, 1);
+  // Clipped at the image border: a point at the corner keeps only its in-image quarter.
+  int corner = 0;
+  pd::raster_point(0.0, 0.0, 1.5, 20, 20, [&](int x, int y, size_t) {
+    EXPECT_GE(x, 0);
+    EXPECT_GE(y, 0);
+    ++corner;
+  });
+  EXPECT_EQ(corner, 4);  // (0,0) (1,0) (0,1) (1,1)
+  int outside = 0;
+  pd::raster_point(-5.0, 30.0, 2.0, 20, 20, [&](int, int, size_t) { ++outside; });
+  EXPECT_EQ(outside, 0);
+}
