@@ -194,7 +194,8 @@ double smin(double a, double b, double k) {
   return std::min(a, b) - h * h * k * 0.25;
 }
 
-struct Body {
+// The implicit body of one set of proportions: skeleton and primitives (not pd::Body).
+struct ImplicitBody {
   ShapeParams params;
   Skeleton sk;
   std::vector<Prim> prims;
@@ -225,8 +226,8 @@ struct Body {
   }
 };
 
-Body make_body(const ShapeParams& sp) {
-  Body B;
+ImplicitBody make_body(const ShapeParams& sp) {
+  ImplicitBody B;
   B.params = sp;
   B.sk = make_skeleton(sp);
   const auto& J = B.sk.j;
@@ -320,7 +321,7 @@ std::vector<std::vector<int>> neighbours(const TriMesh& m) {
 
 // Tangential relaxation (uniform Laplacian without its normal part), then
 // projection back onto the implicit surface.
-void relax_on_surface(TriMesh& m, const Body& body, int iters) {
+void relax_on_surface(TriMesh& m, const ImplicitBody& body, int iters) {
   auto nb = neighbours(m);
   const size_t n = m.vertices.size();
   std::vector<V3> p(n), q(n);
@@ -438,7 +439,7 @@ BodyModel make_default_body(const MakeBodyOptions& opt, JobContext* ctx) {
   report(0, "polygonising");
   ShapeParams mean;
   mean.height = opt.height;
-  Body body = make_body(mean);
+  ImplicitBody body = make_body(mean);
   V3 lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
   for (const Prim& q : body.prims) {
     V3 c0, c1;
@@ -554,7 +555,7 @@ BodyModel make_default_body(const MakeBodyOptions& opt, JobContext* ctx) {
   std::vector<std::vector<V3>> shapes(K, std::vector<V3>(V));
   std::vector<std::array<V3, kNumJoints>> sample_joints(K);
   for (int s = 0; s < K; ++s) {
-    Body bs = make_body(samples[s]);
+    ImplicitBody bs = make_body(samples[s]);
     sample_joints[s] = bs.sk.j;
     // Per bone: translation of its joint plus stretch along the bone.
 #pragma omp parallel for schedule(static)
