@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/io/image_io.h"
+#include "core/io/image.h"
 #include "core/io/mask.h"
 #include "core/util/error.h"
 #include "ui/app_state.h"
@@ -16,9 +16,6 @@ namespace {
 std::string size_str(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
 ImageU8 photo_image(const PhotoInputs& ph) { return ImageU8{ph.width, ph.height, 3, ph.rgb}; }
-
-MaskImage from_mask(const Mask& m) { return MaskImage{m.width, m.height, m.data}; }
-Mask to_mask(const MaskImage& m) { return Mask{m.width, m.height, m.data}; }
 
 bool need_photo(AppState& s, std::string& error) {
   if (!s.photo.rgb.empty()) return true;
@@ -34,7 +31,6 @@ void paint_disc(MaskImage& m, int cx, int cy, int r, uint8_t value) {
 
 }  // namespace
 
-size_t MaskImage::count() const { return static_cast<size_t>(std::count(data.begin(), data.end(), uint8_t(1))); }
 
 bool import_mask(AppState& s, const std::string& path) {
   const PhotoInputs& ph = s.photo;
@@ -47,7 +43,7 @@ bool import_mask(AppState& s, const std::string& path) {
     opt.classes = p.mask_classes;
     // pd::Error for an unreadable file, a size other than the photo's, an empty mask.
     const Mask m = load_cloth_mask(path, opt, ph.width, ph.height);
-    set_mask(s, from_mask(m));
+    set_mask(s, m);
     p.mask_source = path;
     p.mask_edited = false;
     p.mask_error.clear();
@@ -65,7 +61,7 @@ bool save_mask_file(AppState& s, const std::string& path) {
   MaskEdit& p = s.mask_edit;
   try {
     if (p.mask.empty()) throw_error(path, "no mask to save");
-    save_mask(path, to_mask(p.mask));  // atomic
+    save_mask(path, p.mask);  // atomic
     p.mask_error.clear();
     log_info("mask saved to ", path);
     return true;
@@ -119,7 +115,7 @@ bool start_grabcut(AppState& s, std::array<int, 4> box) {
       throw_error("GrabCut", "no mask to refine: drag a box first");
     }
     auto image = std::make_shared<ImageU8>(photo_image(ph));
-    auto init = std::make_shared<Mask>(to_mask(p.mask));
+    auto init = std::make_shared<Mask>(p.mask);
     GrabCutInput in;
     if (from_box) in.box = box;
     in.stroke_radius = p.brush_px;
@@ -133,7 +129,7 @@ bool start_grabcut(AppState& s, std::array<int, 4> box) {
       if (use_init) gi.init = init.get();
       const Mask m = grabcut_mask(*image, gi);
       ctx.check_cancelled();
-      out->publish(from_mask(m));
+      out->publish(m);
     });
     return true;
   } catch (const std::exception& e) {

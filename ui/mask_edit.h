@@ -9,19 +9,15 @@
 #include <string>
 #include <vector>
 
+#include "core/io/mask.h"
 #include "core/util/job.h"
 
 namespace pd::ui {
 
 struct AppState;
 
-// A binary mask the UI edits (rows top to bottom, 0/1); torch-free twin of pd::Mask.
-struct MaskImage {
-  int width = 0, height = 0;
-  std::vector<uint8_t> data;
-  bool empty() const { return data.empty(); }
-  size_t count() const;  // pixels set
-};
+// The binary mask the UI edits (rows top to bottom, 0/1).
+using MaskImage = Mask;
 
 enum class MaskTool : int { Box = 0, Foreground = 1, Background = 2 };
 
@@ -30,7 +26,7 @@ struct MaskEdit {
   std::string mask_source;         // file it came from ("" = drawn / none)
   bool mask_edited = false;        // changed since it was imported (GrabCut, strokes)
   int mask_format = 0;             // pd::MaskFormat as int: 0 auto, 1 binary, 2 labels, 3 rgba
-  std::vector<int> mask_classes = {5, 6, 7, 9, 10, 12};  // label-map ids that are cloth
+  std::vector<int> mask_classes = kClothingLabelIds;  // label-map ids that are cloth
   std::string mask_error;          // last mask error (shown in the Mask panel)
   std::deque<MaskImage> mask_undo; // previous masks, newest last (at most kMaskUndo)
   MaskTool tool = MaskTool::Box;

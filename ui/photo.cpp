@@ -7,7 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "core/io/image_io.h"
+#include "core/io/image.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "ui/app_state.h"
@@ -17,26 +17,20 @@ namespace {
 
 // The working camera of a photo before any fit: a front view (pi about X) at 5000 px per
 // 512 px of image height, the body (1.9 m tall around y = -0.1) filling the height.
-render::PinholeCamera photo_camera(int w, int h) {
-  render::PinholeCamera c;
-  c.width = w;
-  c.height = h;
-  c.fx = c.fy = 5000.0f * h / 512.0f;
-  c.cx = 0.5f * (w - 1);
-  c.cy = 0.5f * (h - 1);
-  c.R = glm::mat3(1.0f);
-  c.R[1][1] = -1.0f;
-  c.R[2][2] = -1.0f;
-  c.t = {0.0f, -0.1f, c.fy * 1.9f / h};
+Camera photo_camera(int w, int h) {
+  Camera c = Camera::front_view(w, h, 5000.0 * h / 512.0);
+  c.cx = 0.5 * (w - 1);
+  c.cy = 0.5 * (h - 1);
+  c.t = {0.0, -0.1, c.fy * 1.9 / h};
   return c;
 }
 
 std::string size_str(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
-glm::vec3 on_ray(const render::PinholeCamera& c, float u, float v) {
-  const float depth = std::max(0.1f, c.t.z);
-  const glm::vec3 cam((u - c.cx) / c.fx * depth, (v - c.cy) / c.fy * depth, depth);
-  return glm::transpose(c.R) * (cam - c.t);
+// The world point of pixel (u, v) at the body's depth (the camera translation's z).
+glm::vec3 on_ray(const Camera& c, float u, float v) {
+  const auto w = c.unproject(u, v, std::max(0.1, c.t[2]));
+  return glm::vec3(float(w[0]), float(w[1]), float(w[2]));
 }
 
 }  // namespace

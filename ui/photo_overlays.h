@@ -6,12 +6,12 @@
 #include <cstdint>
 #include <vector>
 
-#include "render/camera.h"
+#include "core/geom/camera.h"
 
 namespace pd::ui {
 
 struct PhotoOverlays {
-  render::PinholeCamera camera;  // the backdrop's camera in original-image pixels
+  Camera camera;  // the backdrop's camera in original-image pixels
   int image_width = 0, image_height = 0;
   std::vector<uint8_t> image_rgba;     // the photo (empty: none)
   std::vector<uint8_t> mask_rgba;      // the cloth mask, tinted, alpha = mask (empty: none)

@@ -12,20 +12,6 @@
 namespace pd::ui {
 namespace {
 
-render::PinholeCamera to_render_camera(const Camera& c) {
-  render::PinholeCamera p;
-  p.width = c.width;
-  p.height = c.height;
-  p.fx = static_cast<float>(c.fx);
-  p.fy = static_cast<float>(c.fy);
-  p.cx = static_cast<float>(c.cx);
-  p.cy = static_cast<float>(c.cy);
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) p.R[k][r] = static_cast<float>(c.R[r * 3 + k]);  // glm: [column][row]
-  p.t = {static_cast<float>(c.t[0]), static_cast<float>(c.t[1]), static_cast<float>(c.t[2])};
-  return p;
-}
-
 std::vector<uint8_t> to_rgba(const ImageU8& img) {
   std::vector<uint8_t> out(size_t(img.width) * img.height * 4, 255);
   for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
@@ -44,7 +30,7 @@ void open_session(AppState& s, const std::string& dir) {
   SessionView v;
   PhotoOverlays ov;  // what the image view shows of it
   v.dir = dir;
-  ov.camera = to_render_camera(fs_.camera_original);
+  ov.camera = fs_.camera_original;
   ov.image_width = fs_.image_width;
   ov.image_height = fs_.image_height;
   if (ov.image_width <= 0 || ov.image_height <= 0 || fs_.camera_original.width != ov.image_width ||
@@ -77,14 +63,12 @@ void open_session(AppState& s, const std::string& dir) {
   // Keypoints: stored in crop pixels; shown in the original image on their camera rays at the
   // body's depth (the camera translation's z), so they project exactly onto their pixels.
   const double depth = std::max(0.1, fs_.camera_original.t[2]);
-  const render::PinholeCamera& c = ov.camera;
   for (const Keypoint& k : fs_.keypoints_crop.points) {
     if (k.confidence <= 0) continue;
     const auto uv = fs_.crop.to_original(k.x, k.y);
     ov.keypoints_px.insert(ov.keypoints_px.end(), {float(uv[0]), float(uv[1]), k.confidence});
-    const glm::vec3 cam(float((uv[0] - c.cx) / c.fx * depth), float((uv[1] - c.cy) / c.fy * depth), float(depth));
-    const glm::vec3 w = glm::transpose(c.R) * (cam - c.t);
-    ov.keypoints_world.insert(ov.keypoints_world.end(), {w.x, w.y, w.z});
+    const auto w = ov.camera.unproject(uv[0], uv[1], depth);
+    ov.keypoints_world.insert(ov.keypoints_world.end(), {float(w[0]), float(w[1]), float(w[2])});
   }
   v.fitted_points = fs_.points;
   v.code = fs_.code;
