@@ -7,7 +7,7 @@ find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs videoio)
 # INTERFACE library while the folder has no sources yet.
 function(pd_stage name dir)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
-  list(FILTER _src EXCLUDE REGEX "/image_[^/]*\\.cpp$")
+  list(FILTER _src EXCLUDE REGEX "/(image_[^/]*|session_io)\\.cpp$")
   if(_src)
     pd_torch_library(${name} ${_src})
     target_link_libraries(${name} PUBLIC ${ARGN})
@@ -57,8 +57,10 @@ if(TARGET pd_drape AND POINTDRAPE_KERNELS_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHE
   endif()
 endif()
 
-# Image I/O (core/io/image_*.cpp) needs OpenCV: not part of the training path.
-file(GLOB PD_IMAGE_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/image_*.cpp)
+# Image I/O (core/io/image_*.cpp) and the fit session folder (core/io/session_io.cpp, which
+# writes its images) need OpenCV: not part of the training path.
+file(GLOB PD_IMAGE_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/image_*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/io/session_io.cpp)
 if(OpenCV_FOUND AND PD_IMAGE_SRC)
   pd_torch_library(pd_image ${PD_IMAGE_SRC})
   target_link_libraries(pd_image PUBLIC pd_io ${OpenCV_LIBS})
@@ -73,8 +75,21 @@ else()
   add_library(pd_appearance INTERFACE)
 endif()
 
+# eval: the measurements of the stages below it - eval-drape, the sampling floor and dataset
+# distances, eval-geometry, the benches and the sample maker. Without OpenCV only the draping
+# network's (eval_drape, dataset_distance, drape_bench) build, with the training path.
+file(GLOB PD_EVAL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
+if(PD_HAVE_IMAGE)
+  pd_torch_library(pd_eval ${PD_EVAL_SRC})
+  target_link_libraries(pd_eval PUBLIC pd_drape pd_fit)
+else()
+  list(FILTER PD_EVAL_SRC INCLUDE REGEX "/(eval_drape|dataset_distance|drape_bench)\\.cpp$")
+  pd_torch_library(pd_eval ${PD_EVAL_SRC})
+  target_link_libraries(pd_eval PUBLIC pd_drape)
+endif()
+
 add_library(pd_core INTERFACE)
-target_link_libraries(pd_core INTERFACE pd_util pd_io pd_body pd_garment pd_drape)
+target_link_libraries(pd_core INTERFACE pd_util pd_io pd_body pd_garment pd_drape pd_eval)
 if(PD_HAVE_IMAGE)
   target_link_libraries(pd_core INTERFACE pd_image pd_fit pd_appearance)
   target_compile_definitions(pd_core INTERFACE POINTDRAPE_HAVE_IMAGE=1)

@@ -1,4 +1,4 @@
-// Fit logic (no ImGui): pd::run_fit (core/fit/fit_session.h) as a pd::Job. The body fit's
+// Fit logic (no ImGui): pd::run_fit (core/fit/fit_pipeline.h) as a pd::Job. The body fit's
 // and the outfit fit's states arrive through Snapshots and are shown as they come: the
 // posed body follows the body fit, the outfit points follow every outfit-fit iteration.
 #include <filesystem>
@@ -27,22 +27,22 @@ void start_fit(AppState& s) {
   req.mask = f.mask.empty() ? asset_path("samples/sample_mask.png") : f.mask;
   req.keypoints = f.keypoints.empty() ? asset_path("samples/sample_keypoints.json") : f.keypoints;
   const std::string out = f.out_dir.empty() ? (std::filesystem::path(state_dir()) / "last_fit").string() : f.out_dir;
-  // The photo, mask and keypoints as the Input/Mask/Keypoints steps hold them now: the current
-  // mask and person are written to <out>/edited_inputs/ and fitted from there.
+  // The photo, mask and keypoints as the Input/Mask/Keypoints steps hold them now, in memory;
+  // the mask and person edited here are saved with the session (core/fit/fit_session.h).
   const PhotoInputs& ph = s.photo;
+  FitInputs given;
   if (!ph.rgb.empty()) {
     req.image = ph.is_video ? ph.source : ph.image_file;
     req.frame = ph.is_video ? ph.frame : 0;
-    const std::string edited = (std::filesystem::path(out) / "edited_inputs").string();
+    given.image = ImageU8{ph.width, ph.height, 3, ph.rgb};
+    given.image_source.path = req.image;
     if (!ph.mask.empty()) {
-      req.mask = edited + "/mask.png";
-      save_mask(req.mask, Mask{ph.mask.width, ph.mask.height, ph.mask.data});  // atomic
-      req.mask_options.format = MaskFormat::Binary;
+      given.mask = Mask{ph.mask.width, ph.mask.height, ph.mask.data};
+      given.mask_source.edited = true;
     }
     if (!ph.people.empty()) {
-      req.keypoints = edited + "/keypoints.json";
-      write_openpose(req.keypoints, {ph.people[ph.person]});  // atomic
-      req.person = 0;
+      given.keypoints = ph.people[ph.person];
+      given.keypoints_source.edited = true;
     }
   }
   for (const std::string* p : {&req.image, &req.mask, &req.keypoints})
@@ -61,10 +61,11 @@ void start_fit(AppState& s) {
   f.reported = false;
   s.steps["Body"] = StepState::Running;
   s.steps["Outfit"] = StepState::Stale;
-  log_info("fitting ", req.image, " (mask ", req.mask, ", keypoints ", req.keypoints, ") -> ", out);
+  log_info("fitting ", req.image, " (mask ", given.mask_source.given() ? given.mask_source.describe() : req.mask,
+           ", keypoints ", given.keypoints_source.given() ? given.keypoints_source.describe() : req.keypoints, ") -> ", out);
   std::shared_ptr<FitChannels> ch = f.channels;
-  f.job.start("fit", [req, out, ch](JobContext& ctx) {
-    const FitSession session = run_fit(req, &ctx, &ch->body, &ch->outfit);
+  f.job.start("fit", [req, given, out, ch](JobContext& ctx) {
+    const FitSession session = run_fit(req, load_fit_inputs(req, given), &ctx, &ch->body, &ch->outfit);
     ctx.check_cancelled();
     save_session(out, session);
   });

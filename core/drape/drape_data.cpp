@@ -54,4 +54,28 @@ DrapeData load_drape_data(const std::string& dir, const BodyModel& body, int max
   return d;
 }
 
+DrapeBatch make_drape_batch(const DrapeData& d, const torch::Tensor& rows, int64_t P, bool sample_targets) {
+  DrapeBatch b;
+  torch::Tensor body = d.body_points.index_select(0, rows);
+  b.frame = canonical_frame(body, d.global_orient.index_select(0, rows));
+  const int64_t N = body.size(1);
+  torch::Tensor tgt = d.targets.index_select(0, rows);
+  if (P > 0 && P < N) {
+    torch::Tensor idx = torch::randperm(N, torch::kInt64).narrow(0, 0, P);
+    body = body.index_select(1, idx);
+  }
+  const int64_t M = tgt.size(1);
+  if (sample_targets && P > 0 && P < M) tgt = tgt.index_select(1, torch::randperm(M, torch::kInt64).narrow(0, 0, P));
+  b.body_c = b.frame.to_canonical(body);
+  b.target = tgt;
+  return b;
+}
+
+std::vector<std::vector<int64_t>> rows_by_outfit(const DrapeData& d) {
+  std::vector<std::vector<int64_t>> r(d.num_outfits());
+  auto acc = d.outfit.accessor<int64_t, 1>();
+  for (int64_t i = 0; i < d.num_samples(); ++i) r[acc[i]].push_back(i);
+  return r;
+}
+
 }  // namespace pd

@@ -1,29 +1,17 @@
-// Plain triangle meshes for garments (torch-free): OBJ text I/O, edges,
-// area-uniform surface sampling. Arrays are flat: vertices V*3 float (metres),
-// faces F*3 int32 (0-based).
+// Plain triangle meshes for garments (torch-free): edges, area-uniform surface
+// sampling. Arrays are flat: vertices V*3 float (metres), faces F*3 int32 (0-based).
+// TriMesh and its OBJ I/O: core/io/obj.h.
 #pragma once
 #include <cstdint>
 #include <string>
 #include <vector>
 
-namespace pd {
+#include "core/io/obj.h"
 
-struct TriMesh {
-  std::vector<float> vertices;  // V*3
-  std::vector<int32_t> faces;   // F*3
-  int num_vertices() const { return static_cast<int>(vertices.size() / 3); }
-  int num_faces() const { return static_cast<int>(faces.size() / 3); }
-};
+namespace pd {
 
 // Unique undirected edges (E*2, i < j), sorted.
 std::vector<int32_t> mesh_edges(const std::vector<int32_t>& faces);
-
-// OBJ text ("v x y z" and "f a b c" lines; polygons are fanned). Throws pd::Error
-// naming `where` and the line on malformed input.
-std::string mesh_to_obj(const TriMesh& mesh, const std::string& comment = {});
-TriMesh mesh_from_obj(const std::string& text, const std::string& where);
-TriMesh read_obj(const std::string& path);
-void write_obj(const std::string& path, const TriMesh& mesh, const std::string& comment = {});  // atomic
 
 // n points (n*3) uniform on the surface with vertices `positions` (V*3) and
 // `faces`: triangles chosen by area, uniform barycentric inside. Deterministic

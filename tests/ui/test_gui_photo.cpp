@@ -12,6 +12,7 @@
 #include <fstream>
 #include <thread>
 
+#include "core/fit/fit_session.h"
 #include "core/io/image_io.h"
 #include "core/io/keypoints.h"
 #include "core/io/mask.h"
@@ -341,16 +342,23 @@ TEST(GuiPhoto, KeypointsDragUndoMissingSaveAndTheFitUsesThem) {
       EXPECT_NEAR(people[s.photo.person].points[k].y, p->points[k].y, 1e-3) << k;
       EXPECT_NEAR(people[s.photo.person].points[k].confidence, p->points[k].confidence, 1e-4) << k;
     }
-    // The fit takes the current keypoints and mask (written next to its session).
+    // The fit takes the current keypoints and mask from memory; its session saves them (a short
+    // outfit schedule keeps this fast).
     mask_stroke_begin(s, 5, 5, true);
     mask_stroke_end(s);
+    std::ofstream(tmp.dir / "tiny.json") << R"({"starts": 2, "coarse_iterations": 2, "refine_iterations": 2, "eval_every": 1})";
+    s.fit.outfit_config = (tmp.dir / "tiny.json").string();
     start_fit(s);
-    cancel_fit(s);
     s.fit.job.wait();
-    const auto fitted = pd::read_openpose((tmp.dir / "session" / "edited_inputs" / "keypoints.json").string(), 0);
+    ASSERT_EQ(s.fit.job.state(), pd::Job::State::Done) << s.fit.job.error();
+    const pd::FitSession session = pd::load_session((tmp.dir / "session").string());
+    EXPECT_TRUE(session.mask_source.edited);
+    EXPECT_TRUE(session.keypoints_source.edited);
+    const auto fitted = pd::read_openpose((tmp.dir / "session" / pd::kSessionEditedKeypoints).string(), 0);
     EXPECT_FLOAT_EQ(fitted.points[kNose].x, 100);
-    const pd::Mask m = pd::load_cloth_mask((tmp.dir / "session" / "edited_inputs" / "mask.png").string());
+    const pd::Mask m = pd::load_cloth_mask((tmp.dir / "session" / pd::kSessionEditedMask).string());
     EXPECT_EQ(m.data, s.photo.mask.data);
+    EXPECT_EQ(session.inputs.mask, (tmp.dir / "session" / pd::kSessionEditedMask).string());
   };
   run_gui(opt);
   EXPECT_TRUE(checked);

@@ -1,10 +1,10 @@
-#include "core/fit/fit_bench.h"
+#include "core/eval/fit_bench.h"
 
 #include <algorithm>
 #include <thread>
 #include <vector>
 
-#include "core/fit/fit_session.h"
+#include "core/fit/fit_pipeline.h"
 #include "core/util/files.h"
 #include "core/util/runtime.h"
 

@@ -1,4 +1,4 @@
-#include "core/fit/eval_geometry.h"
+#include "core/eval/eval_geometry.h"
 
 #include <chrono>
 #include <cmath>

@@ -1,5 +1,5 @@
-// Draping-network speed benchmark (see bench.h).
-#include "core/drape/bench.h"
+// Draping-network speed benchmark (see drape_bench.h).
+#include "core/eval/drape_bench.h"
 
 #include <torch/torch.h>
 #include <torch/csrc/autograd/profiler_legacy.h>

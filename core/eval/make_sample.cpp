@@ -1,4 +1,4 @@
-#include "core/fit/make_sample.h"
+#include "core/eval/make_sample.h"
 
 #include <cmath>
 #include <filesystem>

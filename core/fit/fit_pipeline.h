@@ -1,0 +1,93 @@
+// The single-image fitting pipeline (torch-free facade for the CLI and the GUI):
+//   image + cloth mask + OpenPose keypoints -> working crop (FACTS: square box around
+//   the person x1.2, 512 px for the body fit, 256 px for the outfit fit) -> body fit ->
+//   body depth map -> outfit-code fit -> FitSession (saved by core/fit/fit_session.h).
+// The inputs are taken in memory (FitInputs): the CLI loads the files a FitRequest names,
+// the GUI passes the photo, mask and keypoints it holds.
+#pragma once
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/body/body.h"
+#include "core/fit/body_fit.h"
+#include "core/fit/camera.h"
+#include "core/fit/outfit_fit.h"
+#include "core/io/image_io.h"
+#include "core/io/keypoints.h"
+#include "core/io/mask.h"
+#include "core/io/session_io.h"
+#include "core/util/job.h"
+
+namespace pd {
+
+struct FitRequest {
+  std::string image;        // PNG/JPEG, or a video (then `frame` picks the frame)
+  int frame = 0;
+  std::string mask;         // cloth mask (any MaskFormat)
+  MaskOptions mask_options;
+  std::string keypoints;    // OpenPose JSON
+  int person = -1;          // -1: the largest person
+  std::string person_mask;  // optional person silhouette (body-fit silhouette term)
+  std::string body_path;    // "" = default body
+  std::string model_path;   // "" = default draping model (see load_outfit_model)
+  std::string body_config, outfit_config;  // "" = assets/configs/fit_body.json / fit_outfit.json
+  int crop_size = 512;      // body-fit crop
+  double crop_margin = 1.2;
+  bool fit_outfit = true;
+};
+
+// The image, cloth mask, keypoints and person silhouette of one fit, in memory, each with
+// where it came from. An input whose source is not given() is loaded by load_fit_inputs.
+struct FitInputs {
+  ImageU8 image;              // RGB; the photo, or the video frame FitRequest::frame
+  InputSource image_source;
+  Mask mask;                  // binary cloth mask, image size (empty: none)
+  InputSource mask_source;
+  PersonKeypoints keypoints;  // the person to fit, image pixels
+  InputSource keypoints_source;
+  Mask person_mask;           // binary person silhouette, image size (empty: none; a file only)
+  InputSource person_mask_source;
+};
+
+// Loads each input `given` does not hold (its source not given()) from the file `request`
+// names, with the request's frame, mask options and person. pd::Error naming what is missing.
+FitInputs load_fit_inputs(const FitRequest& request, FitInputs given = {});
+
+struct FitSession {
+  FitRequest inputs;                   // the inputs' paths absolute ("" for one edited in the app)
+  // Where the inputs came from (session.json "sources"), and the ones edited in the app, which
+  // save_session writes into the session folder.
+  InputSource image_source, mask_source, keypoints_source, person_mask_source;
+  Mask edited_mask;                    // when mask_source.edited (binary, image pixels)
+  PersonKeypoints edited_keypoints;    // when keypoints_source.edited (image pixels)
+  int image_width = 0, image_height = 0;
+  CropTransform crop;                  // original px -> crop px (crop_size)
+  Camera camera;                       // crop frame (crop_size)
+  Camera camera_original;              // the same camera in original image pixels
+  PersonKeypoints keypoints_crop;      // the person used, in crop pixels
+  BodyParams body;
+  std::string body_path, model_source;
+  std::vector<float> code;             // outfit code (empty when not fitted)
+  std::vector<float> points;           // N*3 world, image pose
+  std::vector<uint8_t> visible;        // N
+  double reproj_px = 0;                // mean keypoint reprojection error, original image px
+  double reproj_px_crop = 0;
+  double mask_iou = 0;
+  double seconds_body = 0, seconds_outfit = 0, seconds = 0;
+  int outfit_image_size = 256;
+  ImageU8 overlay;                     // crop with body + points (written as overlay.png; not reloaded)
+};
+
+// Runs everything on in-memory inputs (the request gives the options; its paths are not read);
+// publishes the body and the outfit cloud while it optimises.
+FitSession run_fit(const FitRequest& request, const FitInputs& inputs, JobContext* ctx = nullptr,
+                   Snapshot<BodyFitState>* body_snapshot = nullptr, Snapshot<OutfitFitState>* outfit_snapshot = nullptr);
+// The same on the files the request names (load_fit_inputs).
+FitSession run_fit(const FitRequest& request, JobContext* ctx = nullptr, Snapshot<BodyFitState>* body_snapshot = nullptr,
+                   Snapshot<OutfitFitState>* outfit_snapshot = nullptr);
+
+// The crop of FACTS for an image of size w x h from keypoints and/or a mask.
+CropTransform working_crop(const PersonKeypoints* keypoints, const Mask* mask, int size, double margin);
+
+}  // namespace pd

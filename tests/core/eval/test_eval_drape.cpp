@@ -1,0 +1,48 @@
+// Held-out evaluation of the draping network (eval_drape).
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/drape/code_fit.h"
+#include "core/drape/train.h"
+#include "core/eval/eval_drape.h"
+#include "tests/core/drape/drape_test_data.h"
+
+TEST(EvalDrape, FitCodeRecoversATrainingOutfit) {
+  pd::DrapeData data = tiny_data(2, 2, 256, 1);
+  pd::DrapeModel model = pd::make_drape_model(tiny_config(), 2, 0.1, 7);
+  pd::DrapeTrainOptions opt;
+  opt.epochs = 60;
+  opt.batch = 4;
+  opt.points = 256;
+  opt.lr = 3e-3;
+  opt.lr_codes = 3e-2;
+  pd::train_drape(model, data, nullptr, opt);
+  pd::CodeFitOptions fo;
+  fo.steps = 10;
+  fo.points = 256;
+  torch::Tensor z = pd::fit_code_3d(model, data, {2}, fo);  // outfit 1, pose 0
+  ASSERT_EQ(z.numel(), 8);
+  pd::DrapeEvalOptions eo;
+  eo.fit_poses = 1;
+  eo.fit = fo;
+  eo.emd_eval = {0.001f, 200};
+  auto j = nlohmann::json::parse(pd::eval_drape(model, data, eo));
+  EXPECT_EQ(j["samples"].get<int>(), 2);
+  EXPECT_LT(j["chamfer_m2"].get<double>(), 5e-3);
+  EXPECT_TRUE(j["per_class_chamfer_m2"].contains("skirt"));
+  // One entry per outfit; the overall figure is their sample-weighted mean.
+  ASSERT_EQ(j["per_outfit"].size(), 2u);
+  double sum = 0;
+  for (const auto& o : j["per_outfit"]) sum += o["chamfer_m2"].get<double>() * o["poses"].get<int>();
+  EXPECT_NEAR(sum / 2, j["chamfer_m2"].get<double>(), 1e-9);
+  // The fitting poses' figure: one fitting pose per outfit, so it is the mean of the outfits'.
+  const double fit_mean =
+      (j["per_outfit"][0]["fit_chamfer_m2"].get<double>() + j["per_outfit"][1]["fit_chamfer_m2"].get<double>()) / 2;
+  EXPECT_NEAR(fit_mean, j["fit_chamfer_m2"].get<double>(), 1e-9);
+  EXPECT_GT(j["fit_chamfer_m2"].get<double>(), 0);
+  EXPECT_LT(j["fit_chamfer_m2"].get<double>(), 5e-3);
+  EXPECT_TRUE(j["per_class_fit_chamfer_m2"].contains("skirt"));
+  EXPECT_EQ(j["per_outfit"][1]["id"].get<std::string>(), data.outfit_ids[1]);
+}
