@@ -51,7 +51,7 @@ void bounds(const std::vector<float>& xyz, glm::vec3& lo, glm::vec3& hi) {
 }
 
 RgbaImage render_body(const Body& body, const BodyParams& params, const BodyRenderOptions& o,
-                      PinholeCamera* camera_out) {
+                      Camera* camera_out) {
   const PosedBody posed = body.pose(params);
   Scene scene;
   scene.background = o.background;
@@ -85,7 +85,7 @@ RgbaImage render_body(const Body& body, const BodyParams& params, const BodyRend
     hi = glm::max(hi, mhi);
   }
   orbit.frame(lo, hi, static_cast<float>(o.width) / o.height, 1.08f);
-  const PinholeCamera cam = orbit.pinhole(o.width, o.height);
+  const Camera cam = orbit.pinhole(o.width, o.height);
   if (camera_out) *camera_out = cam;
 
   Framebuffer fb(o.width, o.height, o.samples);

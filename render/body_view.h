@@ -41,7 +41,7 @@ struct BodyRenderOptions {
 // Renders the body posed with `params` framed in the view (a GL context must be
 // current; headless or not). Returns the image, rows top to bottom.
 RgbaImage render_body(const Body& body, const BodyParams& params, const BodyRenderOptions& options,
-                      PinholeCamera* camera_out = nullptr);
+                      Camera* camera_out = nullptr);
 
 // `pointdrape render`: headless (EGL) render of a body file in a preset pose.
 struct RenderBodyRequest {

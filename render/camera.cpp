@@ -1,40 +1,48 @@
 #include "render/camera.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace pd::render {
 
-PinholeCamera PinholeCamera::from(const Camera& c) {
-  PinholeCamera p;
-  p.width = c.width;
-  p.height = c.height;
-  p.fx = static_cast<float>(c.fx);
-  p.fy = static_cast<float>(c.fy);
-  p.cx = static_cast<float>(c.cx);
-  p.cy = static_cast<float>(c.cy);
+glm::mat3 rotation_matrix(const Camera& c) {
+  glm::mat3 R;
   for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) p.R[k][r] = static_cast<float>(c.R[r * 3 + k]);  // glm: [column][row]
-  p.t = {static_cast<float>(c.t[0]), static_cast<float>(c.t[1]), static_cast<float>(c.t[2])};
-  return p;
+    for (int k = 0; k < 3; ++k) R[k][r] = static_cast<float>(c.R[r * 3 + k]);  // glm: [column][row]
+  return R;
 }
 
-glm::vec2 PinholeCamera::project(const glm::vec3& world) const {
-  glm::vec3 c = to_camera(world);
-  return {fx * c.x / c.z + cx, fy * c.y / c.z + cy};
+glm::vec3 translation(const Camera& c) {
+  return {static_cast<float>(c.t[0]), static_cast<float>(c.t[1]), static_cast<float>(c.t[2])};
 }
 
-glm::mat4 PinholeCamera::view_matrix() const {
-  glm::mat4 m(R);
-  m[3] = glm::vec4(t, 1.0f);
+void set_pose(Camera& c, const glm::mat3& R, const glm::vec3& t) {
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) c.R[r * 3 + k] = R[k][r];
+  c.t = {t.x, t.y, t.z};
+}
+
+glm::vec2 project(const Camera& c, const glm::vec3& world) {
+  const std::array<double, 3> p = c.project({world.x, world.y, world.z});
+  return {static_cast<float>(p[0]), static_cast<float>(p[1])};
+}
+
+glm::vec3 camera_position(const Camera& c) { return -glm::transpose(rotation_matrix(c)) * translation(c); }
+
+glm::mat4 view_matrix(const Camera& c) {
+  glm::mat4 m(rotation_matrix(c));
+  m[3] = glm::vec4(translation(c), 1.0f);
   return m;
 }
 
 // clip.x = (2fx/W) X + ((2cx+1)/W - 1) Z   (pixel centre u = fx X/Z + cx -> edge u + 0.5)
 // clip.y = -(2fy/H) Y + (1 - (2cy+1)/H) Z  (y down in the image, up in NDC)
 // clip.z = A Z + B with Z = near -> -1, Z = far -> +1;  clip.w = Z.
-glm::mat4 PinholeCamera::projection_matrix(float n, float f) const {
-  const float W = static_cast<float>(width), H = static_cast<float>(height);
+glm::mat4 projection_matrix(const Camera& c, float n, float f) {
+  const float W = static_cast<float>(c.width), H = static_cast<float>(c.height);
+  const float fx = static_cast<float>(c.fx), fy = static_cast<float>(c.fy);
+  const float cx = static_cast<float>(c.cx), cy = static_cast<float>(c.cy);
   glm::mat4 p(0.0f);
   p[0][0] = 2.0f * fx / W;
   p[2][0] = (2.0f * cx + 1.0f) / W - 1.0f;
@@ -46,28 +54,30 @@ glm::mat4 PinholeCamera::projection_matrix(float n, float f) const {
   return p;
 }
 
-PinholeCamera PinholeCamera::fit_to_viewport(int vw, int vh, glm::vec4* image_rect) const {
-  const float s = std::min(static_cast<float>(vw) / width, static_cast<float>(vh) / height);
-  const float ox = 0.5f * (vw - s * width), oy = 0.5f * (vh - s * height);
-  PinholeCamera c = *this;
-  c.width = vw;
-  c.height = vh;
-  c.fx = s * fx;
-  c.fy = s * fy;
+Camera fit_to_viewport(const Camera& c, int vw, int vh, glm::vec4* image_rect) {
+  const float fx = static_cast<float>(c.fx), fy = static_cast<float>(c.fy);
+  const float cx = static_cast<float>(c.cx), cy = static_cast<float>(c.cy);
+  const float s = std::min(static_cast<float>(vw) / c.width, static_cast<float>(vh) / c.height);
+  const float ox = 0.5f * (vw - s * c.width), oy = 0.5f * (vh - s * c.height);
+  Camera v = c;
+  v.width = vw;
+  v.height = vh;
+  v.fx = s * fx;
+  v.fy = s * fy;
   // Pixel-edge coordinates scale; centres sit half a pixel inside the edges.
-  c.cx = s * (cx + 0.5f) + ox - 0.5f;
-  c.cy = s * (cy + 0.5f) + oy - 0.5f;
-  if (image_rect) *image_rect = {ox, oy, ox + s * width, oy + s * height};
-  return c;
+  v.cx = s * (cx + 0.5f) + ox - 0.5f;
+  v.cy = s * (cy + 0.5f) + oy - 0.5f;
+  if (image_rect) *image_rect = {ox, oy, ox + s * c.width, oy + s * c.height};
+  return v;
 }
 
-PinholeCamera OrbitCamera::pinhole(int width, int height) const {
-  PinholeCamera c;
+Camera OrbitCamera::pinhole(int width, int height) const {
+  Camera c;
   c.width = std::max(width, 1);
   c.height = std::max(height, 1);
   const float half = glm::radians(std::clamp(fov_y_deg, 5.0f, 120.0f)) * 0.5f;
-  c.fy = 0.5f * c.height / std::tan(half);
-  c.fx = c.fy;
+  const float fy = 0.5f * c.height / std::tan(half);
+  c.fy = c.fx = fy;
   c.cx = 0.5f * (c.width - 1);
   c.cy = 0.5f * (c.height - 1);
   const float yaw = glm::radians(yaw_deg), pitch = glm::radians(std::clamp(pitch_deg, -89.0f, 89.0f));
@@ -76,8 +86,8 @@ PinholeCamera OrbitCamera::pinhole(int width, int height) const {
   const glm::vec3 z = glm::normalize(target - eye);
   const glm::vec3 x = glm::normalize(glm::cross(z, glm::vec3(0.0f, 1.0f, 0.0f)));
   const glm::vec3 y = glm::cross(z, x);
-  c.R = glm::transpose(glm::mat3(x, y, z));  // rows x, y, z
-  c.t = -(c.R * eye);
+  const glm::mat3 R = glm::transpose(glm::mat3(x, y, z));  // rows x, y, z
+  set_pose(c, R, -(R * eye));
   return c;
 }
 
@@ -87,9 +97,10 @@ void OrbitCamera::orbit(float dx_px, float dy_px) {
 }
 
 void OrbitCamera::pan(float dx_px, float dy_px, int viewport_height) {
-  const PinholeCamera c = pinhole(100, std::max(viewport_height, 1));
-  const float metres_per_px = distance / c.fy;
-  const glm::vec3 x = glm::transpose(c.R)[0], y = glm::transpose(c.R)[1];
+  const Camera c = pinhole(100, std::max(viewport_height, 1));
+  const float metres_per_px = distance / static_cast<float>(c.fy);
+  const glm::mat3 Rt = glm::transpose(rotation_matrix(c));
+  const glm::vec3 x = Rt[0], y = Rt[1];
   target -= (x * dx_px + y * dy_px) * metres_per_px;
 }
 

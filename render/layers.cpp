@@ -7,13 +7,13 @@
 
 namespace pd::render {
 
-DrawContext DrawContext::from_camera(const PinholeCamera& cam, float near_m, float far_m) {
+DrawContext DrawContext::from_camera(const Camera& cam, float near_m, float far_m) {
   DrawContext dc;
   dc.camera = cam;
   dc.near_m = near_m;
   dc.far_m = far_m;
-  dc.view = cam.view_matrix();
-  dc.proj = cam.projection_matrix(near_m, far_m);
+  dc.view = view_matrix(cam);
+  dc.proj = projection_matrix(cam, near_m, far_m);
   return dc;
 }
 

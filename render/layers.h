@@ -14,13 +14,14 @@
 
 namespace pd::render {
 
-// What a layer needs to draw: the camera for the viewport being drawn.
+// What a layer needs to draw: the camera (pd::Camera) for the viewport being drawn,
+// and its GL matrices.
 struct DrawContext {
-  PinholeCamera camera;     // already fitted to the viewport size
-  glm::mat4 view{1.0f};     // camera.view_matrix()
-  glm::mat4 proj{1.0f};     // camera.projection_matrix(near, far)
+  Camera camera;            // already fitted to the viewport size (pixels = the viewport's)
+  glm::mat4 view{1.0f};     // view_matrix(camera)
+  glm::mat4 proj{1.0f};     // projection_matrix(camera, near, far)
   float near_m = 0.05f, far_m = 100.0f;
-  static DrawContext from_camera(const PinholeCamera& cam, float near_m = 0.05f, float far_m = 100.0f);
+  static DrawContext from_camera(const Camera& cam, float near_m = 0.05f, float far_m = 100.0f);
 };
 
 // Colours of body-part labels (pd::BodyPart order; 12 entries, the last ones spare).
@@ -96,7 +97,7 @@ class PointLayer {
   size_t count_ = 0, parts_count_ = 0;
 };
 
-// A photo seen through a pinhole camera: drawn behind everything, filling the
+// A photo seen through its pd::Camera: drawn behind everything, filling the
 // image rectangle of the camera fitted to the viewport. Draw the 3D layers with
 // the SAME camera (ImageLayer::camera fitted to the viewport) so they line up.
 class ImageLayer {
@@ -110,7 +111,7 @@ class ImageLayer {
 
   bool visible = true;
   float opacity = 1.0f;
-  PinholeCamera camera;  // the camera the photo was taken with (width/height = image size)
+  Camera camera;  // the camera the photo was taken with (width/height = image size)
 
  private:
   uint64_t version_ = 0;

@@ -5,7 +5,7 @@
 
 namespace pd::render {
 
-void Scene::draw(const PinholeCamera& camera, int x, int y, int w, int h, bool clear) {
+void Scene::draw(const Camera& camera, int x, int y, int w, int h, bool clear) {
   if (w <= 0 || h <= 0) return;
   glViewport(x, y, w, h);
   glEnable(GL_SCISSOR_TEST);
@@ -17,10 +17,10 @@ void Scene::draw(const PinholeCamera& camera, int x, int y, int w, int h, bool c
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   }
   glm::vec4 rect{0, 0, static_cast<float>(w), static_cast<float>(h)};
-  const PinholeCamera fitted = camera.width == w && camera.height == h ? camera : camera.fit_to_viewport(w, h, &rect);
+  const Camera fitted = camera.width == w && camera.height == h ? camera : fit_to_viewport(camera, w, h, &rect);
   if (!backdrop.empty() && backdrop.visible) {
     glm::vec4 image_rect;
-    backdrop.camera.fit_to_viewport(w, h, &image_rect);
+    fit_to_viewport(backdrop.camera, w, h, &image_rect);
     backdrop.draw(image_rect, w, h);
     if (!mask.empty() && mask.visible) mask.draw(image_rect, w, h);
   }
@@ -39,13 +39,13 @@ void Scene::draw_image_view(int x, int y, int w, int h, bool clear) { draw(backd
 
 namespace {
 
-Hasher64& add_camera(Hasher64& k, const PinholeCamera& c) {
+Hasher64& add_camera(Hasher64& k, const Camera& c) {
   return k.add(c.width).add(c.height).add(c.fx).add(c.fy).add(c.cx).add(c.cy).add(c.R).add(c.t);
 }
 
 }  // namespace
 
-uint64_t Scene::key(const PinholeCamera& camera, int w, int h) const {
+uint64_t Scene::key(const Camera& camera, int w, int h) const {
   Hasher64 k;
   add_camera(k, camera).add(w).add(h).add(background);
   for (const ImageLayer* l : {&backdrop, &mask}) add_camera(k.add(l->content_version()).add(l->visible).add(l->opacity), l->camera);
@@ -65,12 +65,12 @@ struct FrameCache::Target {
 FrameCache::FrameCache() : target_(std::make_unique<Target>()) {}
 FrameCache::~FrameCache() = default;
 
-bool FrameCache::current(const Scene& s, const PinholeCamera& camera, int w, int h) const {
+bool FrameCache::current(const Scene& s, const Camera& camera, int w, int h) const {
   if (!enabled || !valid_ || !target_->fb || target_->fb->width() != w || target_->fb->height() != h) return false;
   return s.key(camera, w, h) == key_;
 }
 
-void FrameCache::draw(Scene& s, const PinholeCamera& camera, int x, int y, int w, int h) {
+void FrameCache::draw(Scene& s, const Camera& camera, int x, int y, int w, int h) {
   if (w <= 0 || h <= 0) return;
   if (!enabled) {
     s.draw(camera, x, y, w, h, true);

@@ -52,14 +52,14 @@ void Viewport::sync(AppState& s, const Rect& r) {
     session_version_ = sv.version;
     if (!sv.image_rgba.empty()) {
       sc.backdrop.set_image(sv.image_width, sv.image_height, sv.image_rgba);
-      sc.backdrop.camera = render::PinholeCamera::from(sv.camera);
+      sc.backdrop.camera = sv.camera;
     }
   }
   if (all || mask_version_ != sv.mask_version) {
     mask_version_ = sv.mask_version;
     if (!sv.mask_rgba.empty()) {
       sc.mask.set_image(sv.image_width, sv.image_height, sv.mask_rgba);
-      sc.mask.camera = render::PinholeCamera::from(sv.camera);
+      sc.mask.camera = sv.camera;
     }
   }
   if (all || keypoints_version_ != sv.keypoints_version) {
@@ -109,20 +109,20 @@ void Viewport::sync(AppState& s, const Rect& r) {
 
 bool Viewport::image_view(const AppState& s) { return s.view.image_view && !s.overlays.image_rgba.empty(); }
 
-render::PinholeCamera Viewport::view_camera(const AppState& s, int w, int h) const {
+Camera Viewport::view_camera(const AppState& s, int w, int h) const {
   return image_view(s) ? scene_.backdrop.camera : s.camera.pinhole(w, h);
 }
 
-glm::vec2 Viewport::window_to_image(const render::PinholeCamera& c, const Rect& r, float wx, float wy) {
+glm::vec2 Viewport::window_to_image(const Camera& c, const Rect& r, float wx, float wy) {
   glm::vec4 rect;
-  c.fit_to_viewport(std::max(1, int(std::lround(r.w))), std::max(1, int(std::lround(r.h))), &rect);
+  render::fit_to_viewport(c, std::max(1, int(std::lround(r.w))), std::max(1, int(std::lround(r.h))), &rect);
   const float sx = (rect.z - rect.x) / c.width, sy = (rect.w - rect.y) / c.height;
   return {(wx - r.x - rect.x) / sx - 0.5f, (wy - r.y - rect.y) / sy - 0.5f};
 }
 
-glm::vec2 Viewport::image_to_window(const render::PinholeCamera& c, const Rect& r, float u, float v) {
+glm::vec2 Viewport::image_to_window(const Camera& c, const Rect& r, float u, float v) {
   glm::vec4 rect;
-  c.fit_to_viewport(std::max(1, int(std::lround(r.w))), std::max(1, int(std::lround(r.h))), &rect);
+  render::fit_to_viewport(c, std::max(1, int(std::lround(r.w))), std::max(1, int(std::lround(r.h))), &rect);
   const float sx = (rect.z - rect.x) / c.width, sy = (rect.w - rect.y) / c.height;
   return {r.x + rect.x + (u + 0.5f) * sx, r.y + rect.y + (v + 0.5f) * sy};
 }
@@ -133,7 +133,7 @@ void Viewport::handle_photo_input(AppState& s, const Rect& r) {
   const bool mask_step = s.current_step == Step::Mask;
   const bool kp_step = s.current_step == Step::Keypoints;
   if ((!mask_step && !kp_step) || ph.rgb.empty() || s.overlays.image_width != ph.width) return;
-  const render::PinholeCamera& c = scene_.backdrop.camera;
+  const Camera& c = scene_.backdrop.camera;
   ImGuiIO& io = ImGui::GetIO();
   const bool over = r.contains(io.MousePos.x, io.MousePos.y) && !io.WantCaptureMouse;
   const glm::vec2 uv = window_to_image(c, r, io.MousePos.x, io.MousePos.y);

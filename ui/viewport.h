@@ -34,8 +34,8 @@ class Viewport {
   static bool image_view(const AppState& s);
   // Window coordinates -> image pixels of the backdrop's camera letterboxed into `r` (pixel
   // centres at integers), and back.
-  static glm::vec2 window_to_image(const render::PinholeCamera& c, const Rect& r, float wx, float wy);
-  static glm::vec2 image_to_window(const render::PinholeCamera& c, const Rect& r, float u, float v);
+  static glm::vec2 window_to_image(const Camera& c, const Rect& r, float wx, float wy);
+  static glm::vec2 image_to_window(const Camera& c, const Rect& r, float u, float v);
 
  private:
   render::Scene scene_;
@@ -47,7 +47,7 @@ class Viewport {
   int drawn_x_ = -1, drawn_y_ = -1, drawn_w_ = -1, drawn_h_ = -1;  // where the last draw() put the view
   // Image view in the Mask / Keypoints step: the mouse edits the mask / keypoints (image pixels).
   void handle_photo_input(AppState& s, const Rect& r);
-  render::PinholeCamera view_camera(const AppState& s, int w, int h) const;
+  Camera view_camera(const AppState& s, int w, int h) const;
   bool dragging_ = false;
 };
 

@@ -27,7 +27,7 @@ GlContext& gl() {
   return *ctx;
 }
 
-RgbaImage draw(Scene& scene, const PinholeCamera& cam, int w, int h, int samples = 1) {
+RgbaImage draw(Scene& scene, const pd::Camera& cam, int w, int h, int samples = 1) {
   Framebuffer fb(w, h, samples);
   fb.bind();
   scene.draw(cam, 0, 0, w, h);
@@ -57,11 +57,11 @@ double iou(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
 
 // Reference silhouette: every projected triangle filled on the CPU (pixel centres).
 std::vector<uint8_t> cpu_silhouette(const std::vector<float>& v, const std::vector<unsigned>& f,
-                                    const PinholeCamera& cam) {
+                                    const pd::Camera& cam) {
   const int W = cam.width, H = cam.height;
   std::vector<uint8_t> m(static_cast<size_t>(W) * H, 0);
   std::vector<glm::vec2> p(v.size() / 3);
-  for (size_t i = 0; i < p.size(); ++i) p[i] = cam.project({v[i * 3], v[i * 3 + 1], v[i * 3 + 2]});
+  for (size_t i = 0; i < p.size(); ++i) p[i] = project(cam, {v[i * 3], v[i * 3 + 1], v[i * 3 + 2]});
   for (size_t t = 0; t + 2 < f.size(); t += 3) {
     const glm::vec2 a = p[f[t]], b = p[f[t + 1]], c = p[f[t + 2]];
     const float area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
@@ -107,7 +107,7 @@ TEST(RenderEgl, TPoseSilhouetteCoversTheMeshAndIsSymmetric) {
   OrbitCamera orbit;
   orbit.frame(lo, hi, 1.0f, 1.1f);
   orbit.target.x = 0.0f;  // the body's symmetry plane is x = 0: mirror about the image centre column
-  const PinholeCamera cam = orbit.pinhole(256, 256);
+  const pd::Camera cam = orbit.pinhole(256, 256);
   const RgbaImage img = draw(scene, cam, 256, 256);
   const auto mask = mask_not(img, scene.background);
   const auto expected = cpu_silhouette(posed.vertices, body.faces(), cam);
@@ -138,7 +138,7 @@ TEST(RenderEgl, PointLayerDrawsSplatsAtTheProjectedPoints) {
   gl();
   OrbitCamera orbit;
   orbit.distance = 3.0f;
-  const PinholeCamera cam = orbit.pinhole(200, 160);
+  const pd::Camera cam = orbit.pinhole(200, 160);
   const std::vector<float> pts = {0.0f, 0.0f, 0.0f, 0.3f, 0.2f, 0.0f, -0.4f, -0.25f, 0.1f, 0.2f, -0.3f, -0.2f};
   Scene scene;
   scene.background = {0, 0, 0};
@@ -169,7 +169,7 @@ TEST(RenderEgl, PointLayerDrawsSplatsAtTheProjectedPoints) {
     return red;
   };
   std::vector<glm::vec2> centres;
-  for (size_t i = 0; i < pts.size(); i += 3) centres.push_back(cam.project({pts[i], pts[i + 1], pts[i + 2]}));
+  for (size_t i = 0; i < pts.size(); i += 3) centres.push_back(project(cam, {pts[i], pts[i + 1], pts[i + 2]}));
   const int big = count_red(10.0f, &centres);
   const int small = count_red(4.0f, &centres);
   EXPECT_NEAR(big, 4 * M_PI * 25.0, 4 * M_PI * 25.0 * 0.35);
@@ -187,17 +187,16 @@ TEST(RenderEgl, PointLayerDrawsSplatsAtTheProjectedPoints) {
 
 TEST(RenderEgl, ImageBackdropLinesUpWithTheProjectedPoint) {
   gl();
-  PinholeCamera cam;  // a photo's camera: 160x120, off-centre principal point, rotated
+  pd::Camera cam;  // a photo's camera: 160x120, off-centre principal point, rotated
   cam.width = 160;
   cam.height = 120;
   cam.fx = cam.fy = 300.0f;
   cam.cx = 70.0f;
   cam.cy = 66.0f;
   const float a = 0.2f;
-  cam.R = glm::mat3(std::cos(a), 0, -std::sin(a), 0, 1, 0, std::sin(a), 0, std::cos(a));
-  cam.t = {0.05f, -0.1f, 5.0f};
+  set_pose(cam, glm::mat3(std::cos(a), 0, -std::sin(a), 0, 1, 0, std::sin(a), 0, std::cos(a)), {0.05f, -0.1f, 5.0f});
   const glm::vec3 X(0.3f, 0.25f, 0.1f);
-  const glm::vec2 p = cam.project(X);
+  const glm::vec2 p = project(cam, X);
   const int pu = int(std::lround(p.x)), pv = int(std::lround(p.y));
   ASSERT_TRUE(pu > 10 && pu < 150 && pv > 10 && pv < 110);
   // Grey photo with a 7x7 magenta marker centred on the pixel X projects to.
@@ -221,7 +220,7 @@ TEST(RenderEgl, ImageBackdropLinesUpWithTheProjectedPoint) {
     scene.draw_image_view(0, 0, w, h);
     const RgbaImage img = fb.read();
     glm::vec4 rect;
-    const glm::vec2 q = cam.fit_to_viewport(w, h, &rect).project(X);
+    const glm::vec2 q = project(fit_to_viewport(cam, w, h, &rect), X);
     const int qu = int(std::lround(q.x)), qv = int(std::lround(q.y));
     const uint8_t* c = img.at(qu, qv);
     EXPECT_TRUE(c[1] > 200 && c[0] < 60) << w << "x" << h << ": overlay point not at " << qu << "," << qv;
@@ -242,7 +241,7 @@ TEST(RenderEgl, BuffersUploadOnlyWhenChanged) {
   gl();
   Scene scene;
   scene.points.set_points({0, 0, 0, 0.1f, 0.1f, 0.1f});
-  const PinholeCamera cam = OrbitCamera{}.pinhole(64, 64);
+  const pd::Camera cam = OrbitCamera{}.pinhole(64, 64);
   draw(scene, cam, 64, 64);
   draw(scene, cam, 64, 64);
   EXPECT_EQ(scene.points.position_buffer().upload_count(), 1);

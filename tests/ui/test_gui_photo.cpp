@@ -311,8 +311,8 @@ TEST(GuiPhoto, KeypointsDragUndoMissingSaveAndTheFitUsesThem) {
     bool found = false;
     for (size_t k = 0; k < s.overlays.keypoints_px.size() / 3; ++k)
       if (s.overlays.keypoints_px[k * 3] == p->points[kWrist].x) {
-        const glm::vec2 uv = v.scene().backdrop.camera.project(
-            {s.overlays.keypoints_world[k * 3], s.overlays.keypoints_world[k * 3 + 1], s.overlays.keypoints_world[k * 3 + 2]});
+        const glm::vec2 uv = pd::render::project(
+            v.scene().backdrop.camera, {s.overlays.keypoints_world[k * 3], s.overlays.keypoints_world[k * 3 + 1], s.overlays.keypoints_world[k * 3 + 2]});
         EXPECT_NEAR(uv.x, wrist0.x + 40, 0.05);
         EXPECT_NEAR(uv.y, wrist0.y + 25, 0.05);
         found = true;

@@ -112,8 +112,8 @@ TEST(GuiSession, OpensThePhotoMaskKeypointsAndRetargetsLive) {
     // Keypoints lie on their camera rays: they project back onto their original-image pixels.
     ASSERT_EQ(s.overlays.keypoints_world.size(), 6u * 3);
     for (int k = 0; k < 6; ++k) {
-      const glm::vec2 uv = sc.backdrop.camera.project(
-          {s.overlays.keypoints_world[k * 3], s.overlays.keypoints_world[k * 3 + 1], s.overlays.keypoints_world[k * 3 + 2]});
+      const glm::vec2 uv = pd::render::project(
+          sc.backdrop.camera, {s.overlays.keypoints_world[k * 3], s.overlays.keypoints_world[k * 3 + 1], s.overlays.keypoints_world[k * 3 + 2]});
       const auto orig = ts.session.crop.to_original(ts.session.keypoints_crop.points[k].x, ts.session.keypoints_crop.points[k].y);
       EXPECT_NEAR(uv.x, orig[0], 0.05) << k;
       EXPECT_NEAR(uv.y, orig[1], 0.05) << k;
