@@ -7,7 +7,7 @@
 #include "core/body/body.h"
 #include "core/body/body_model.h"
 #include "core/fit/body_fit.h"
-#include "core/fit/camera.h"
+#include "core/geom/camera.h"
 #include "core/fit/soft_render.h"
 #include "core/garment/templates.h"
 #include "core/io/image_io.h"

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "core/body/body.h"
-#include "core/fit/camera.h"
+#include "core/geom/camera.h"
 #include "core/io/image_io.h"
 
 namespace pd {

@@ -11,7 +11,7 @@
 
 #include "core/body/body.h"
 #include "core/fit/body_fit.h"
-#include "core/fit/camera.h"
+#include "core/geom/camera.h"
 #include "core/fit/outfit_fit.h"
 #include "core/io/image_io.h"
 #include "core/io/keypoints.h"
