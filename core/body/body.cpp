@@ -160,4 +160,38 @@ BodyParams pose_preset(const std::string& name) {
   throw_error("pose preset '" + name + "'", "unknown (known presets: " + known + ")");
 }
 
+BodyParams load_pose_file(const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw_error(path, std::string("invalid JSON: ") + e.what());
+  }
+  auto numbers = [&](const char* key, size_t min_n, size_t max_n) {
+    const auto& a = j[key];
+    if (!a.is_array() || a.size() < min_n || a.size() > max_n)
+      throw_error(path + ": " + key, min_n == max_n ? "expected " + std::to_string(min_n) + " numbers"
+                                                    : "expected at most " + std::to_string(max_n) + " numbers");
+    std::vector<float> v;
+    for (const auto& x : a) {
+      if (!x.is_number()) throw_error(path + ": " + key, "expected numbers");
+      v.push_back(x.get<float>());
+    }
+    return v;
+  };
+  if (!j.is_object() || !j.contains("pose")) throw_error(path, "expected an object with a \"pose\" array of 72 numbers");
+  BodyParams p;
+  auto pose = numbers("pose", 72, 72);
+  std::copy(pose.begin(), pose.end(), p.pose.begin());
+  if (j.contains("trans")) {
+    auto t = numbers("trans", 3, 3);
+    std::copy(t.begin(), t.end(), p.trans.begin());
+  }
+  if (j.contains("betas")) {
+    auto b = numbers("betas", 0, 10);
+    std::copy(b.begin(), b.end(), p.betas.begin());
+  }
+  return p;
+}
+
 }  // namespace pd

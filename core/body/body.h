@@ -58,5 +58,8 @@ std::string default_body_path();
 // Named pose presets from assets/poses/presets.json ("t-pose", "a-pose", "walk", ...).
 std::vector<std::string> pose_preset_names();
 BodyParams pose_preset(const std::string& name);  // throws pd::Error for an unknown name
+// A pose file: JSON {"pose": [72 axis-angle radians], "trans": [3] (optional), "betas": [<= 10]
+// (optional)} - the layout of a capture's truth.json frame. pd::Error naming the file and field.
+BodyParams load_pose_file(const std::string& path);
 
 }  // namespace pd

@@ -452,4 +452,88 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
   return res;
 }
 
+OutfitFitResult fit_outfit_code_views(const std::vector<OutfitView>& views, int d, const OutfitFitOptions& opt,
+                                      int seed_views, int joint_iterations, JobContext* ctx) {
+  if (views.empty()) throw_error("fit_outfit_code_views", "no views");
+  auto t0 = std::chrono::steady_clock::now();
+  std::vector<MaskChamfer> chamfers;
+  for (const auto& v : views) {
+    if (v.camera.width != v.mask.width || v.camera.height != v.mask.height || v.depth.width != v.camera.width ||
+        v.depth.height != v.camera.height)
+      throw_error("fit_outfit_code_views", "a view's camera, mask and depth map differ in size");
+    chamfers.emplace_back(v.mask);
+  }
+  // Mean Chamfer of codes z (1,d) over every view (differentiable when z requires grad).
+  auto joint_loss = [&](const torch::Tensor& z) {
+    torch::Tensor total = torch::zeros({});
+    for (size_t i = 0; i < views.size(); ++i) {
+      auto uvz = project_points(views[i].drape(z)[0], views[i].camera);
+      total = total + chamfers[i](uvz.slice(1, 0, 2), visibility_of(uvz, views[i].depth, opt.visibility_tolerance));
+    }
+    return total / double(views.size());
+  };
+  const int seeds = std::max(1, std::min<int>(seed_views, int(views.size())));
+  const int total = seeds * (opt.coarse_iterations + opt.refine_iterations) + joint_iterations;
+  torch::Tensor best;
+  double best_loss = std::numeric_limits<double>::infinity();
+  OutfitFitResult res;
+  for (int s = 0; s < seeds; ++s) {
+    const size_t vi = size_t(s) * views.size() / size_t(seeds);
+    OutfitFitResult r = fit_outfit_code(views[vi].drape, d, views[vi].camera, views[vi].mask, views[vi].depth, opt);
+    torch::NoGradGuard ng;
+    torch::Tensor z = torch::tensor(r.code).view({1, d});
+    const double l = joint_loss(z).item<double>();
+    if (l < best_loss) {
+      best_loss = l;
+      best = z;
+    }
+    res.iterations += r.iterations;
+    if (ctx) ctx->report((s + 1) * (opt.coarse_iterations + opt.refine_iterations), total, l, "single-view codes");
+  }
+  torch::AutoGradMode grad_on(true);
+  torch::Tensor z = best.clone().set_requires_grad(true);
+  torch::optim::Adam adam({z}, torch::optim::AdamOptions(opt.lr * std::pow(opt.lr_decay, opt.coarse_iterations))
+                                   .betas({opt.beta1, opt.beta2})
+                                   .eps(opt.eps));
+  for (int it = 0; it < joint_iterations; ++it) {
+    if (ctx) ctx->check_cancelled();
+    adam.zero_grad();
+    torch::Tensor l = joint_loss(z);
+    const double lv = l.item<double>();
+    if (!std::isfinite(lv)) throw_error("fit_outfit_code_views", "the joint loss is not finite at iteration " + cat(it));
+    if (lv < best_loss) {
+      best_loss = lv;
+      best = project_to_unit_ball(z.detach()[0]).view({1, d}).clone();
+    }
+    res.loss_curve.push_back(lv);
+    l.backward();
+    adam.step();
+    for (auto& pg : adam.param_groups())
+      static_cast<torch::optim::AdamOptions&>(pg.options()).lr(opt.lr * std::pow(opt.lr_decay, opt.coarse_iterations + it + 1));
+    if (ctx) ctx->report(seeds * (opt.coarse_iterations + opt.refine_iterations) + it + 1, total, lv, "joint");
+  }
+  res.iterations += joint_iterations;
+  torch::NoGradGuard ng;
+  res.code = to_vector(best.view({d}));
+  res.loss = best_loss;
+  double iou = 0;
+  for (size_t i = 0; i < views.size(); ++i) {
+    auto cloud = views[i].drape(best)[0];
+    auto uvz = project_points(cloud, views[i].camera);
+    auto vis = visibility_of(uvz, views[i].depth, opt.visibility_tolerance);
+    std::vector<float> pts = to_vector(cloud);
+    const double radius = opt.splat_radius_px * views[i].camera.width / 256.0;
+    iou += mask_iou(splat_points_mask(pts, vis, views[i].camera, radius), views[i].mask);
+    if (i == 0) {
+      res.points = pts;
+      res.visible = vis;
+    }
+  }
+  res.mask_iou = iou / double(views.size());
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log_info("outfit fit over ", views.size(), " views: mean Chamfer ", best_loss, ", mean mask IoU ", res.mask_iou, " in ",
+           res.seconds, " s");
+  return res;
+}
+
 }  // namespace pd

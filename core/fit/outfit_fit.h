@@ -70,6 +70,23 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int code_dim, const 
                                 const DepthMap& body_depth, const OutfitFitOptions& options, JobContext* ctx = nullptr,
                                 Snapshot<OutfitFitState>* snapshot = nullptr);
 
+// One view of a multi-view outfit fit (the frames of a capture): the frozen draping function
+// of that frame's body, its camera, cloth mask and body depth map (all at the camera's size).
+struct OutfitView {
+  DrapeFunction drape;
+  Camera camera;
+  Mask mask;
+  DepthMap depth;
+};
+
+// One code for several views, fitted jointly: fit_outfit_code on each of the first
+// `seed_views` views gives candidate codes; the candidate with the lowest mean Chamfer over
+// all views starts `joint_iterations` of Adam (options' lr, betas, decay) on that mean, and
+// the best code seen is returned (points/visible of view 0, mask_iou the mean over views).
+OutfitFitResult fit_outfit_code_views(const std::vector<OutfitView>& views, int code_dim,
+                                      const OutfitFitOptions& options, int seed_views = 2,
+                                      int joint_iterations = 100, JobContext* ctx = nullptr);
+
 // The 2D Chamfer loss of one cloud (differentiable in uv): uv (N,2) pixels, visible (N) bool.
 // Returns mean_i |p_i - nearest mask px|^2 + mean_m |m - nearest visible p|^2 in
 // coordinates divided by image_size/10. Internally uses distance transforms (nearest

@@ -1,5 +1,7 @@
 #include "core/geom/camera.h"
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "core/util/error.h"
@@ -15,6 +17,24 @@ Camera Camera::front_view(int width, int height, double focal, double depth) {
   c.cy = 0.5 * height;
   c.R = {1, 0, 0, 0, -1, 0, 0, 0, -1};
   c.t = {0, 0, depth};
+  return c;
+}
+
+Camera Camera::orbit_view(int width, int height, const std::array<double, 3>& target, double extent_m, double yaw_deg,
+                          double elevation_deg, double fill, double focal) {
+  Camera c = front_view(width, height, focal, 0.0);
+  const double d = focal * extent_m / (fill * height);
+  const double yaw = yaw_deg * M_PI / 180.0, el = elevation_deg * M_PI / 180.0;
+  const std::array<double, 3> fwd{-std::sin(yaw) * std::cos(el), -std::sin(el), -std::cos(yaw) * std::cos(el)};
+  // right = forward x up(+Y), down = forward x right: rows of world -> camera.
+  std::array<double, 3> right{-fwd[2], 0.0, fwd[0]};
+  const double rn = std::hypot(right[0], right[2]);
+  right = rn > 1e-12 ? std::array<double, 3>{right[0] / rn, 0.0, right[2] / rn} : std::array<double, 3>{1, 0, 0};
+  const std::array<double, 3> down{fwd[1] * right[2] - fwd[2] * right[1], fwd[2] * right[0] - fwd[0] * right[2],
+                                   fwd[0] * right[1] - fwd[1] * right[0]};
+  c.R = {right[0], right[1], right[2], down[0], down[1], down[2], fwd[0], fwd[1], fwd[2]};
+  const std::array<double, 3> pos{target[0] - d * fwd[0], target[1] - d * fwd[1], target[2] - d * fwd[2]};
+  for (int i = 0; i < 3; ++i) c.t[i] = -(c.R[3 * i] * pos[0] + c.R[3 * i + 1] * pos[1] + c.R[3 * i + 2] * pos[2]);
   return c;
 }
 

@@ -21,6 +21,12 @@ struct Camera {
   // camera looking at the body's front: R = rotation by pi about X (world +Y up ->
   // image up, world +Z -> towards the camera), t = (0, 0, depth).
   static Camera front_view(int width, int height, double focal = 5000.0, double depth = 20.0);
+  // A camera on an orbit around `target` (world): at the body's front turned by `yaw_deg` about
+  // world +Y (90: seen from its left, +X) and raised by `elevation_deg`, looking at the target
+  // with world +Y up in the image, at the distance where `extent_m` metres span `fill` of the
+  // image height. Principal point at the image centre.
+  static Camera orbit_view(int width, int height, const std::array<double, 3>& target, double extent_m,
+                           double yaw_deg, double elevation_deg = 0.0, double fill = 0.85, double focal = 5000.0);
 
   std::array<double, 3> to_camera(const std::array<double, 3>& X) const;
   // Projects a world point: {u, v, z_cam}.

@@ -414,3 +414,39 @@ TEST(BodyInfo, JsonDescribesTheDefaultBody) {
   EXPECT_TRUE(pd::read_file(out).empty());
   fs::remove_all(d);
 }
+
+TEST(PoseFile, ReadsPoseTransAndBetasAndNamesBadFields) {
+  fs::path d = temp_dir("pose_file");
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::string p = (d / name).string();
+    pd::write_file_atomic(p, text);
+    return p;
+  };
+  nlohmann::json j;
+  std::vector<double> pose(72, 0.0);
+  pose[3 * 18 + 1] = -0.4;  // left elbow
+  j["pose"] = pose;
+  j["trans"] = {0.1, 0.2, 0.3};
+  j["betas"] = {1.5, -0.5};
+  pd::BodyParams p = pd::load_pose_file(write("ok.json", j.dump()));
+  EXPECT_FLOAT_EQ(p.pose[3 * 18 + 1], -0.4f);
+  EXPECT_FLOAT_EQ(p.trans[2], 0.3f);
+  EXPECT_FLOAT_EQ(p.betas[0], 1.5f);
+  EXPECT_FLOAT_EQ(p.betas[1], -0.5f);
+  EXPECT_FLOAT_EQ(p.betas[2], 0.0f);
+  auto message = [&](const std::string& text) {
+    std::string path = write("bad.json", text);
+    try {
+      pd::load_pose_file(path);
+    } catch (const pd::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("{\"pose\": [1, 2]}").find("pose"), std::string::npos);
+  EXPECT_NE(message("{\"trans\": [0, 0, 0]}").find("\"pose\""), std::string::npos);
+  EXPECT_NE(message("not json").find("invalid JSON"), std::string::npos);
+  j["betas"] = std::vector<double>(11, 0.0);
+  EXPECT_NE(message(j.dump()).find("betas"), std::string::npos);
+  fs::remove_all(d);
+}

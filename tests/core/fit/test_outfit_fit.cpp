@@ -243,3 +243,37 @@ TEST(OutfitFit, AStartGroupThatIsHeldUpDoesNotHoldBackTheOther) {
   EXPECT_GE(snap.generation(), 40u);  // the preview changed at least once per iteration of a group
   EXPECT_LE(res.loss, res.loss_curve.front());
 }
+
+// The joint fit over views: a front and a side camera of the same skirt; one code for both.
+TEST(OutfitFit, OneCodeFitsSeveralViewsJointly) {
+  const int S = 160;
+  auto truth_code = known_code().view({1, 8});
+  auto truth_pts = flat(skirt(truth_code)[0]);
+  std::vector<OutfitView> views;
+  for (double yaw : {0.0, 90.0}) {
+    OutfitView v;
+    v.camera = Camera::orbit_view(S, S, {0.0, -0.3, 0.0}, 1.0, yaw, 0.0, 0.85, 600.0);
+    v.depth = body_depth(v.camera);
+    v.mask = splat_points_mask(truth_pts, visible_points(truth_pts, v.depth, v.camera, 2.5e-3), v.camera, 1.5 + 0.5 * 256.0 / S);
+    ASSERT_GT(v.mask.count(), 200u);
+    v.drape = [](const torch::Tensor& z) { return skirt(z); };
+    views.push_back(std::move(v));
+  }
+  OutfitFitOptions opt;
+  opt.coarse_iterations = 40;
+  opt.refine_iterations = 20;
+  opt.splat_radius_px = 1.5 + 0.5 * 256.0 / S;
+  opt.seed = 5;
+  auto res = fit_outfit_code_views(views, 8, opt, 2, 40);
+  EXPECT_EQ(res.iterations, 2 * 60 + 40);
+  ASSERT_EQ(res.loss_curve.size(), 40u);
+  EXPECT_LE(res.loss, res.loss_curve.front() + 1e-9);
+  EXPECT_GE(res.mask_iou, 0.8);
+  auto got = skirt(torch::tensor(res.code).view({1, 8}))[0];
+  const float err = (got - skirt(truth_code)[0]).norm(2, 1).mean().item<float>();
+  std::printf("joint fit: mean IoU %.3f, mean point error %.4f m\n", res.mask_iou, err);
+  EXPECT_LT(err, 0.03);
+  // Views whose mask and camera disagree in size are an error.
+  views[1].mask.width += 1;
+  EXPECT_THROW(fit_outfit_code_views(views, 8, opt, 1, 1), pd::Error);
+}

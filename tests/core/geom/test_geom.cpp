@@ -182,3 +182,33 @@ TEST(Raster, PointsAreDiscsOfTheirPixelRadius) {
   pd::raster_point(-5.0, 30.0, 2.0, 20, 20, [&](int, int, size_t) { ++outside; });
   EXPECT_EQ(outside, 0);
 }
+
+TEST(Camera, OrbitViewLooksAtItsTargetAndFramesTheExtent) {
+  const std::array<double, 3> target{0.1, 0.9, -0.2};
+  for (double yaw : {0.0, 90.0, 200.0})
+    for (double elev : {0.0, 20.0}) {
+      pd::Camera c = pd::Camera::orbit_view(200, 100, target, 1.7, yaw, elev, 0.85, 1000.0);
+      auto p = c.project(target);
+      EXPECT_NEAR(p[0], c.cx, 1e-9);
+      EXPECT_NEAR(p[1], c.cy, 1e-9);
+      // 1.7 m at the target's depth spans 85 % of the image height.
+      EXPECT_NEAR(1000.0 * 1.7 / p[2], 0.85 * 100, 1e-6);
+      // World +Y is up in the image: a point above the target projects above it.
+      auto up = c.project({target[0], target[1] + 0.1, target[2]});
+      EXPECT_LT(up[1], p[1]);
+      // The rotation is orthonormal.
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          double d = 0;
+          for (int k = 0; k < 3; ++k) d += c.R[3 * i + k] * c.R[3 * j + k];
+          EXPECT_NEAR(d, i == j ? 1.0 : 0.0, 1e-12);
+        }
+    }
+  // Yaw 0, no elevation: the front view's rotation.
+  pd::Camera f = pd::Camera::orbit_view(64, 64, target, 1.0, 0.0);
+  pd::Camera front = pd::Camera::front_view(64, 64);
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(f.R[k], front.R[k], 1e-12);
+  // Yaw 90: seen from +X, so a point at +X of the target is nearer the camera.
+  pd::Camera side = pd::Camera::orbit_view(64, 64, target, 1.0, 90.0);
+  EXPECT_LT(side.project({target[0] + 0.2, target[1], target[2]})[2], side.project(target)[2]);
+}

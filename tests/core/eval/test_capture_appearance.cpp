@@ -1,0 +1,150 @@
+// The capture trainer end to end on a tiny synthetic capture (make-capture): a tiny renderer
+// overfits its frames, the appearance file it writes loads and renders on a new pose, and a
+// resumed run continues from its checkpoint.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "core/appearance/capture_train.h"
+#include "core/appearance/neural_render.h"
+#include "core/eval/make_capture.h"
+#include "core/util/error.h"
+#include "core/util/files.h"
+#include "core/util/job.h"
+
+namespace fs = std::filesystem;
+using namespace pd;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("pd_test_capture_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// A tiny capture, a tiny renderer and a short, augmentation-free training config.
+struct TinySetup {
+  fs::path dir;
+  std::string capture, renderer, config;
+};
+TinySetup tiny_setup(const std::string& name) {
+  TinySetup s;
+  s.dir = temp_dir(name);
+  MakeCaptureOptions mc;
+  mc.out = (s.dir / "capture").string();
+  mc.outfit = 0;
+  mc.outfit_class = "skirt";
+  mc.seed = 11;
+  mc.frames = 4;
+  mc.heldout_camera = 1;
+  mc.heldout_pose = 1;
+  mc.slow = 2;
+  mc.size = 96;
+  make_capture(mc);
+  s.capture = mc.out;
+  s.renderer = (s.dir / "renderer.json").string();
+  write_file_atomic(s.renderer, R"({"version": 1, "in_channels": 10, "filters": [16, 32], "block": "conv_bn_relu",
+                                    "convs_per_block": 1, "mask_channels": 2})");
+  s.config = (s.dir / "train.json").string();
+  write_file_atomic(s.config, R"({"version": 1, "size": 96, "iterations": 300, "batch": 2, "descriptor_dim": 8,
+    "lr_renderer": 3e-3, "lr_descriptors": 5e-2,
+    "augment": {"rotate_deg": 0, "translate": 0, "scale_min": 1, "scale_max": 1, "random_background": false},
+    "eval_every": 100, "eval_frames": 2, "checkpoint_every": 100,
+    "code_fit": {"views": 2, "seed_views": 1, "joint_iterations": 5, "coarse_iterations": 10, "refine_iterations": 5}})");
+  return s;
+}
+
+}  // namespace
+
+TEST(CaptureAppearance, ATinyCaptureOverfitsAndItsFileRendersOnANewPose) {
+  TinySetup s = tiny_setup("overfit");
+  CaptureTrainOptions o;
+  o.captures = {s.capture};
+  o.out = (s.dir / "look.pt").string();
+  o.no_init = true;
+  o.renderer_config = s.renderer;
+  o.config = s.config;
+  o.seed = 1;
+  CaptureTrainResult r = capture_appearance(o);
+  ASSERT_EQ(r.loss_curve.size(), 300u);
+  // Mean of the first and last 10 iterations: the loss falls at least 10x.
+  double first = 0, last = 0;
+  for (int i = 0; i < 10; ++i) {
+    first += r.loss_curve[i] / 10;
+    last += r.loss_curve[r.loss_curve.size() - 1 - i] / 10;
+  }
+  std::printf("tiny capture: loss %.4f -> %.4f\n", first, last);
+  EXPECT_LT(last, first / 10);
+  ASSERT_FALSE(r.log.empty());
+  EXPECT_TRUE(r.log.back().contains("heldout_ssim"));
+  EXPECT_FALSE(fs::exists(o.out + ".ckpt"));  // removed once the file is written
+
+  // The file holds what was trained and renders on another pose.
+  Appearance a = load_appearance(o.out, default_body_path());
+  EXPECT_EQ(a.point_descriptors.size(1), 8);
+  EXPECT_TRUE(torch::allclose(a.point_descriptors, r.appearance.point_descriptors));
+  EXPECT_EQ(a.code, r.appearance.code);
+  AppearanceRenderer renderer(o.out);
+  BodyParams p = pose_preset("walk");
+  Camera cam = Camera::orbit_view(96, 96, {0.0, 0.0, 0.0}, 2.0, 30.0);
+  auto frame = renderer.render(p, cam);
+  EXPECT_EQ(frame.rgb.width, 96);
+  EXPECT_GT(frame.person.count(), 100u);
+  EXPECT_LT(frame.person.count(), 96u * 96u / 2);
+  fs::remove_all(s.dir);
+}
+
+TEST(CaptureAppearance, ACancelledCaptureResumesFromItsCheckpoint) {
+  TinySetup s = tiny_setup("resume");
+  CaptureTrainOptions o;
+  o.captures = {s.capture};
+  o.out = (s.dir / "look.pt").string();
+  o.no_init = true;
+  o.renderer_config = s.renderer;
+  o.config = s.config;
+  o.seed = 2;
+  const std::string ckpt = o.out + ".ckpt";
+  // Cancelled after 120 iterations: the checkpoint keeps what was trained, no file is written.
+  {
+    Job job;
+    job.start("capture", [&](JobContext& ctx) { capture_appearance(o, &ctx); });
+    while (job.running()) {
+      JobProgress p = job.progress();
+      if (p.message == "capture" && p.step >= 120) job.cancel();
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    job.wait();
+    EXPECT_EQ(job.state(), Job::State::Cancelled) << job.error();
+  }
+  ASSERT_TRUE(fs::exists(ckpt));
+  EXPECT_FALSE(fs::exists(o.out));
+  o.resume = true;
+  CaptureTrainResult r = capture_appearance(o);
+  const size_t done_before = 300 - r.loss_curve.size();
+  EXPECT_GE(done_before, 120u);
+  EXPECT_LT(done_before, 300u);
+  // The resumed run starts where the first stopped, not from a fresh renderer: its first loss is
+  // well below a fresh run's first loss.
+  o.resume = false;
+  o.iterations = 1;
+  o.out = (s.dir / "fresh.pt").string();
+  CaptureTrainResult fresh = capture_appearance(o);
+  ASSERT_EQ(fresh.loss_curve.size(), 1u);
+  std::printf("resume: first loss %.4f (fresh %.4f)\n", r.loss_curve.front(), fresh.loss_curve.front());
+  EXPECT_LT(r.loss_curve.front(), 0.5 * fresh.loss_curve.front());
+  EXPECT_FALSE(fs::exists(ckpt));
+  // Bad input: a capture folder without capture.json is a clear error naming it.
+  CaptureTrainOptions bad = o;
+  bad.captures = {(s.dir / "nothing").string()};
+  try {
+    capture_appearance(bad);
+    FAIL() << "no error";
+  } catch (const pd::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("nothing"), std::string::npos) << e.what();
+  }
+  fs::remove_all(s.dir);
+}
