@@ -2,7 +2,8 @@
 // JSON (assets/configs/renderer_*.json): per level a block of `convs_per_block`
 // Conv-BN-ReLU (or gated convolutions), `filters` per level, average-pool down,
 // bilinear up, skip connections; an RGB head (tanh, [-1,1]) and a mask head (sigmoid,
-// `mask_channels`: 0 = person, 1 = cloth). Inputs of any size (padded internally to a
+// `mask_channels`: 0 = person, 1 = cloth; "block" may also be "separable": depthwise 3x3 +
+// pointwise 1x1 + BN + ReLU). Inputs of any size (padded internally to a
 // multiple of 2^(levels-1) and cropped back). Channels-last memory throughout.
 #pragma once
 #include <string>
@@ -18,6 +19,7 @@ struct RendererConfig {
   std::vector<int> filters{16, 32, 64, 128, 256};
   std::string block = "conv_bn_relu";      // or "gated"
   int convs_per_block = 2;
+  std::vector<int> convs_per_level;        // optional per-level counts (empty: convs_per_block everywhere)
   int mask_channels = 2;
   nlohmann::json json;                     // the file as read (saved with appearance files)
 };

@@ -5,6 +5,8 @@
 // same run, their ratio, the point rasteriser's ms (8192 points over a body layer) and
 // its share of a full shipped frame (raster + renderer).
 #pragma once
+#include <string>
+
 #include <nlohmann/json.hpp>
 
 namespace pd {
