@@ -89,6 +89,13 @@ nlohmann::json bench_neural_render(const NeuralRenderBenchOptions& o) {
   out["threads"] = torch::get_num_threads();
   out["shipped_config"] = shipped->config().json;
   out["paper_config"] = paper->config().json;
+  auto count = [](NeuralRenderer& r) {
+    int64_t n = 0;
+    for (const auto& t : r->parameters()) n += t.numel();
+    return n;
+  };
+  out["shipped_parameters"] = count(shipped);
+  out["paper_parameters"] = count(paper);
   for (int size : {256, 512}) {
     const Camera cam = bench_camera(scene, size);
     // The rasteriser's part of a frame: body layer, body descriptors, points, renderer input
