@@ -5,6 +5,7 @@
 // back: F = sum_k T_k a_k f_k, T_k = prod_{j<k} (1 - a_j); coverage = 1 - prod_k (1 - a_k).
 // Points hidden by the body (camera depth > body depth at the pixel + occlusion_eps)
 // are dropped. Gradients flow to the descriptors only (positions are data).
+// Opacity at a pixel centre d pixels from the point: a = opacity * (1 - d^2 / radius_px^2).
 // Frames: world points through a pd::Camera (core/geom/camera.h).
 #pragma once
 #include <vector>

@@ -81,12 +81,14 @@ struct NeuralRendererImpl::Layers {
 };
 
 NeuralRendererImpl::NeuralRendererImpl(const RendererConfig& config) : config_(config), layers_(std::make_shared<Layers>()) {
-  // Validates a hand-made config the same way as a file's.
-  renderer_config_from_json(
-      {{"in_channels", config.in_channels}, {"filters", config.filters}, {"block", config.block},
-       {"convs_per_block", config.convs_per_block}, {"convs_per_level", config.convs_per_level},
-       {"mask_channels", config.mask_channels}},
-      "renderer config");
+  // Validates a hand-made config the same way as a file's; one without its JSON gets it.
+  const nlohmann::json as_json = {{"version", kConfigVersion}, {"in_channels", config.in_channels},
+                                  {"filters", config.filters}, {"block", config.block},
+                                  {"convs_per_block", config.convs_per_block},
+                                  {"convs_per_level", config.convs_per_level},
+                                  {"mask_channels", config.mask_channels}};
+  renderer_config_from_json(as_json, "renderer config");
+  if (config_.json.is_null()) config_.json = as_json;
   const int L = int(config.filters.size());
   auto convs_at = [&](int level) {
     return config.convs_per_level.empty() ? config.convs_per_block : config.convs_per_level[size_t(level)];

@@ -71,6 +71,8 @@ Camera bench_camera(const BenchScene& s, int size) {
 
 nlohmann::json bench_neural_render(const NeuralRenderBenchOptions& o) {
   if (o.repeats < 1 || o.warmup < 0) throw_error("bench neural-render: --repeats/--warmup", "repeats >= 1, warmup >= 0");
+  for (int size : o.sizes)
+    if (size < 16 || size > 4096) throw_error("bench neural-render: sizes", "16 to 4096 pixels");
   torch::InferenceMode inference;
   const BenchScene scene = bench_scene();
   auto load = [](const std::string& path) {
@@ -96,7 +98,7 @@ nlohmann::json bench_neural_render(const NeuralRenderBenchOptions& o) {
   };
   out["shipped_parameters"] = count(shipped);
   out["paper_parameters"] = count(paper);
-  for (int size : {256, 512}) {
+  for (int size : o.sizes) {
     const Camera cam = bench_camera(scene, size);
     // The rasteriser's part of a frame: body layer, body descriptors, points, renderer input
     // (ms of each part accumulated in `parts`).

@@ -6,6 +6,7 @@
 // its share of a full shipped frame (raster + renderer).
 #pragma once
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -16,6 +17,7 @@ struct NeuralRenderBenchOptions {
   int warmup = 5;
   std::string shipped_config;  // "" = default
   std::string paper_config;    // "" = default
+  std::vector<int> sizes{256, 512};  // square frame sizes in pixels (JSON keys)
 };
 
 nlohmann::json bench_neural_render(const NeuralRenderBenchOptions& options);

@@ -37,7 +37,15 @@ TEST(Renderer, ShapesAndRangesAtOddSizes) {
       EXPECT_FALSE(o.rgb.isnan().any().item<bool>());
     }
     EXPECT_THROW(r->forward(torch::randn({1, 5, 8, 8})), Error);  // wrong channel count
+    // A hand-made config carries its JSON, which reads back as the same config.
+    const RendererConfig back = renderer_config_from_json(r->config().json, "saved");
+    EXPECT_EQ(back.filters, tiny(block).filters);
+    EXPECT_EQ(back.convs_per_level, tiny(block).convs_per_level);
+    EXPECT_EQ(back.block, block);
   }
+  RendererConfig bad = tiny("conv_bn_relu");
+  bad.filters.clear();
+  EXPECT_THROW(NeuralRenderer{bad}, Error);
 }
 
 TEST(Renderer, GradientsReachTheInput) {
