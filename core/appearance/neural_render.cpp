@@ -66,6 +66,7 @@ AppearanceRenderer::AppearanceRenderer(const std::string& path, const std::strin
   const std::string bp = body_path.empty() ? default_body_path() : body_path;
   appearance_ = load_appearance(path, bp);
   appearance_.renderer->eval();
+  appearance_.renderer->fold_batchnorm();  // inference only from here on
   body_ = std::make_unique<Body>(bp);
   drape_ = std::make_shared<OutfitModel>(load_outfit_model(drape_model));
   if (appearance_.point_descriptors.defined()) {
