@@ -4,28 +4,21 @@
 #include <torch/torch.h>
 
 #include <cstdio>
-#include <filesystem>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
+#include "core/io/torch_archive.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 
 namespace pd {
-namespace {
 
-torch::Tensor string_tensor(const std::string& s) {
-  torch::Tensor t = torch::empty({static_cast<int64_t>(s.size())}, torch::kUInt8);
-  if (!s.empty()) std::memcpy(t.data_ptr<uint8_t>(), s.data(), s.size());
-  return t;
+void check_body_fingerprint(const std::string& path, const std::string& what, const std::string& fingerprint,
+                            const std::string& body_name, const std::string& body_path, const std::string& remedy) {
+  const std::string fp = body_fingerprint(body_path);
+  if (fp != fingerprint)
+    throw_error(path, "this " + what + " for another body model ('" + body_name + "', fingerprint " + fingerprint +
+                          ") than " + body_path + " (fingerprint " + fp + "); " + remedy);
 }
-
-std::string tensor_string(const torch::Tensor& t) {
-  torch::Tensor c = t.contiguous();
-  return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), static_cast<size_t>(c.numel()));
-}
-
-}  // namespace
 
 std::string body_fingerprint(const std::string& body_path) {
   const std::string bytes = read_file(body_path);
@@ -64,23 +57,13 @@ void save_drape_model(const DrapeModel& model, const std::string& path) {
   torch::serialize::OutputArchive net_ar;
   model.net->save(net_ar);
   ar.write("net", net_ar);
-  std::ostringstream os;
-  ar.save_to(os);
-  write_file_atomic(path, os.str());
+  save_archive_atomic(ar, path);
 }
 
 DrapeModel load_drape_model(const std::string& path, const std::string& body_path) {
-  if (!std::filesystem::exists(path)) throw_error(path, "draping model file not found");
   DrapeModel m;
   torch::serialize::InputArchive ar;
-  try {
-    std::istringstream is(read_file(path));
-    ar.load_from(is);
-  } catch (const pd::Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw_error(path, std::string("not a PointDrape draping model (unreadable archive): ") + e.what());
-  }
+  load_archive(ar, path, "draping model");
   nlohmann::json meta;
   try {
     torch::Tensor cfg, mt;
@@ -107,13 +90,9 @@ DrapeModel load_drape_model(const std::string& path, const std::string& body_pat
   m.training_json = meta.contains("training") ? meta["training"].dump() : "{}";
   if (m.codes.dim() != 2 || m.codes.size(1) != m.config.code_dim)
     throw_error(path + ": codes", "expected (K," + std::to_string(m.config.code_dim) + ")");
-  if (!body_path.empty()) {
-    const std::string fp = body_fingerprint(body_path);
-    if (fp != m.body_fingerprint)
-      throw_error(path, "this draping model was trained for another body model ('" + m.body_name + "', fingerprint " +
-                            m.body_fingerprint + ") than " + body_path + " (fingerprint " + fp +
-                            "); retrain it with `pointdrape train-drape --body " + body_path + "`");
-  }
+  if (!body_path.empty())
+    check_body_fingerprint(path, "draping model was trained", m.body_fingerprint, m.body_name, body_path,
+                           "retrain it with `pointdrape train-drape --body " + body_path + "`");
   m.net->eval();
   return m;
 }

@@ -24,6 +24,11 @@ struct DrapeModel {
 
 // Content fingerprint of a body model file (FNV-1a 64 of its bytes, hex).
 std::string body_fingerprint(const std::string& body_path);
+// pd::Error naming `path` unless `fingerprint` (stored in that file, with `body_name`) is
+// body_path's: "this <what> for another body model ('<name>', fingerprint ...) than
+// <body_path> (fingerprint ...); <remedy>". `what` e.g. "draping model was trained".
+void check_body_fingerprint(const std::string& path, const std::string& what, const std::string& fingerprint,
+                            const std::string& body_name, const std::string& body_path, const std::string& remedy);
 
 // A fresh model for `config` with K codes ~ N(0, init_std^2), seeded.
 DrapeModel make_drape_model(const DrapeConfig& config, int num_codes, double init_std, uint64_t seed);

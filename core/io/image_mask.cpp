@@ -188,8 +188,8 @@ ImageU8 mask_to_image(const Mask& m) {
 
 void save_mask(const std::string& path, const Mask& mask) { save_image(path, mask_to_image(mask)); }
 
-Mask resize_mask(const Mask& mask, int width, int height) {
-  ImageU8 r = resize_image(mask_to_image(mask), width, height, /*nearest=*/true);
+Mask resize_mask(const Mask& mask, int width, int height, bool area) {
+  ImageU8 r = resize_image(mask_to_image(mask), width, height, /*nearest=*/!area);
   Mask m = make_mask(r);
   for (size_t i = 0; i < r.data.size(); ++i) m.data[i] = r.data[i] > 127;
   return m;

@@ -58,7 +58,9 @@ Mask mask_from_labels(const ImageU8& labels, const std::vector<int>& classes);
 
 void save_mask(const std::string& path, const Mask& mask);  // 0/255 grey PNG, atomic
 ImageU8 mask_to_image(const Mask& mask);                     // 0/255 grey
-Mask resize_mask(const Mask& mask, int width, int height);   // nearest
+// Nearest by default; `area`: the 0/255 image resized by area averaging (bilinear when
+// enlarging) and thresholded at half: an output pixel is set when most of it was covered.
+Mask resize_mask(const Mask& mask, int width, int height, bool area = false);
 Mask crop_mask(const Mask& mask, const CropTransform& crop);  // nearest
 // Intersection over union of two masks of the same size (1 when both are empty).
 double mask_iou(const Mask& a, const Mask& b);
