@@ -19,6 +19,7 @@
 #include "core/io/torch_archive.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "tests/core/appearance/appearance_test_util.h"
 #include "tests/temp_dir.h"
 
 namespace {
@@ -90,16 +91,6 @@ struct Fixture {
 };
 
 const nlohmann::json kToyConfig = {{"version", 1}, {"name", "toy"}, {"in_channels", 8}};
-
-// Runs `f`, expecting a pd::Error whose message holds every one of `parts`.
-void expect_error(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "expected a pd::Error mentioning " << parts.front();
-  } catch (const pd::Error& e) {
-    for (const std::string& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-  }
-}
 
 pd::Appearance read(const std::string& path, const std::string& body = "", nlohmann::json* config = nullptr) {
   torch::serialize::InputArchive ar;

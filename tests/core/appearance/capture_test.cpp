@@ -15,6 +15,7 @@
 #include "core/io/mask.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "tests/core/appearance/appearance_test_util.h"
 #include "tests/temp_dir.h"
 
 namespace {
@@ -35,15 +36,8 @@ pd::ImageU8 frame_image(int index, int W = kW, int H = kH) {
   return img;
 }
 
-pd::Mask rect_mask(int x0, int y0, int x1, int y1, int W = kW, int H = kH) {
-  pd::Mask m;
-  m.width = W;
-  m.height = H;
-  m.data.assign(size_t(W) * H, 0);
-  for (int y = y0; y < y1; ++y)
-    for (int x = x0; x < x1; ++x) m.at(x, y) = 1;
-  return m;
-}
+// A frame-sized mask (kW x kH) set on [x0,x1) x [y0,y1).
+pd::Mask frame_rect(int x0, int y0, int x1, int y1) { return rect_mask(kW, kH, x0, y0, x1, y1); }
 
 pd::Camera frame_camera(int index) {
   pd::Camera c = pd::Camera::front_view(kW, kH, 60.0, 3.0);
@@ -70,8 +64,8 @@ struct TinyCapture {
         info["frames"].push_back({{"name", name}, {"split", split}});
         const std::string base = dir + "/" + name;
         pd::save_image(base + ".png", frame_image(index));
-        pd::save_mask(base + "_cloth.png", rect_mask(10, 8, 22, 16));
-        pd::save_mask(base + "_person.png", rect_mask(8, 2, 24, 22));
+        pd::save_mask(base + "_cloth.png", frame_rect(10, 8, 22, 16));
+        pd::save_mask(base + "_person.png", frame_rect(8, 2, 24, 22));
         pd::PersonKeypoints kp;
         kp.points[1] = {16.0f + index, 4.0f, 0.9f};
         pd::write_openpose(base + "_keypoints.json", {kp});
@@ -89,16 +83,6 @@ struct TinyCapture {
   std::string path(const std::string& rel) const { return dir + "/" + rel; }
 };
 
-// Runs `f`, expecting a pd::Error whose message holds every one of `parts`.
-void expect_error(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "expected a pd::Error mentioning " << parts.front();
-  } catch (const pd::Error& e) {
-    for (const std::string& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-  }
-}
-
 TEST(Capture, LoadsFramesMasksKeypointsAndTruth) {
   TinyCapture cap({{"train", 3}, {"heldout_camera", 2}});
   pd::Capture c = pd::load_capture(cap.dir);
@@ -114,8 +98,8 @@ TEST(Capture, LoadsFramesMasksKeypointsAndTruth) {
   for (int i = 0; i < 5; ++i) {
     const pd::CaptureFrame& f = c.frames[i];
     EXPECT_EQ(f.rgb.data, frame_image(i).data) << f.name;
-    EXPECT_EQ(f.cloth.data, rect_mask(10, 8, 22, 16).data);
-    EXPECT_EQ(f.person.data, rect_mask(8, 2, 24, 22).data);
+    EXPECT_EQ(f.cloth.data, frame_rect(10, 8, 22, 16).data);
+    EXPECT_EQ(f.person.data, frame_rect(8, 2, 24, 22).data);
     ASSERT_TRUE(f.has_keypoints);
     EXPECT_FLOAT_EQ(f.keypoints.points[1].x, 16.0f + i);
     ASSERT_TRUE(f.has_truth);
@@ -178,8 +162,8 @@ TEST(Capture, ResizesFramesMasksKeypointsAndCamera) {
   const int mean = (src.at(6, 4, 0) + src.at(7, 4, 0) + src.at(6, 5, 0) + src.at(7, 5, 0) + 2) / 4;
   EXPECT_NEAR(f.rgb.at(3, 2, 0), mean, 1);
   // Masks: the rectangles at half size.
-  EXPECT_EQ(f.person.data, rect_mask(4, 1, 12, 11, 16, 12).data);
-  EXPECT_EQ(f.cloth.data, rect_mask(5, 4, 11, 8, 16, 12).data);
+  EXPECT_EQ(f.person.data, rect_mask(16, 12, 4, 1, 12, 11).data);
+  EXPECT_EQ(f.cloth.data, rect_mask(16, 12, 5, 4, 11, 8).data);
   // Keypoints and camera in the resized pixels: u' = u/2 - 1/4 (pixel centres at integers).
   EXPECT_FLOAT_EQ(f.keypoints.points[1].x, 17.0f / 2 - 0.25f);
   const pd::Camera orig = frame_camera(1);
@@ -211,9 +195,9 @@ TEST(Capture, BadFoldersAreErrorsNamingTheFile) {
                {"heldout_pose/0000_cloth.png", "missing"});
   with_capture([](TinyCapture& c) { pd::save_image(c.path("train/0001.png"), frame_image(1, kW - 2, kH)); },
                {"train/0001.png", "30x24"});
-  with_capture([](TinyCapture& c) { pd::save_mask(c.path("train/0001_cloth.png"), rect_mask(0, 0, 4, 4, kW, kH + 1)); },
+  with_capture([](TinyCapture& c) { pd::save_mask(c.path("train/0001_cloth.png"), rect_mask(kW, kH + 1, 0, 0, 4, 4)); },
                {"train/0001_cloth.png", "32x25"});
-  with_capture([](TinyCapture& c) { pd::save_mask(c.path("train/0001_person.png"), rect_mask(0, 0, 0, 0)); },
+  with_capture([](TinyCapture& c) { pd::save_mask(c.path("train/0001_person.png"), frame_rect(0, 0, 0, 0)); },
                {"train/0001_person.png", "covers nothing"});
   with_capture([](TinyCapture& c) { c.truth["frames"]["train/0001"]["pose"] = std::vector<float>(71, 0.0f); c.write(); },
                {"truth.json", "train/0001", "pose"});

@@ -8,6 +8,7 @@
 
 #include "core/appearance/metrics.h"
 #include "core/util/error.h"
+#include "tests/core/appearance/appearance_test_util.h"
 
 namespace {
 
@@ -67,16 +68,6 @@ torch::Tensor test_image(int64_t B, int64_t C, int64_t H, int64_t W, uint64_t se
 torch::Tensor noisy(const torch::Tensor& img, double sigma, uint64_t seed) {
   torch::manual_seed(seed);
   return (img + sigma * torch::randn_like(img)).clamp(0, 1);
-}
-
-pd::Mask box_mask(int W, int H, int x0, int y0, int x1, int y1) {
-  pd::Mask m;
-  m.width = W;
-  m.height = H;
-  m.data.assign(size_t(W) * H, 0);
-  for (int y = y0; y < y1; ++y)
-    for (int x = x0; x < x1; ++x) m.at(x, y) = 1;
-  return m;
 }
 
 TEST(Metrics, IdenticalImagesScoreOneAndPsnrIsCapped) {
@@ -197,14 +188,14 @@ TEST(Metrics, DiceLossPerBatchElement) {
 
 TEST(Metrics, PersonCropPadsWidensAndClips) {
   const int W = 100, H = 80;
-  pd::Mask a = box_mask(W, H, 20, 10, 40, 50), b = box_mask(W, H, 30, 20, 60, 30);
+  pd::Mask a = rect_mask(W, H, 20, 10, 40, 50), b = rect_mask(W, H, 30, 20, 60, 30);
   // Union [20,60) x [10,50): 40 x 40, padded by 2 px per side.
   EXPECT_EQ(pd::person_crop(a, b, 0.05, 0), (std::array<int, 4>{18, 8, 62, 52}));
   EXPECT_EQ(pd::person_crop(a, b, 0.0, 0), (std::array<int, 4>{20, 10, 60, 50}));
   // Widened, centred, to 60 px: x [10,70); y would be [-0,60) centred on [8,52) -> [0,60).
   EXPECT_EQ(pd::person_crop(a, b, 0.05, 60), (std::array<int, 4>{10, 0, 70, 60}));
   // At the border: the padding is clipped and the widening shifted inside the image.
-  pd::Mask c = box_mask(W, H, 0, 70, 10, 80), empty = box_mask(W, H, 0, 0, 0, 0);
+  pd::Mask c = rect_mask(W, H, 0, 70, 10, 80), empty = rect_mask(W, H, 0, 0, 0, 0);
   EXPECT_EQ(pd::person_crop(c, empty, 0.1, 0), (std::array<int, 4>{0, 69, 11, 80}));
   EXPECT_EQ(pd::person_crop(c, empty, 0.1, 30), (std::array<int, 4>{0, 50, 30, 80}));
   EXPECT_EQ(pd::person_crop(empty, c, 0.1, 30), (std::array<int, 4>{0, 50, 30, 80}));
@@ -212,7 +203,7 @@ TEST(Metrics, PersonCropPadsWidensAndClips) {
   EXPECT_EQ(pd::person_crop(a, b, 0.05, 90), (std::array<int, 4>{0, 0, 90, 80}));
   EXPECT_EQ(pd::person_crop(a, b, 0.05, 176), (std::array<int, 4>{0, 0, 100, 80}));
   EXPECT_EQ(pd::person_crop(empty, empty), (std::array<int, 4>{0, 0, 100, 80}));
-  EXPECT_THROW(pd::person_crop(a, box_mask(W, H + 1, 0, 0, 1, 1)), pd::Error);
+  EXPECT_THROW(pd::person_crop(a, rect_mask(W, H + 1, 0, 0, 1, 1)), pd::Error);
 }
 
 }  // namespace
