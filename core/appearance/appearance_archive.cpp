@@ -131,6 +131,7 @@ nlohmann::json renderer_config_json(const RendererConfig& c) {
   j["filters"] = c.filters;
   j["block"] = c.block;
   j["convs_per_block"] = c.convs_per_block;
+  if (!c.convs_per_level.empty()) j["convs_per_level"] = c.convs_per_level;
   j["mask_channels"] = c.mask_channels;
   return j;
 }
