@@ -289,3 +289,47 @@ TEST(AppearanceFile, RendererConfigIsStoredAsUsed) {
 }
 
 }  // namespace
+
+// The real renderer through save_appearance / load_appearance and save_renderer / load_renderer:
+// the same outputs after the round trip (BatchNorm statistics included).
+TEST(AppearanceFile, NeuralRendererRoundTripsThroughBothFiles) {
+  Fixture fx;
+  pd::RendererConfig cfg = pd::renderer_config_from_json(
+      {{"version", 1}, {"in_channels", 8}, {"filters", {4, 8}}, {"mask_channels", 2}}, "test config");
+  torch::manual_seed(3);
+  pd::NeuralRenderer r(cfg);
+  {  // move the BatchNorm running statistics away from their defaults
+    torch::NoGradGuard ng;
+    r->train();
+    for (int i = 0; i < 3; ++i) r->forward(torch::rand({2, 8, 12, 12}));
+  }
+  r->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor x = torch::rand({1, 8, 12, 12});
+  const pd::RendererOutput want = r->forward(x);
+
+  pd::Appearance a = fx.appearance();
+  a.renderer_config = cfg;
+  a.renderer = r;
+  pd::save_appearance(a, fx.path("look.pt"));
+  pd::Appearance b = pd::load_appearance(fx.path("look.pt"), fx.body_a);
+  b.renderer->eval();
+  pd::RendererOutput got = b.renderer->forward(x);
+  EXPECT_TRUE(torch::allclose(got.rgb, want.rgb, 1e-6, 1e-6));
+  EXPECT_TRUE(torch::allclose(got.mask, want.mask, 1e-6, 1e-6));
+  EXPECT_EQ(b.renderer_config.filters, cfg.filters);
+
+  pd::save_renderer(r, cfg, {{"captures", 2}}, fx.path("prior.pt"));
+  pd::RendererConfig cfg2;
+  pd::NeuralRenderer p = pd::load_renderer(fx.path("prior.pt"), &cfg2);
+  p->eval();
+  EXPECT_TRUE(torch::allclose(p->forward(x).rgb, want.rgb, 1e-6, 1e-6));
+  EXPECT_EQ(cfg2.in_channels, 8);
+
+  // Descriptors that do not match the renderer's input (p + 2 channels) are refused.
+  pd::Appearance bad = a;
+  bad.point_descriptors = torch::randn({50, 5});
+  bad.body_descriptors = torch::randn({30, 5});
+  expect_error([&] { pd::save_appearance(bad, fx.path("bad.pt")); }, {"bad.pt"});
+  EXPECT_FALSE(fs::exists(fx.path("bad.pt")));
+}
