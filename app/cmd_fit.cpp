@@ -1,4 +1,4 @@
-// Subcommands: fit-body, fit, retarget, make-sample, eval-geometry; bench fit-body, bench fit-outfit.
+// Subcommands: fit-body, fit, retarget, make-sample, make-capture, eval-geometry; bench fit-body, bench fit-outfit.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -10,6 +10,7 @@
 #include "core/body/body.h"
 #include "core/eval/eval_geometry.h"
 #include "core/eval/fit_bench.h"
+#include "core/eval/make_capture.h"
 #include "core/eval/make_sample.h"
 #include "core/fit/fit_session.h"
 #include "core/fit/retarget.h"
@@ -136,6 +137,33 @@ void add_fit_commands(Commands& c) {
     s->callback([o, dir] {
       nlohmann::json truth = make_sample(*dir, *o);
       std::printf("%s\n", nlohmann::json({{"out", *dir}, {"mask_pixels", truth["mask_pixels"]}}).dump().c_str());
+    });
+  }
+  {
+    auto o = std::make_shared<MakeCaptureOptions>();
+    CLI::App* s = c.root.add_subcommand(
+        "make-capture", "Synthesize a capture folder: a dressed person turning in place, held-out cameras and poses");
+    s->add_option("--out", o->out, "Capture folder to write")->required();
+    s->add_option("--outfit", o->outfit, "Outfit N of the generator's draw for the seed (N >= 0)");
+    s->add_flag("--random", o->random, "A random outfit from the seed (instead of --outfit)");
+    s->add_option("--seed", o->seed, "Seed")->capture_default_str();
+    s->add_option("--class", o->outfit_class, "Restrict the outfit to one garment class");
+    s->add_option("--frames", o->frames, "Training frames (the 360-degree turn)")->capture_default_str();
+    s->add_option("--size", o->size, "Frame width and height in pixels")->capture_default_str();
+    s->add_option("--heldout-camera", o->heldout_camera, "Frames from the held-out camera")->capture_default_str();
+    s->add_option("--heldout-pose", o->heldout_pose, "Frames in held-out poses")->capture_default_str();
+    s->add_option("--slow", o->slow, "Consecutive frames of a held-out motion at a quarter speed")
+        ->capture_default_str();
+    s->add_option("--body", o->body_path, "Body model .npz (default: the bundled body)");
+    s->add_option("--garment-config", o->garment_config, "Garment generator config (default assets/configs/garments.json)");
+    s->callback([o] {
+      nlohmann::json info;
+      run_with_progress_bar("make-capture", [&](JobContext& ctx) { info = make_capture(*o, &ctx); });
+      std::printf("%s\n", nlohmann::json({{"out", o->out},
+                                          {"frames", info["frames"].size()},
+                                          {"outfit_class", info["outfit_class"]}})
+                              .dump()
+                              .c_str());
     });
   }
   {

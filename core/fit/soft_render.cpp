@@ -43,6 +43,12 @@ SoftFrame soft_render(const Camera& cam, const std::vector<SoftMesh>& meshes, co
     if (!m.colors.empty() && m.colors.size() != V.size()) throw_error("soft_render", "mesh colours must be V*3");
     for (unsigned id : F)
       if (id >= nv) throw_error("soft_render", "face index out of range");
+    const int A = m.attribute_dim;
+    if (m.texture && (!m.attributes || A < 1 || m.attributes->size() != nv * size_t(A)))
+      throw_error("soft_render", "a textured mesh needs V*attribute_dim attributes");
+    if (!m.light_visibility.empty() && m.light_visibility.size() != nv)
+      throw_error("soft_render", "mesh light visibility must be V values");
+    std::vector<float> attr(std::max(A, 0));
     const ScreenPoints screen = project_points(cam, V);
     std::vector<std::array<double, 3>> Xc(nv);
     for (size_t i = 0; i < nv; ++i) Xc[i] = cam.to_camera({V[3 * i], V[3 * i + 1], V[3 * i + 2]});
@@ -81,9 +87,16 @@ SoftFrame soft_render(const Camera& cam, const std::vector<SoftMesh>& meshes, co
         for (auto& q : n) q = -q;
       }
       double lam = std::max(0.0, -(n[0] * L[0] + n[1] * L[1] + n[2] * L[2]));
+      if (!m.light_visibility.empty())
+        lam *= p0 * m.light_visibility[a] + p1 * m.light_visibility[b] + p2 * m.light_visibility[c];
       double shade = light.ambient + light.diffuse * lam;
       std::array<float, 3> col = m.color;
-      if (!m.colors.empty())
+      if (m.texture) {
+        const float* At = m.attributes->data();
+        for (int q = 0; q < A; ++q)
+          attr[q] = float(p0 * At[size_t(a) * A + q] + p1 * At[size_t(b) * A + q] + p2 * At[size_t(c) * A + q]);
+        col = m.texture(attr.data());
+      } else if (!m.colors.empty())
         for (int q = 0; q < 3; ++q)
           col[q] = float(p0 * m.colors[3 * a + q] + p1 * m.colors[3 * b + q] + p2 * m.colors[3 * c + q]);
       for (int q = 0; q < 3; ++q) {

@@ -5,6 +5,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "core/geom/camera.h"
@@ -19,6 +20,15 @@ struct SoftMesh {
   std::array<float, 3> color{0.7f, 0.7f, 0.7f};
   float opacity = 1.0f;  // < 1 blends over what is behind (no sorting: draw it last)
   bool two_sided = true;
+  // Optional per-pixel colour: `attributes` (V*attribute_dim floats, e.g. rest-pose
+  // coordinates) interpolated perspective-correctly at each pixel and handed to
+  // `texture`, whose RGB in [0,1] replaces colors/color.
+  const std::vector<float>* attributes = nullptr;
+  int attribute_dim = 0;
+  std::function<std::array<float, 3>(const float* attributes)> texture;
+  // Optional V values in [0,1]: the share of the directional light reaching each vertex
+  // (shadows), interpolated per pixel; it scales the diffuse term only. Empty: all lit.
+  std::vector<float> light_visibility;
 };
 
 struct SoftPoints {

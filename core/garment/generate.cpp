@@ -19,6 +19,7 @@
 #include "core/util/error.h"
 #include "core/util/job.h"
 #include "core/util/log.h"
+#include "core/util/parallel.h"
 #include "core/util/runtime.h"
 
 namespace pd {
@@ -260,41 +261,27 @@ void make_garments(const MakeGarmentsOptions& opt, JobContext* ctx) {
   const int threads = std::max(1, opt.threads > 0 ? opt.threads : runtime_threads());
   const int prev_threads = at::get_num_threads();
   if (threads > 1) at::set_num_threads(1);  // parallel over outfits instead
-  std::atomic<int> next{0}, done{0};
-  std::mutex mu;
-  std::string error;
-  auto worker = [&]() {
-    while (true) {
-      int i = next++;
-      if (i >= opt.outfits) return;
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error.empty()) return;
-      }
-      try {
-        if (ctx && ctx->cancelled()) return;
-        char id[16];
-        std::snprintf(id, sizeof id, "%05d", i);
-        const bool exists = std::filesystem::exists(opt.out + "/" + id + "/outfit.json");
-        if (!(opt.resume && exists)) {
-          OutfitData o = gen.generate(eff, i, opt.poses, opt.only_class);
-          write_outfit(opt.out, o);
-        }
-        int d = ++done;
-        if (ctx) ctx->report(d, opt.outfits, 0.0, std::string("outfit ") + id);
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (error.empty()) error = e.what();
-        return;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  std::atomic<int> done{0};
+  try {
+    run_parallel_tasks(
+        opt.outfits, threads,
+        [&](int i) {
+          char id[16];
+          std::snprintf(id, sizeof id, "%05d", i);
+          const bool exists = std::filesystem::exists(opt.out + "/" + id + "/outfit.json");
+          if (!(opt.resume && exists)) {
+            OutfitData o = gen.generate(eff, i, opt.poses, opt.only_class);
+            write_outfit(opt.out, o);
+          }
+          int d = ++done;
+          if (ctx) ctx->report(d, opt.outfits, 0.0, std::string("outfit ") + id);
+        },
+        ctx);
+  } catch (...) {
+    if (threads > 1) at::set_num_threads(prev_threads);
+    throw;
+  }
   if (threads > 1) at::set_num_threads(prev_threads);
-  if (!error.empty()) throw Error(error);
-  if (ctx) ctx->check_cancelled();
   DatasetInfo info;
   info.split = opt.split;
   info.seed = opt.seed;

@@ -1,5 +1,7 @@
 #include "core/geom/camera.h"
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "core/util/error.h"
@@ -15,6 +17,25 @@ Camera Camera::front_view(int width, int height, double focal, double depth) {
   c.cy = 0.5 * height;
   c.R = {1, 0, 0, 0, -1, 0, 0, 0, -1};
   c.t = {0, 0, depth};
+  return c;
+}
+
+Camera Camera::look_at(int width, int height, double focal, const std::array<double, 3>& eye,
+                       const std::array<double, 3>& target) {
+  Camera c = front_view(width, height, focal);
+  auto normalised = [](std::array<double, 3> a) {
+    const double l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    if (!(l > 1e-12)) throw_error("Camera::look_at", "eye and target must differ and the view must not be vertical");
+    return std::array<double, 3>{a[0] / l, a[1] / l, a[2] / l};
+  };
+  auto cross = [](const std::array<double, 3>& a, const std::array<double, 3>& b) {
+    return std::array<double, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  };
+  const auto z = normalised({target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]});
+  const auto x = normalised(cross(z, {0.0, 1.0, 0.0}));
+  const auto y = cross(z, x);
+  c.R = {x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]};
+  for (int r = 0; r < 3; ++r) c.t[r] = -(c.R[3 * r] * eye[0] + c.R[3 * r + 1] * eye[1] + c.R[3 * r + 2] * eye[2]);
   return c;
 }
 

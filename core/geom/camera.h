@@ -21,6 +21,12 @@ struct Camera {
   // camera looking at the body's front: R = rotation by pi about X (world +Y up ->
   // image up, world +Z -> towards the camera), t = (0, 0, depth).
   static Camera front_view(int width, int height, double focal = 5000.0, double depth = 20.0);
+  // A camera at world point `eye` looking at `target` (principal point at the image
+  // centre, focal in pixels), its image rows pointing down the world -Y direction as far
+  // as the view allows (camera x = forward x world +Y, normalised). `eye - target` must
+  // not be parallel to +Y.
+  static Camera look_at(int width, int height, double focal, const std::array<double, 3>& eye,
+                        const std::array<double, 3>& target);
 
   std::array<double, 3> to_camera(const std::array<double, 3>& X) const;
   // Projects a world point: {u, v, z_cam}.

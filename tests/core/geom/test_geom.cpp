@@ -37,6 +37,25 @@ TEST(Camera, UnprojectInvertsProject) {
   EXPECT_NEAR(q[2], 2.0, 1e-12);
 }
 
+TEST(Camera, LookAtSeesItsTargetAtTheCentreWithWorldUpOnTop) {
+  // From the front it is the front view; from above and to the side the target stays centred.
+  const pd::Camera f = pd::Camera::look_at(64, 48, 100.0, {0, 1, 5}, {0, 1, 0});
+  const pd::Camera r = pd::Camera::front_view(64, 48, 100.0, 5.0);
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(f.R[k], r.R[k], 1e-12);
+  EXPECT_NEAR(f.t[1], 1.0, 1e-12);
+  EXPECT_NEAR(f.t[2], 5.0, 1e-12);
+  const pd::Camera c = pd::Camera::look_at(64, 48, 100.0, {2, 3, 4}, {0.5, 1, -0.2});
+  const auto p = c.project({0.5, 1, -0.2});
+  EXPECT_NEAR(p[0], 32.0, 1e-9);
+  EXPECT_NEAR(p[1], 24.0, 1e-9);
+  EXPECT_NEAR(p[2], std::sqrt(1.5 * 1.5 + 4.0 + 4.2 * 4.2), 1e-9);
+  EXPECT_LT(c.project({0.5, 1.1, -0.2})[1], 24.0);  // up in the world is up in the image
+  double det = c.R[0] * (c.R[4] * c.R[8] - c.R[5] * c.R[7]) - c.R[1] * (c.R[3] * c.R[8] - c.R[5] * c.R[6]) +
+               c.R[2] * (c.R[3] * c.R[7] - c.R[4] * c.R[6]);
+  EXPECT_NEAR(det, 1.0, 1e-12);
+  EXPECT_THROW(pd::Camera::look_at(64, 48, 100.0, {0, 5, 0}, {0, 0, 0}), std::exception);
+}
+
 TEST(Rotation, AxisAngleIsARotationAboutItsAxis) {
   const auto R = pd::axis_angle_to_matrix(0.0, 0.0, M_PI / 2);  // +X -> +Y
   EXPECT_NEAR(R[0], 0.0, 1e-15);
