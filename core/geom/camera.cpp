@@ -20,22 +20,32 @@ Camera Camera::front_view(int width, int height, double focal, double depth) {
   return c;
 }
 
+Camera Camera::look_at(int width, int height, double focal, const std::array<double, 3>& eye,
+                       const std::array<double, 3>& target) {
+  Camera c = front_view(width, height, focal);
+  auto normalised = [](std::array<double, 3> a) {
+    const double l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    if (!(l > 1e-12)) throw_error("Camera::look_at", "eye and target must differ and the view must not be vertical");
+    return std::array<double, 3>{a[0] / l, a[1] / l, a[2] / l};
+  };
+  auto cross = [](const std::array<double, 3>& a, const std::array<double, 3>& b) {
+    return std::array<double, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  };
+  const auto z = normalised({target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]});
+  const auto x = normalised(cross(z, {0.0, 1.0, 0.0}));
+  const auto y = cross(z, x);
+  c.R = {x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]};
+  for (int r = 0; r < 3; ++r) c.t[r] = -(c.R[3 * r] * eye[0] + c.R[3 * r + 1] * eye[1] + c.R[3 * r + 2] * eye[2]);
+  return c;
+}
+
 Camera Camera::orbit_view(int width, int height, const std::array<double, 3>& target, double extent_m, double yaw_deg,
                           double elevation_deg, double fill, double focal) {
-  Camera c = front_view(width, height, focal, 0.0);
   const double d = focal * extent_m / (fill * height);
   const double yaw = yaw_deg * M_PI / 180.0, el = elevation_deg * M_PI / 180.0;
-  const std::array<double, 3> fwd{-std::sin(yaw) * std::cos(el), -std::sin(el), -std::cos(yaw) * std::cos(el)};
-  // right = forward x up(+Y), down = forward x right: rows of world -> camera.
-  std::array<double, 3> right{-fwd[2], 0.0, fwd[0]};
-  const double rn = std::hypot(right[0], right[2]);
-  right = rn > 1e-12 ? std::array<double, 3>{right[0] / rn, 0.0, right[2] / rn} : std::array<double, 3>{1, 0, 0};
-  const std::array<double, 3> down{fwd[1] * right[2] - fwd[2] * right[1], fwd[2] * right[0] - fwd[0] * right[2],
-                                   fwd[0] * right[1] - fwd[1] * right[0]};
-  c.R = {right[0], right[1], right[2], down[0], down[1], down[2], fwd[0], fwd[1], fwd[2]};
-  const std::array<double, 3> pos{target[0] - d * fwd[0], target[1] - d * fwd[1], target[2] - d * fwd[2]};
-  for (int i = 0; i < 3; ++i) c.t[i] = -(c.R[3 * i] * pos[0] + c.R[3 * i + 1] * pos[1] + c.R[3 * i + 2] * pos[2]);
-  return c;
+  const std::array<double, 3> eye{target[0] + d * std::sin(yaw) * std::cos(el), target[1] + d * std::sin(el),
+                                  target[2] + d * std::cos(yaw) * std::cos(el)};
+  return look_at(width, height, focal, eye, target);
 }
 
 std::array<double, 3> Camera::to_camera(const std::array<double, 3>& X) const {
