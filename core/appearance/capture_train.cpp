@@ -318,20 +318,21 @@ int load_checkpoint(const std::string& path, std::vector<TrainCapture>& caps, Ne
     throw_error(path, std::string("unreadable checkpoint: ") + e.what());
   }
   torch::NoGradGuard ng;
-  torch::Tensor t;
   auto read = [&](const std::string& key, torch::Tensor& dst) {
     torch::Tensor v;
     if (!ar.try_read(key, v)) throw_error(path, "checkpoint has no \"" + key + "\"");
     if (v.sizes() != dst.sizes()) throw_error(path, "checkpoint \"" + key + "\" has another shape (another capture or config?)");
     dst.copy_(v);
   };
-  ar.read("iteration", t);
-  const int it = int(t.item<int64_t>());
-  ar.read("seconds", t);
-  seconds = t.item<double>();
-  ar.read("log", t);
-  t = t.contiguous();
-  log = nlohmann::json::parse(std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()), size_t(t.numel())));
+  auto scalar = [&](const std::string& key) {
+    torch::Tensor v;  // a fresh tensor per read: the archive's storage cannot be resized
+    if (!ar.try_read(key, v)) throw_error(path, "checkpoint has no \"" + key + "\"");
+    return v;
+  };
+  const int it = int(scalar("iteration").item<int64_t>());
+  seconds = scalar("seconds").item<double>();
+  torch::Tensor lt = scalar("log").contiguous();
+  log = nlohmann::json::parse(std::string(reinterpret_cast<const char*>(lt.data_ptr<uint8_t>()), size_t(lt.numel())));
   for (size_t c = 0; c < caps.size(); ++c) {
     if (caps[c].appearance.point_descriptors.defined()) read("points." + std::to_string(c), caps[c].appearance.point_descriptors);
     read("body." + std::to_string(c), caps[c].appearance.body_descriptors);

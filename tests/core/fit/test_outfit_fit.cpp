@@ -12,6 +12,7 @@
 
 #include "core/fit/outfit_fit.h"
 #include "core/fit/visibility.h"
+#include "core/util/error.h"
 
 using namespace pd;
 
