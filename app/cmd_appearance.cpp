@@ -3,11 +3,13 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "core/appearance/capture.h"
 #include "core/appearance/capture_train.h"
 #include "core/appearance/neural_render.h"
 #include "core/eval/eval_appearance.h"
@@ -104,7 +106,8 @@ void add_appearance_commands(Commands& c) {
   }
   {
     struct Opts {
-      std::string appearance, pose = "a-pose", pose_file, camera = "front", out, body, drape_model;
+      std::vector<std::string> appearances;
+      std::string pose = "a-pose", pose_file, camera = "front", out, body, drape_model, capture, frame;
       std::vector<float> betas;
       int size = 512;
       double elevation = 0;
@@ -112,43 +115,77 @@ void add_appearance_commands(Commands& c) {
     };
     auto o = std::make_shared<Opts>();
     CLI::App* s = c.root.add_subcommand("render-outfit", "Neural render of a captured outfit on a new pose and shape");
-    s->add_option("--appearance", o->appearance, "Appearance file (capture-appearance)")->required();
+    s->add_option("--appearance", o->appearances, "Appearance file(s) (capture-appearance); several are drawn side by side")
+        ->required();
     s->add_option("--pose", o->pose, "Pose preset")->capture_default_str();
     s->add_option("--pose-file", o->pose_file, "Pose JSON {\"pose\":[72], \"trans\":[3], \"betas\":[..]} (overrides --pose)");
     s->add_option("--betas", o->betas, "Shape coefficients (up to 10; default: the captured body's)")->delimiter(',');
     s->add_option("--camera", o->camera, "front, side, back or orbit:DEG")->capture_default_str();
     s->add_option("--elevation", o->elevation, "Camera elevation in degrees")->capture_default_str();
-    s->add_option("--size", o->size, "Image size in pixels (square)")->capture_default_str();
+    s->add_option("--size", o->size, "Image width in pixels (square unless --frame)")->capture_default_str();
     s->add_option("--background", o->background, "Background colour r,g,b in [0,1]")->delimiter(',')->expected(3);
+    s->add_option("--capture", o->capture, "Capture folder: with --frame, render that frame's true body and camera");
+    s->add_option("--frame", o->frame, "Frame name in --capture (e.g. heldout_pose/0003): the true frame comes first");
     s->add_option("--body-model", o->body, "Body model .npz (default: the bundled body)");
     s->add_option("--drape-model", o->drape_model, "Draping model (default: the shipped one)");
     s->add_option("--out", o->out, "Output PNG")->required();
     s->callback([o] {
       if (o->size < 32 || o->size > 4096) throw_error("--size", "expected 32..4096 pixels");
-      const double yaw = parse_camera_yaw(o->camera);
-      AppearanceRenderer r(o->appearance, o->body, o->drape_model);
-      BodyParams p = o->pose_file.empty() ? pose_preset(o->pose) : load_pose_file(o->pose_file);
-      const bool file_betas = !o->pose_file.empty() && std::any_of(p.betas.begin(), p.betas.end(), [](float b) { return b != 0; });
-      if (!o->betas.empty()) {
-        if (o->betas.size() > 10) throw_error("--betas", "at most 10 values");
-        p.betas.fill(0.0f);
-        std::copy(o->betas.begin(), o->betas.end(), p.betas.begin());
-      } else if (!file_betas) {
-        const auto& b = r.appearance().betas;
-        for (size_t i = 0; i < b.size() && i < p.betas.size(); ++i) p.betas[i] = b[i];
+      if (o->capture.empty() != o->frame.empty()) throw_error("--frame", "--capture and --frame go together");
+      const std::array<float, 3> bg{o->background[0], o->background[1], o->background[2]};
+      std::vector<ImageU8> panels;
+      BodyParams p;
+      Camera cam;
+      bool have_view = false;
+      if (!o->frame.empty()) {
+        CaptureLoadOptions lo;
+        lo.width = o->size;
+        lo.splits = {o->frame.substr(0, o->frame.find('/'))};
+        Capture cap = load_capture(o->capture, lo);
+        const CaptureFrame* fr = nullptr;
+        for (const auto& f : cap.frames)
+          if (f.name == o->frame) fr = &f;
+        if (!fr) throw_error(o->capture + "/capture.json", "no frame named '" + o->frame + "'");
+        if (!fr->has_truth) throw_error(o->capture + "/truth.json", "no true body and camera for " + o->frame);
+        p = fr->body;
+        cam = fr->camera;
+        have_view = true;
+        ImageU8 truth = fr->rgb;
+        for (size_t i = 0; i < fr->person.data.size(); ++i)
+          if (!fr->person.data[i])
+            for (int ch = 0; ch < 3; ++ch) truth.data[3 * i + ch] = uint8_t(std::lround(255.0f * bg[ch]));
+        panels.push_back(truth);
       }
-      PosedBody posed = r.body().pose(p);
-      std::array<double, 3> lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
-      for (size_t i = 0; i < posed.vertices.size(); ++i) {
-        lo[i % 3] = std::min(lo[i % 3], double(posed.vertices[i]));
-        hi[i % 3] = std::max(hi[i % 3], double(posed.vertices[i]));
+      for (const std::string& path : o->appearances) {
+        AppearanceRenderer r(path, o->body, o->drape_model);
+        if (!have_view) {
+          p = o->pose_file.empty() ? pose_preset(o->pose) : load_pose_file(o->pose_file);
+          const bool file_betas =
+              !o->pose_file.empty() && std::any_of(p.betas.begin(), p.betas.end(), [](float b) { return b != 0; });
+          if (!o->betas.empty()) {
+            if (o->betas.size() > 10) throw_error("--betas", "at most 10 values");
+            p.betas.fill(0.0f);
+            std::copy(o->betas.begin(), o->betas.end(), p.betas.begin());
+          } else if (!file_betas) {
+            const auto& b = r.appearance().betas;
+            for (size_t i = 0; i < b.size() && i < p.betas.size(); ++i) p.betas[i] = b[i];
+          }
+          PosedBody posed = r.body().pose(p);
+          std::array<double, 3> lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
+          for (size_t i = 0; i < posed.vertices.size(); ++i) {
+            lo[i % 3] = std::min(lo[i % 3], double(posed.vertices[i]));
+            hi[i % 3] = std::max(hi[i % 3], double(posed.vertices[i]));
+          }
+          const std::array<double, 3> centre{0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
+          const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+          cam = Camera::orbit_view(o->size, o->size, centre, extent, parse_camera_yaw(o->camera), o->elevation);
+          have_view = true;
+        }
+        panels.push_back(r.render(p, cam, bg).rgb);
       }
-      const std::array<double, 3> centre{0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
-      const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
-      Camera cam = Camera::orbit_view(o->size, o->size, centre, extent, yaw, o->elevation);
-      auto frame = r.render(p, cam, {o->background[0], o->background[1], o->background[2]});
-      save_image(o->out, frame.rgb);
-      std::printf("%s\n", nlohmann::json({{"out", o->out}, {"size", o->size}, {"person_pixels", frame.person.count()}})
+      save_image(o->out, panels.size() == 1 ? panels[0] : concat_horizontal(panels, 4));
+      std::printf("%s\n", nlohmann::json({{"out", o->out}, {"panels", panels.size()}, {"width", cam.width},
+                                          {"height", cam.height}})
                               .dump()
                               .c_str());
     });

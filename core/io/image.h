@@ -44,6 +44,9 @@ CropTransform person_crop(const std::array<double, 4>& box, int size, double mar
 ImageU8 apply_crop(const ImageU8& image, const CropTransform& crop, bool nearest = false);
 // Nearest/bilinear resize.
 ImageU8 resize_image(const ImageU8& image, int width, int height, bool nearest = false);
+// Images of the same height and channel count side by side, left to right, `gap` pixels of
+// `gap_value` between them (pd::Error naming the sizes otherwise).
+ImageU8 concat_horizontal(const std::vector<ImageU8>& images, int gap = 0, uint8_t gap_value = 255);
 
 // Image folder: the image files (png, jpg, jpeg, bmp, tif, tiff, webp) sorted by name.
 std::vector<std::string> list_image_folder(const std::string& dir);

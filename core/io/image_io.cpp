@@ -144,6 +144,30 @@ ImageU8 apply_crop(const ImageU8& image, const CropTransform& crop, bool nearest
   return r;
 }
 
+ImageU8 concat_horizontal(const std::vector<ImageU8>& images, int gap, uint8_t gap_value) {
+  if (images.empty()) throw_error("concat_horizontal", "no images");
+  ImageU8 r;
+  r.height = images[0].height;
+  r.channels = images[0].channels;
+  for (const auto& im : images) {
+    if (im.height != r.height || im.channels != r.channels)
+      throw_error("concat_horizontal", "images differ in height or channels (" + std::to_string(im.width) + "x" +
+                                           std::to_string(im.height) + "x" + std::to_string(im.channels) + " vs height " +
+                                           std::to_string(r.height) + ", " + std::to_string(r.channels) + " channels)");
+    r.width += im.width;
+  }
+  r.width += gap * int(images.size() - 1);
+  r.data.assign(size_t(r.width) * r.height * r.channels, gap_value);
+  int x0 = 0;
+  for (const auto& im : images) {
+    for (int y = 0; y < r.height; ++y)
+      std::memcpy(&r.data[(size_t(y) * r.width + x0) * r.channels], &im.data[size_t(y) * im.width * im.channels],
+                  size_t(im.width) * im.channels);
+    x0 += im.width + gap;
+  }
+  return r;
+}
+
 ImageU8 resize_image(const ImageU8& image, int width, int height, bool nearest) {
   check_image(image, "resize_image");
   cv::Mat out;

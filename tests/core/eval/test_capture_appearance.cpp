@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <thread>
 
 #include "core/appearance/capture_train.h"
 #include "core/appearance/neural_render.h"
 #include "core/eval/make_capture.h"
+#include "core/io/image.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/job.h"
@@ -30,6 +32,17 @@ fs::path temp_dir(const std::string& name) {
 struct TinySetup {
   fs::path dir;
   std::string capture, renderer, config;
+  // Trainer options for this capture: a fresh tiny renderer, the short config, `out` in dir.
+  CaptureTrainOptions options(const std::string& out, uint64_t seed) const {
+    CaptureTrainOptions o;
+    o.captures = {capture};
+    o.out = (dir / out).string();
+    o.no_init = true;
+    o.renderer_config = renderer;
+    o.config = config;
+    o.seed = seed;
+    return o;
+  }
 };
 TinySetup tiny_setup(const std::string& name) {
   TinySetup s;
@@ -62,13 +75,7 @@ TinySetup tiny_setup(const std::string& name) {
 
 TEST(CaptureAppearance, ATinyCaptureOverfitsAndItsFileRendersOnANewPose) {
   TinySetup s = tiny_setup("overfit");
-  CaptureTrainOptions o;
-  o.captures = {s.capture};
-  o.out = (s.dir / "look.pt").string();
-  o.no_init = true;
-  o.renderer_config = s.renderer;
-  o.config = s.config;
-  o.seed = 1;
+  CaptureTrainOptions o = s.options("look.pt", 1);
   CaptureTrainResult r = capture_appearance(o);
   ASSERT_EQ(r.loss_curve.size(), 300u);
   // Mean of the first and last 10 iterations: the loss falls at least 10x.
@@ -95,18 +102,34 @@ TEST(CaptureAppearance, ATinyCaptureOverfitsAndItsFileRendersOnANewPose) {
   EXPECT_EQ(frame.rgb.width, 96);
   EXPECT_GT(frame.person.count(), 100u);
   EXPECT_LT(frame.person.count(), 96u * 96u / 2);
+
+  // render-outfit: a held-out frame's truth next to the render, and a preset pose from the side.
+  const std::string side_by_side = (s.dir / "frame.png").string(), side = (s.dir / "side.png").string();
+  const std::string bin = PD_TEST_BINARY;
+  ASSERT_EQ(std::system((bin + " render-outfit --appearance " + o.out + " --capture " + s.capture +
+                         " --frame heldout_pose/0000 --size 96 --out " + side_by_side + " > /dev/null 2>&1")
+                            .c_str()),
+            0);
+  ImageU8 sbs = load_image(side_by_side);
+  EXPECT_EQ(sbs.width, 2 * 96 + 4);
+  EXPECT_EQ(sbs.height, 96);
+  ASSERT_EQ(std::system((bin + " render-outfit --appearance " + o.out + " --pose walk --camera side --size 64 --out " +
+                         side + " > /dev/null 2>&1")
+                            .c_str()),
+            0);
+  EXPECT_EQ(load_image(side).width, 64);
+  // A frame that is not in the capture is an error, and nothing is written.
+  EXPECT_NE(std::system((bin + " render-outfit --appearance " + o.out + " --capture " + s.capture +
+                         " --frame heldout_pose/0099 --out " + (s.dir / "none.png").string() + " > /dev/null 2>&1")
+                            .c_str()),
+            0);
+  EXPECT_FALSE(fs::exists(s.dir / "none.png"));
   fs::remove_all(s.dir);
 }
 
 TEST(CaptureAppearance, ACancelledCaptureResumesFromItsCheckpoint) {
   TinySetup s = tiny_setup("resume");
-  CaptureTrainOptions o;
-  o.captures = {s.capture};
-  o.out = (s.dir / "look.pt").string();
-  o.no_init = true;
-  o.renderer_config = s.renderer;
-  o.config = s.config;
-  o.seed = 2;
+  CaptureTrainOptions o = s.options("look.pt", 2);
   const std::string ckpt = o.out + ".ckpt";
   // Cancelled after 120 iterations: the checkpoint keeps what was trained, no file is written.
   {

@@ -311,3 +311,24 @@ TEST(Keypoints, MalformedJsonIsAClearError) {
   EXPECT_NE(error_of([&] { parse_openpose_json(bad, "x.json"); }).find("not a number"), std::string::npos);
   EXPECT_TRUE(parse_openpose_json("{\"people\":[]}", "x.json").empty());
 }
+
+TEST(Image, ConcatHorizontalPlacesImagesLeftToRightWithAGap) {
+  auto solid = [](int w, int h, uint8_t v) {
+    pd::ImageU8 im;
+    im.width = w;
+    im.height = h;
+    im.channels = 3;
+    im.data.assign(size_t(w) * h * 3, v);
+    return im;
+  };
+  pd::ImageU8 r = pd::concat_horizontal({solid(3, 2, 10), solid(5, 2, 20)}, 2, 255);
+  EXPECT_EQ(r.width, 3 + 2 + 5);
+  EXPECT_EQ(r.height, 2);
+  EXPECT_EQ(r.at(2, 1, 0), 10);
+  EXPECT_EQ(r.at(3, 0, 1), 255);
+  EXPECT_EQ(r.at(4, 1, 2), 255);
+  EXPECT_EQ(r.at(5, 0, 0), 20);
+  EXPECT_EQ(r.at(9, 1, 2), 20);
+  EXPECT_THROW(pd::concat_horizontal({solid(3, 2, 0), solid(3, 3, 0)}), pd::Error);
+  EXPECT_THROW(pd::concat_horizontal({}), pd::Error);
+}
