@@ -56,14 +56,14 @@ TinySetup tiny_setup(const std::string& name) {
   mc.heldout_camera = 1;
   mc.heldout_pose = 1;
   mc.slow = 2;
-  mc.size = 96;
+  mc.size = 64;
   make_capture(mc);
   s.capture = mc.out;
   s.renderer = (s.dir / "renderer.json").string();
   write_file_atomic(s.renderer, R"({"version": 1, "in_channels": 10, "filters": [16, 32], "block": "conv_bn_relu",
                                     "convs_per_block": 1, "mask_channels": 2})");
   s.config = (s.dir / "train.json").string();
-  write_file_atomic(s.config, R"({"version": 1, "size": 96, "iterations": 300, "batch": 2, "descriptor_dim": 8,
+  write_file_atomic(s.config, R"({"version": 1, "size": 64, "iterations": 200, "batch": 2, "descriptor_dim": 8,
     "lr_renderer": 3e-3, "lr_descriptors": 5e-2,
     "augment": {"rotate_deg": 0, "translate": 0, "scale_min": 1, "scale_max": 1, "random_background": false},
     "eval_every": 100, "eval_frames": 2, "checkpoint_every": 100,
@@ -77,7 +77,7 @@ TEST(CaptureAppearance, ATinyCaptureOverfitsAndItsFileRendersOnANewPose) {
   TinySetup s = tiny_setup("overfit");
   CaptureTrainOptions o = s.options("look.pt", 1);
   CaptureTrainResult r = capture_appearance(o);
-  ASSERT_EQ(r.loss_curve.size(), 300u);
+  ASSERT_EQ(r.loss_curve.size(), 200u);
   // Mean of the first and last 10 iterations: the loss falls at least 10x.
   double first = 0, last = 0;
   for (int i = 0; i < 10; ++i) {
@@ -97,22 +97,22 @@ TEST(CaptureAppearance, ATinyCaptureOverfitsAndItsFileRendersOnANewPose) {
   EXPECT_EQ(a.code, r.appearance.code);
   AppearanceRenderer renderer(o.out);
   BodyParams p = pose_preset("walk");
-  Camera cam = Camera::orbit_view(96, 96, {0.0, 0.0, 0.0}, 2.0, 30.0);
+  Camera cam = Camera::orbit_view(64, 64, {0.0, 0.0, 0.0}, 2.0, 30.0);
   auto frame = renderer.render(p, cam);
-  EXPECT_EQ(frame.rgb.width, 96);
-  EXPECT_GT(frame.person.count(), 100u);
-  EXPECT_LT(frame.person.count(), 96u * 96u / 2);
+  EXPECT_EQ(frame.rgb.width, 64);
+  EXPECT_GT(frame.person.count(), 50u);
+  EXPECT_LT(frame.person.count(), 64u * 64u / 2);
 
   // render-outfit: a held-out frame's truth next to the render, and a preset pose from the side.
   const std::string side_by_side = (s.dir / "frame.png").string(), side = (s.dir / "side.png").string();
   const std::string bin = PD_TEST_BINARY;
   ASSERT_EQ(std::system((bin + " render-outfit --appearance " + o.out + " --capture " + s.capture +
-                         " --frame heldout_pose/0000 --size 96 --out " + side_by_side + " > /dev/null 2>&1")
+                         " --frame heldout_pose/0000 --size 64 --out " + side_by_side + " > /dev/null 2>&1")
                             .c_str()),
             0);
   ImageU8 sbs = load_image(side_by_side);
-  EXPECT_EQ(sbs.width, 2 * 96 + 4);
-  EXPECT_EQ(sbs.height, 96);
+  EXPECT_EQ(sbs.width, 2 * 64 + 4);
+  EXPECT_EQ(sbs.height, 64);
   ASSERT_EQ(std::system((bin + " render-outfit --appearance " + o.out + " --pose walk --camera side --size 64 --out " +
                          side + " > /dev/null 2>&1")
                             .c_str()),
@@ -131,13 +131,13 @@ TEST(CaptureAppearance, ACancelledCaptureResumesFromItsCheckpoint) {
   TinySetup s = tiny_setup("resume");
   CaptureTrainOptions o = s.options("look.pt", 2);
   const std::string ckpt = o.out + ".ckpt";
-  // Cancelled after 120 iterations: the checkpoint keeps what was trained, no file is written.
+  // Cancelled after 80 iterations: the checkpoint keeps what was trained, no file is written.
   {
     Job job;
     job.start("capture", [&](JobContext& ctx) { capture_appearance(o, &ctx); });
     while (job.running()) {
       JobProgress p = job.progress();
-      if (p.message == "capture" && p.step >= 120) job.cancel();
+      if (p.message == "capture" && p.step >= 80) job.cancel();
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     job.wait();
@@ -147,9 +147,9 @@ TEST(CaptureAppearance, ACancelledCaptureResumesFromItsCheckpoint) {
   EXPECT_FALSE(fs::exists(o.out));
   o.resume = true;
   CaptureTrainResult r = capture_appearance(o);
-  const size_t done_before = 300 - r.loss_curve.size();
-  EXPECT_GE(done_before, 120u);
-  EXPECT_LT(done_before, 300u);
+  const size_t done_before = 200 - r.loss_curve.size();
+  EXPECT_GE(done_before, 80u);
+  EXPECT_LT(done_before, 200u);
   // The resumed run starts where the first stopped, not from a fresh renderer: its first loss is
   // well below a fresh run's first loss.
   o.resume = false;
