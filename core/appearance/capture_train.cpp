@@ -83,12 +83,6 @@ std::vector<size_t> evenly(const std::vector<size_t>& all, int count) {
   return out;
 }
 
-std::vector<size_t> frames_of(const Capture& c, const std::vector<std::string>& splits) {
-  std::vector<size_t> out;
-  for (size_t i = 0; i < c.frames.size(); ++i)
-    if (std::find(splits.begin(), splits.end(), c.frames[i].split) != splits.end()) out.push_back(i);
-  return out;
-}
 
 // The truth composite over white and our render over white for one frame: (1,3,H,W) each,
 // and the two person masks.
@@ -113,6 +107,13 @@ torch::Tensor crop(const torch::Tensor& t, const std::array<int, 4>& b) {
 }
 
 }  // namespace
+
+std::vector<size_t> split_frames(const Capture& c, const std::vector<std::string>& splits) {
+  std::vector<size_t> out;
+  for (size_t i = 0; i < c.frames.size(); ++i)
+    if (std::find(splits.begin(), splits.end(), c.frames[i].split) != splits.end()) out.push_back(i);
+  return out;
+}
 
 CaptureTrainConfig load_capture_train_config(const std::string& path_in) {
   const std::string path = path_in.empty() ? asset_path("configs/capture_appearance.json") : path_in;
@@ -180,7 +181,7 @@ PreparedCapture prepare_capture(const std::string& dir, const Body& body, const 
   lo.truth = body_mode == "truth";
   pc.capture = load_capture(dir, lo);
   const Capture& c = pc.capture;
-  if (frames_of(c, {"train"}).empty()) throw_error(dir + "/capture.json", "no frames of the split \"train\"");
+  if (split_frames(c, {"train"}).empty()) throw_error(dir + "/capture.json", "no frames of the split \"train\"");
   pc.bodies.resize(c.frames.size());
   std::vector<Camera> cameras(c.frames.size());
   if (body_mode == "truth") {
@@ -208,7 +209,7 @@ PreparedCapture prepare_capture(const std::string& dir, const Body& body, const 
 
   // One code for the capture: fitted jointly on `code_views` training frames' cloth masks.
   std::vector<OutfitView> views;
-  for (size_t f : evenly(frames_of(c, {"train"}), cfg.code_views)) {
+  for (size_t f : evenly(split_frames(c, {"train"}), cfg.code_views)) {
     const CaptureFrame& fr = pc.capture.frames[f];
     if (fr.cloth.count() == 0) continue;
     OutfitView v;
@@ -388,12 +389,8 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
     log_info("capture-appearance: preparing ", o.captures[c]);
     tc.prepared = prepare_capture(o.captures[c], body, drape, o.body_mode, cfg, !o.baseline, o.seed + c, ctx);
     const Capture& cap = tc.prepared.capture;
-    for (size_t f = 0; f < cap.frames.size(); ++f) {
-      const std::string& s = cap.frames[f].split;
-      if (s == "train") tc.train.push_back(f);
-      else if (s == "heldout_camera" || s == "heldout_pose") tc.heldout.push_back(f);
-    }
-    tc.heldout = evenly(tc.heldout, cfg.eval_frames);
+    tc.train = split_frames(cap, {"train"});
+    tc.heldout = evenly(split_frames(cap, {"heldout_camera", "heldout_pose"}), cfg.eval_frames);
     tc.rgb.resize(cap.frames.size());
     tc.person.resize(cap.frames.size());
     tc.cloth.resize(cap.frames.size());

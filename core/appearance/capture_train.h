@@ -62,6 +62,9 @@ struct CaptureTrainOptions {
   std::string command;                // for the file's training summary
 };
 
+// Indices of the frames of `c` whose split is one of `splits`, in frame order.
+std::vector<size_t> split_frames(const Capture& c, const std::vector<std::string>& splits);
+
 // A capture prepared for the renderer: frames (resized), per-frame scene and body,
 // and the outfit code.
 struct PreparedCapture {

@@ -6,21 +6,12 @@
 #include <set>
 #include <unistd.h>
 
-#include "core/drape/model_file.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
 
 namespace pd {
 
 namespace {
-
-std::vector<size_t> split_frames(const Capture& c, std::initializer_list<const char*> splits) {
-  std::vector<size_t> out;
-  for (size_t i = 0; i < c.frames.size(); ++i)
-    for (const char* s : splits)
-      if (c.frames[i].split == s) out.push_back(i);
-  return out;
-}
 
 nlohmann::json scores_json(const FrameScores& s) {
   return {{"ssim", s.ssim}, {"ms_ssim", s.ms_ssim}, {"psnr", s.psnr}, {"frames", s.frames}};
