@@ -134,6 +134,7 @@ CaptureTrainConfig load_capture_train_config(const std::string& path_in) {
     read_opt(l, "l1", c.w_l1, path + ": loss");
     read_opt(l, "ms_ssim", c.w_ms_ssim, path + ": loss");
     read_opt(l, "dice", c.w_dice, path + ": loss");
+    read_opt(l, "mask_bce", c.w_mask_bce, path + ": loss");
   }
   if (j.contains("augment")) {
     const auto& a = j["augment"];
@@ -387,6 +388,7 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
   for (size_t c = 0; c < caps.size(); ++c) {
     TrainCapture& tc = caps[c];
     log_info("capture-appearance: preparing ", o.captures[c]);
+    if (ctx) ctx->report(long(c), long(caps.size()), 0.0, "prepare " + std::filesystem::path(o.captures[c]).filename().string());
     tc.prepared = prepare_capture(o.captures[c], body, drape, o.body_mode, cfg, !o.baseline, o.seed + c, ctx);
     const Capture& cap = tc.prepared.capture;
     tc.train = split_frames(cap, {"train"});
@@ -509,6 +511,13 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
                 cfg.w_ms_ssim * (1.0 - ms_ssim(pred, target, std::min(5, ms_ssim_scales(std::min(H, W))))).mean() +
                 cfg.w_dice * dice_loss(im.mask.narrow(1, 0, 1), torch::stack(persons, 0)).mean();
     if (im.mask.size(1) > 1) loss = loss + cfg.w_dice * dice_loss(im.mask.narrow(1, 1, 1), torch::stack(cloths, 0)).mean();
+    if (cfg.w_mask_bce > 0) {
+      auto bce = [](const torch::Tensor& p, const torch::Tensor& y) {
+        return torch::binary_cross_entropy(p.clamp(1e-6, 1.0 - 1e-6), y);
+      };
+      loss = loss + cfg.w_mask_bce * bce(im.mask.narrow(1, 0, 1), torch::stack(persons, 0));
+      if (im.mask.size(1) > 1) loss = loss + cfg.w_mask_bce * bce(im.mask.narrow(1, 1, 1), torch::stack(cloths, 0));
+    }
     const double lv = loss.item<double>();
     if (!std::isfinite(lv)) throw_error("capture-appearance", "the loss is not finite at iteration " + std::to_string(it));
     adam.zero_grad();

@@ -29,6 +29,10 @@ struct CaptureTrainConfig {
   int descriptor_dim = 16;
   double lr_renderer = 1e-4, lr_descriptors = 1e-2, beta1 = 0.5, beta2 = 0.999;
   double w_l1 = 1.0, w_ms_ssim = 1.0, w_dice = 1.0;
+  // Binary cross-entropy on the person and cloth masks beside -log Dice: Dice's gradient on a
+  // background pixel is tiny, so without it the mask settles at a few percent over the whole
+  // background (a grey veil once composited); cross-entropy drives it to 0.
+  double w_mask_bce = 1.0;
   double aug_rotate_deg = 20, aug_translate = 0.15, aug_scale_min = 0.8, aug_scale_max = 1.2;
   bool random_background = true;
   int eval_every = 250;        // held-out SSIM in the log

@@ -1,6 +1,7 @@
 // eval-appearance (see eval_appearance.h).
 #include "core/eval/eval_appearance.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -75,6 +76,11 @@ nlohmann::json eval_appearance(const EvalAppearanceOptions& o, JobContext* ctx) 
           {"heldout_pose", scores_json(score_frames(r.appearance, body, pc, split_frames(pc.capture, {"heldout_pose"})))}};
       FrameScores all = score_frames(r.appearance, body, pc, split_frames(pc.capture, {"heldout_camera", "heldout_pose"}));
       m["heldout"] = scores_json(all);
+      // The same scores on 8 of the training frames: how well the capture fits what it saw, which
+      // bounds what the held-out frames can reach.
+      std::vector<size_t> train = split_frames(pc.capture, {"train"}), seen;
+      for (size_t k = 0; k < std::min<size_t>(8, train.size()); ++k) seen.push_back(train[k * train.size() / std::min<size_t>(8, train.size())]);
+      if (!seen.empty()) m["train"] = scores_json(score_frames(r.appearance, body, pc, seen));
       auto slow = split_frames(pc.capture, {"slow"});
       if (slow.size() >= 2) m["flicker"] = flicker_ratio(r.appearance, body, pc, slow);
       m["code_mask_iou"] = r.appearance.capture.value("code_mask_iou", 0.0);

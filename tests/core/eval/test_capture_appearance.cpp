@@ -8,8 +8,10 @@
 #include <filesystem>
 #include <thread>
 
+#include "core/appearance/appearance_file.h"
 #include "core/appearance/capture_train.h"
 #include "core/appearance/neural_render.h"
+#include "core/eval/eval_appearance.h"
 #include "core/eval/make_capture.h"
 #include "core/io/image.h"
 #include "core/util/error.h"
@@ -170,4 +172,51 @@ TEST(CaptureAppearance, ACancelledCaptureResumesFromItsCheckpoint) {
     EXPECT_NE(std::string(e.what()).find("nothing"), std::string::npos) << e.what();
   }
   fs::remove_all(s.dir);
+}
+
+// The prior path and the benchmark: a renderer prior trained across captures is a renderer file
+// a capture starts from; eval-appearance scores ours and the baseline from it, per capture and per
+// class, with the training frames' scores and the flicker of the slow motion.
+TEST(CaptureAppearance, APriorStartsTheBenchmarksCapturesAndTheScoresAreConsistent) {
+  TinySetup s = tiny_setup("prior_eval");
+  CaptureTrainOptions p = s.options("prior.pt", 3);
+  p.prior = true;
+  p.iterations = 20;
+  capture_appearance(p);
+  RendererConfig rc;
+  NeuralRenderer prior = load_renderer(p.out, &rc);
+  EXPECT_EQ(rc.in_channels, 10);
+  EXPECT_FALSE(prior->parameters().empty());
+
+  EvalAppearanceOptions e;
+  e.captures = {s.capture};
+  e.train = s.options("unused.pt", 4);
+  e.train.no_init = false;
+  e.train.init = p.out;
+  e.train.iterations = 20;
+  e.work_dir = (s.dir / "work").string();
+  nlohmann::json j = eval_appearance(e);
+  ASSERT_EQ(j["captures"].size(), 1u);
+  const nlohmann::json& c = j["captures"][0];
+  EXPECT_EQ(c["outfit_class"], "skirt");
+  for (const char* method : {"ours", "baseline"}) {
+    SCOPED_TRACE(method);
+    const nlohmann::json& m = c[method];
+    for (const char* split : {"heldout", "heldout_camera", "heldout_pose", "train"}) {
+      SCOPED_TRACE(split);
+      ASSERT_TRUE(m.contains(split));
+      EXPECT_GT(m[split]["frames"].get<int>(), 0);
+      EXPECT_GT(m[split]["ssim"].get<double>(), 0.0);
+      EXPECT_LE(m[split]["ssim"].get<double>(), 1.0);
+      EXPECT_LE(m[split]["ms_ssim"].get<double>(), 1.0);
+    }
+    EXPECT_GT(m["flicker"].get<double>(), 0.0);
+    // The capture started from the prior, and the file it wrote says so.
+    Appearance a = load_appearance((s.dir / "work" / (std::string("capture_") + method + ".pt")).string(),
+                                   default_body_path());
+    EXPECT_EQ(a.training.value("init", ""), "prior.pt");
+    EXPECT_DOUBLE_EQ(j[method]["ssim"].get<double>(), m["heldout"]["ssim"].get<double>());
+  }
+  EXPECT_NEAR(j["ssim_gain"].get<double>(), j["ours"]["ssim"].get<double>() - j["baseline"]["ssim"].get<double>(), 1e-12);
+  EXPECT_NEAR(j["per_class"]["skirt"]["ssim_gain"].get<double>(), j["ssim_gain"].get<double>(), 1e-12);
 }
