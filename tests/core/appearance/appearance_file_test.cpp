@@ -14,6 +14,9 @@
 
 #include "core/appearance/appearance_archive.h"
 #include "core/appearance/appearance_file.h"
+#include "core/appearance/neural_render.h"
+#include "core/body/body.h"
+#include "core/geom/camera.h"
 #include "core/drape/model_file.h"
 #include "core/drape/network.h"
 #include "core/io/torch_archive.h"
@@ -332,4 +335,52 @@ TEST(AppearanceFile, NeuralRendererRoundTripsThroughBothFiles) {
   bad.body_descriptors = torch::randn({30, 5});
   expect_error([&] { pd::save_appearance(bad, fx.path("bad.pt")); }, {"bad.pt"});
   EXPECT_FALSE(fs::exists(fx.path("bad.pt")));
+}
+
+// The shipped renderer prior (assets/models/renderer_prior.pt): a renderer file within the size
+// budget, for the shipped renderer's input, that has learnt what a person is: shown only a body
+// with random descriptors, its person mask follows the body's silhouette, which an untrained
+// renderer of the same configuration does not.
+TEST(RendererPrior, TheShippedPriorDrawsAPersonWhereTheBodyIs) {
+  using namespace pd;
+  const std::string path = default_renderer_prior_path();
+  ASSERT_TRUE(std::filesystem::exists(path)) << path;
+  EXPECT_LE(std::filesystem::file_size(path), 20u << 20);
+  torch::manual_seed(3);
+  RendererConfig rc;
+  NeuralRenderer prior = load_renderer(path, &rc);
+  EXPECT_EQ(rc.in_channels, load_renderer_config(asset_path("configs/renderer_fast.json")).in_channels);
+
+  Body body(default_body_path());
+  PosedBody posed = body.pose(BodyParams{});
+  std::array<double, 3> lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
+  for (size_t i = 0; i < posed.vertices.size(); ++i) {
+    lo[i % 3] = std::min(lo[i % 3], double(posed.vertices[i]));
+    hi[i % 3] = std::max(hi[i % 3], double(posed.vertices[i]));
+  }
+  const std::array<double, 3> centre{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+  const Camera cam = Camera::orbit_view(128, 128, centre, hi[1] - lo[1], 20.0);
+  NeuralScene scene;
+  scene.body_vertices = posed.vertices;
+
+  auto silhouette_iou = [&](NeuralRenderer r, const RendererConfig& c) {
+    torch::NoGradGuard ng;
+    Appearance a;
+    a.renderer = r;
+    a.renderer_config = c;
+    a.body_descriptors = torch::randn({body.num_vertices(), c.in_channels - 2});
+    r->eval();
+    torch::Tensor x = neural_input(a, body.faces(), scene, cam);
+    NeuralImages im = decode(a, x);
+    EXPECT_TRUE(torch::isfinite(im.rgb).all().item<bool>());
+    torch::Tensor person = im.mask[0][0] > 0.5, body_cov = x[0][c.in_channels - 1] > 0.5;
+    const double inter = (person & body_cov).sum().item<double>(), uni = (person | body_cov).sum().item<double>();
+    EXPECT_GT(body_cov.sum().item<double>(), 500.0);  // the body fills part of the view
+    return uni > 0 ? inter / uni : 0.0;
+  };
+  const double shipped = silhouette_iou(prior, rc);
+  RendererConfig fresh_cfg = load_renderer_config(asset_path("configs/renderer_fast.json"));
+  const double fresh = silhouette_iou(NeuralRenderer(fresh_cfg), fresh_cfg);
+  EXPECT_GT(shipped, 0.8);
+  EXPECT_LT(fresh, shipped - 0.2);
 }
