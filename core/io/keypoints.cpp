@@ -42,6 +42,11 @@ std::vector<PersonKeypoints> parse_openpose_json(const std::string& text, const 
   nlohmann::json j = parse_json(text, where);
   if (!j.is_object() || !j.contains("people") || !j["people"].is_array())
     throw_error(where, "expected an OpenPose JSON object with a \"people\" array");
+  // OpenPose reports the people of one image: thousands mean a corrupt or wrong file.
+  constexpr size_t kMaxPeople = 1000;
+  if (j["people"].size() > kMaxPeople)
+    throw_error(where + ": people", "has " + std::to_string(j["people"].size()) + " entries, more than the limit of " +
+                                        std::to_string(kMaxPeople) + " people in one image");
   std::vector<PersonKeypoints> people;
   for (size_t i = 0; i < j["people"].size(); ++i) {
     const auto& p = j["people"][i];

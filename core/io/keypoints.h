@@ -35,7 +35,8 @@ struct PersonKeypoints {
 
 // Reads every person of an OpenPose JSON file. Errors (pd::Error naming the file and
 // the field): missing/unparsable file, no "people" array, pose_keypoints_2d length that
-// is neither 75 (BODY_25) nor 54 (COCO-18), non-numeric values.
+// is neither 75 (BODY_25) nor 54 (COCO-18), non-numeric or non-finite values, more than
+// 1000 people.
 std::vector<PersonKeypoints> read_openpose_people(const std::string& path);
 // One person: `index` >= 0 picks that person; -1 picks the largest (keypoint box area,
 // ties by detected count). Errors when the file has nobody or the index is out of range.

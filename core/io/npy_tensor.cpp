@@ -9,6 +9,13 @@ namespace pd {
 torch::Tensor npy_to_tensor(const NpyArray& a, const std::string& where) {
   std::vector<int64_t> shape = a.shape;
   auto make = [&](torch::ScalarType t) {
+    int64_t n = 1, nbytes = 0;
+    for (int64_t d : shape)
+      if (d < 0 || __builtin_mul_overflow(n, d, &n)) throw_error(where, "invalid shape " + a.shape_string());
+    if (__builtin_mul_overflow(n, static_cast<int64_t>(torch::elementSize(t)), &nbytes) ||
+        static_cast<uint64_t>(nbytes) > a.data.size())
+      throw_error(where, "array " + a.shape_string() + " holds " + std::to_string(a.data.size()) +
+                             " bytes, fewer than its shape needs");
     torch::Tensor out = torch::empty(shape, torch::TensorOptions().dtype(t));
     if (out.numel() > 0) std::memcpy(out.data_ptr(), a.data.data(), static_cast<size_t>(out.nbytes()));
     return out;

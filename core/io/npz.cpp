@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstring>
+#include <functional>
 #include <sstream>
 
 #include "core/util/error.h"
@@ -35,7 +36,7 @@ void wr32(std::string& b, uint32_t v) {
 char type_kind(const std::string& dtype) { return dtype.size() >= 2 ? dtype[1] : '?'; }
 
 int dtype_itemsize(const std::string& dtype) {
-  if (dtype.size() < 3) return 0;
+  if (dtype.size() < 3 || dtype.size() > 8) return 0;  // at most 6 digits: sizes beyond 999999 bytes are not dtypes
   int n = 0;
   for (size_t i = 2; i < dtype.size(); ++i) {
     if (!std::isdigit(static_cast<unsigned char>(dtype[i]))) return 0;
@@ -92,14 +93,24 @@ std::string header_value(const std::string& header, const std::string& key, cons
   return s;
 }
 
-// Reorders Fortran-order bytes to C order.
+constexpr size_t kMaxDims = 32;  // numpy's own limit is 32 (64 since 2.0)
+
+// Product of the dims times `itemsize` in bytes; false when it does not fit in 63 bits.
+bool checked_nbytes(const std::vector<int64_t>& shape, int64_t itemsize, int64_t& numel, int64_t& nbytes) {
+  numel = 1;
+  for (int64_t d : shape)
+    if (d < 0 || __builtin_mul_overflow(numel, d, &numel)) return false;
+  return !__builtin_mul_overflow(numel, itemsize, &nbytes);
+}
+
+// Reorders Fortran-order bytes to C order (data holds exactly prod(shape) * itemsize bytes).
 std::string fortran_to_c(const std::string& data, const std::vector<int64_t>& shape, int itemsize) {
   int64_t n = 1;
   for (int64_t d : shape) n *= d;
   std::string out(data.size(), '\0');
-  size_t nd = shape.size();
-  std::vector<int64_t> idx(nd, 0);
-  std::vector<int64_t> fstride(nd, 1);
+  const size_t nd = std::min<size_t>(shape.size(), kMaxDims);
+  int64_t idx[kMaxDims] = {}, fstride[kMaxDims];
+  fstride[0] = 1;
   for (size_t i = 1; i < nd; ++i) fstride[i] = fstride[i - 1] * shape[i - 1];
   for (int64_t c = 0; c < n; ++c) {
     int64_t f = 0;
@@ -154,7 +165,18 @@ int64_t NpyArray::as_int(int64_t i) const {
   throw_error("npy array", "unsupported dtype '" + dtype + "' for a numeric value");
 }
 
+namespace {
+// Arrays built in code (not parsed) may carry fewer bytes than their shape says.
+void check_array_bytes(const NpyArray& a) {
+  int64_t n = 0, nbytes = 0;
+  if (!checked_nbytes(a.shape, a.itemsize(), n, nbytes) || static_cast<uint64_t>(nbytes) > a.data.size())
+    throw_error("npy array " + a.shape_string() + " '" + a.dtype + "'",
+                "holds " + std::to_string(a.data.size()) + " bytes, fewer than its shape needs");
+}
+}  // namespace
+
 std::vector<float> NpyArray::to_floats() const {
+  check_array_bytes(*this);
   int64_t n = numel();
   std::vector<float> out(static_cast<size_t>(n));
   if (dtype == "<f4") {
@@ -166,6 +188,7 @@ std::vector<float> NpyArray::to_floats() const {
 }
 
 std::vector<int64_t> NpyArray::to_ints() const {
+  check_array_bytes(*this);
   int64_t n = numel();
   std::vector<int64_t> out(static_cast<size_t>(n));
   for (int64_t i = 0; i < n; ++i) out[i] = as_int(i);
@@ -234,24 +257,36 @@ NpyArray parse_npy(const std::string& b, const std::string& where) {
       tok.erase(std::remove(tok.begin(), tok.end(), ' '), tok.end());
       while (!tok.empty() && (tok.back() == 'L')) tok.pop_back();
       if (tok.empty()) continue;
+      size_t used = 0;
       try {
-        a.shape.push_back(std::stoll(tok));
+        a.shape.push_back(std::stoll(tok, &used));
       } catch (...) {
         throw_error(where, "malformed npy shape " + shape);
       }
+      if (used != tok.size()) throw_error(where, "malformed npy shape " + shape + " (expected integer dims)");
       if (a.shape.back() < 0) throw_error(where, "negative dimension in npy shape " + shape);
     }
   }
-  a.data = b.substr(hstart + hlen);
+  if (a.shape.size() > kMaxDims) throw_error(where, "npy shape " + shape + " has more than 32 dims");
+  const size_t have = b.size() - (hstart + hlen);
   char kind = type_kind(a.dtype);
-  if (kind == 'O') return a;  // pickled objects: raw bytes kept, never interpreted
+  if (kind == 'O') {  // pickled objects: raw bytes kept, never interpreted
+    a.data = b.substr(hstart + hlen);
+    return a;
+  }
   int isz = a.itemsize();
   if (isz <= 0) throw_error(where, "unsupported dtype '" + a.dtype + "'");
-  size_t need = static_cast<size_t>(a.numel()) * isz;
-  if (a.data.size() < need)
+  // The declared size is checked (overflow included) against the bytes present before
+  // anything is allocated or reordered.
+  int64_t count = 0, nbytes = 0;
+  if (!checked_nbytes(a.shape, isz, count, nbytes))
+    throw_error(where, "npy shape " + a.shape_string() + " of '" + a.dtype +
+                           "' declares more elements than any file can hold (size overflows 64 bits)");
+  const size_t need = static_cast<size_t>(nbytes);
+  if (have < need)
     throw_error(where, "truncated .npy data: shape " + a.shape_string() + " of '" + a.dtype + "' needs " +
-                           std::to_string(need) + " bytes, found " + std::to_string(a.data.size()));
-  a.data.resize(need);
+                           std::to_string(need) + " bytes, found " + std::to_string(have));
+  a.data = b.substr(hstart + hlen, need);
   char order = a.dtype[0];
   if (order == '=') order = '<';
   if (order == '>' && isz > 1 && kind != 'S' && kind != 'V') {
@@ -279,9 +314,16 @@ std::string serialize_npy(const NpyArray& a) {
   return out;
 }
 
-NpzArchive parse_npz(const std::string& b, const std::string& where) {
+namespace {
+
+// Walks the entries of a zip archive held in `b`, checking every declared size and
+// offset against the bytes present and every entry's CRC; calls fn(name, entry_where,
+// data, size) with the entry's uncompressed bytes (stored entries point into `b`).
+// `kind` names the expected file type in errors ("an .npz archive").
+void walk_zip(const std::string& b, const std::string& where, const std::string& kind,
+              const std::function<void(const std::string&, const std::string&, const char*, size_t)>& fn) {
   // End of central directory: the last 0x06054b50 signature (a comment may follow).
-  if (b.size() < 22) throw_error(where, "not an .npz archive (file too short: truncated?)");
+  if (b.size() < 22) throw_error(where, "not " + kind + " (file too short: " + std::to_string(b.size()) + " bytes, truncated?)");
   size_t eocd = std::string::npos;
   size_t lo = b.size() >= 22 + 65535 ? b.size() - 22 - 65535 : 0;
   for (size_t p = b.size() - 22 + 1; p-- > lo;) {
@@ -291,20 +333,23 @@ NpzArchive parse_npz(const std::string& b, const std::string& where) {
     }
   }
   if (eocd == std::string::npos)
-    throw_error(where, "not an .npz archive (no zip end-of-directory record: truncated or not a zip file)");
+    throw_error(where, "not " + kind + " (no zip end-of-directory record: truncated or not a zip file)");
   uint64_t entries = rd16(b, eocd + 10);
   uint64_t cd_size = rd32(b, eocd + 12);
   uint64_t cd_off = rd32(b, eocd + 16);
   if ((entries == 0xffff || cd_off == 0xffffffffu || cd_size == 0xffffffffu) && eocd >= 20 &&
       rd32(b, eocd - 20) == 0x07064b50) {
     uint64_t z64 = rd64(b, eocd - 20 + 8);
-    if (z64 + 56 > b.size() || rd32(b, z64) != 0x06064b50) throw_error(where, "corrupt zip64 directory");
+    if (z64 > b.size() || b.size() - z64 < 56 || rd32(b, z64) != 0x06064b50) throw_error(where, "corrupt zip64 directory");
     entries = rd64(b, z64 + 32);
     cd_size = rd64(b, z64 + 40);
     cd_off = rd64(b, z64 + 48);
   }
-  if (cd_off + cd_size > b.size()) throw_error(where, "truncated .npz archive (central directory out of range)");
-  NpzArchive out;
+  if (cd_off > b.size() || cd_size > b.size() - cd_off)
+    throw_error(where, "truncated " + kind.substr(kind.find(' ') + 1) + " (central directory out of range)");
+  if (entries > cd_size / 46)
+    throw_error(where, "corrupt zip central directory (" + std::to_string(entries) + " entries declared in " +
+                           std::to_string(cd_size) + " bytes)");
   size_t p = cd_off;
   for (uint64_t e = 0; e < entries; ++e) {
     if (p + 46 > b.size() || rd32(b, p) != 0x02014b50) throw_error(where, "corrupt zip central directory");
@@ -320,6 +365,7 @@ NpzArchive parse_npz(const std::string& b, const std::string& where) {
     size_t x = p + 46 + nlen, xend = x + xlen;
     while (x + 4 <= xend) {
       uint16_t id = rd16(b, x), sz = rd16(b, x + 2);
+      if (x + 4 + sz > xend) break;
       if (id == 0x0001) {
         size_t q = x + 4;
         if (usize == 0xffffffffu && q + 8 <= x + 4 + sz) usize = rd64(b, q), q += 8;
@@ -330,46 +376,69 @@ NpzArchive parse_npz(const std::string& b, const std::string& where) {
     }
     p += 46 + nlen + xlen + clen;
     std::string entry_where = where + ": entry '" + name + "'";
-    if (loff + 30 > b.size() || rd32(b, loff) != 0x04034b50) throw_error(entry_where, "corrupt local zip header");
+    if (loff > b.size() || b.size() - loff < 30 || rd32(b, loff) != 0x04034b50)
+      throw_error(entry_where, "corrupt local zip header");
     size_t data_at = loff + 30 + rd16(b, loff + 26) + rd16(b, loff + 28);
-    if (data_at + csize > b.size())
+    if (data_at > b.size() || csize > b.size() - data_at)
       throw_error(entry_where, "truncated data (needs " + std::to_string(csize) + " bytes)");
-    std::string bytes;
+    std::string inflated;
+    const char* data = b.data() + data_at;
     if (method == 0) {
-      bytes = b.substr(data_at, csize);
+      if (usize != csize) throw_error(entry_where, "corrupt zip entry (stored sizes differ)");
     } else if (method == 8) {
-      bytes.resize(usize);
+      // Deflate expands at most ~1032:1: a larger declared size is corrupt, and is refused
+      // before the buffer is allocated. zlib's counters are 32-bit.
+      if (usize > csize * 1032 + 1024 || usize > 0xffffffffu || csize > 0xffffffffu)
+        throw_error(entry_where, "corrupt zip entry (declares " + std::to_string(usize) + " bytes from " +
+                                     std::to_string(csize) + " compressed)");
+      inflated.resize(usize);
       z_stream zs{};
       if (inflateInit2(&zs, -MAX_WBITS) != Z_OK) throw_error(entry_where, "zlib init failed");
-      zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(b.data() + data_at));
+      zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data));
       zs.avail_in = static_cast<uInt>(csize);
-      zs.next_out = reinterpret_cast<Bytef*>(bytes.data());
+      zs.next_out = reinterpret_cast<Bytef*>(inflated.data());
       zs.avail_out = static_cast<uInt>(usize);
       int rc = inflate(&zs, Z_FINISH);
       inflateEnd(&zs);
       if (rc != Z_STREAM_END || zs.total_out != usize) throw_error(entry_where, "corrupt deflate data");
+      data = inflated.data();
     } else {
       throw_error(entry_where, "unsupported zip compression method " + std::to_string(method));
     }
-    if (bytes.size() != usize) throw_error(entry_where, "size mismatch");
-    uint32_t got = static_cast<uint32_t>(
-        crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
+    uint32_t got = static_cast<uint32_t>(crc32_z(0L, reinterpret_cast<const Bytef*>(data), static_cast<size_t>(usize)));
     if (got != crc) throw_error(entry_where, "CRC mismatch (corrupt file)");
+    fn(name, entry_where, data, static_cast<size_t>(usize));
+  }
+}
+
+}  // namespace
+
+NpzArchive parse_npz(const std::string& b, const std::string& where) {
+  NpzArchive out;
+  walk_zip(b, where, "an .npz archive", [&](const std::string& name, const std::string& entry_where, const char* data, size_t n) {
     std::string key = name;
     if (key.size() > 4 && key.compare(key.size() - 4, 4, ".npy") == 0) key.resize(key.size() - 4);
-    out[key] = parse_npy(bytes, entry_where);
-  }
+    out[key] = parse_npy(std::string(data, n), entry_where);
+  });
   return out;
 }
 
+void check_zip(const std::string& bytes, const std::string& where, const std::string& kind) {
+  walk_zip(bytes, where, kind, [](const std::string&, const std::string&, const char*, size_t) {});
+}
+
 std::string serialize_npz(const NpzArchive& arrays) {
+  std::map<std::string, std::string> entries;
+  for (const auto& [key, arr] : arrays) entries[key + ".npy"] = serialize_npy(arr);
+  return serialize_zip(entries);
+}
+
+std::string serialize_zip(const std::map<std::string, std::string>& entries) {
   const uint16_t kTime = 0, kDate = (0 << 9) | (1 << 5) | 1;  // 1980-01-01 00:00:00
   std::string out, cd;
   uint16_t count = 0;
-  for (const auto& [key, arr] : arrays) {
-    std::string name = key + ".npy";
-    std::string bytes = serialize_npy(arr);
-    if (bytes.size() >= 0xffffffffu || out.size() >= 0xffffffffu) throw_error(key, "array too large for npz writer (4 GiB)");
+  for (const auto& [name, bytes] : entries) {
+    if (bytes.size() >= 0xffffffffu || out.size() >= 0xffffffffu) throw_error(name, "entry too large for the zip writer (4 GiB)");
     uint32_t crc = static_cast<uint32_t>(
         crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
     uint32_t offset = static_cast<uint32_t>(out.size());

@@ -47,6 +47,14 @@ std::string serialize_npy(const NpyArray& array);
 // on truncated or corrupt data.
 NpzArchive parse_npz(const std::string& bytes, const std::string& where);
 std::string serialize_npz(const NpzArchive& arrays);
+// The archive writer underneath: entry name -> raw bytes (serialize_npz stores
+// "<key>.npy" -> serialize_npy). Same deterministic layout.
+std::string serialize_zip(const std::map<std::string, std::string>& entries);
+
+// Checks a zip archive (e.g. a libtorch archive) without keeping its entries: every
+// declared size and offset against the bytes present, every entry's CRC. pd::Error
+// naming `where` (and the entry); `kind` names the file type expected ("a model file").
+void check_zip(const std::string& bytes, const std::string& where, const std::string& kind);
 
 NpzArchive read_npz(const std::string& path);
 void write_npz(const std::string& path, const NpzArchive& arrays);  // atomic

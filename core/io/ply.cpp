@@ -1,7 +1,9 @@
 // PLY point clouds (see ply.h).
 #include "core/io/ply.h"
 
+#include <cmath>
 #include <cstring>
+#include <sstream>
 
 #include "core/util/error.h"
 #include "core/util/files.h"
@@ -25,23 +27,78 @@ void write_points_ply(const std::string& path, const std::vector<float>& points,
   write_file_atomic(path, out);
 }
 
+namespace {
+// Bytes of a PLY scalar property type; 0 when unknown.
+size_t ply_type_size(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
+}  // namespace
+
 std::vector<float> read_points_ply(const std::string& path) {
   std::string data = read_file(path);
   size_t end = data.find("end_header\n");
   if (data.rfind("ply\n", 0) != 0 || end == std::string::npos) throw_error(path, "not a PLY file");
-  std::string header = data.substr(0, end);
-  if (header.find("format binary_little_endian") == std::string::npos)
-    throw_error(path, "only binary little-endian PLY is supported");
-  size_t pos = header.find("element vertex ");
-  if (pos == std::string::npos) throw_error(path, "PLY without 'element vertex'");
-  size_t n = std::stoul(header.substr(pos + 15));
-  size_t stride = 12;
-  // Count properties after the vertex element: x y z floats first, optional uchar colours.
-  if (header.find("property uchar red") != std::string::npos) stride += 3;
-  size_t body = end + 11;
-  if (data.size() < body + n * stride) throw_error(path, "PLY data truncated");
-  std::vector<float> pts(3 * n);
-  for (size_t i = 0; i < n; ++i) std::memcpy(&pts[3 * i], data.data() + body + i * stride, 12);
+  std::istringstream header(data.substr(0, end));
+  std::string line;
+  bool binary_le = false, in_vertex = false, seen_element = false;
+  long long n = -1;
+  size_t stride = 0;
+  std::vector<std::string> names;
+  while (std::getline(header, line)) {
+    std::istringstream ls(line);
+    std::string word;
+    ls >> word;
+    if (word == "format") {
+      std::string f;
+      ls >> f;
+      binary_le = f == "binary_little_endian";
+    } else if (word == "element") {
+      std::string name, count;
+      ls >> name >> count;
+      in_vertex = name == "vertex";
+      if (in_vertex) {
+        if (seen_element) throw_error(path, "the 'vertex' element must come first in the PLY header");
+        size_t used = 0;
+        try {
+          n = std::stoll(count, &used);
+        } catch (...) {
+          used = 0;
+        }
+        if (used == 0 || used != count.size() || n < 0)
+          throw_error(path, "bad vertex count '" + count + "' (expected a non-negative integer)");
+      }
+      seen_element = true;
+    } else if (word == "property" && in_vertex) {
+      std::string type, name;
+      ls >> type >> name;
+      if (type == "list") throw_error(path, "list properties in the vertex element are not supported");
+      const size_t sz = ply_type_size(type);
+      if (sz == 0) throw_error(path, "unknown PLY property type '" + type + "'");
+      if (names.size() < 3 && type != "float" && type != "float32")
+        throw_error(path, "expected float x, y, z as the first vertex properties, got " + type + " " + name);
+      names.push_back(name);
+      stride += sz;
+    }
+  }
+  if (!binary_le) throw_error(path, "only binary little-endian PLY is supported");
+  if (n < 0) throw_error(path, "PLY without 'element vertex'");
+  if (names.size() < 3 || names[0] != "x" || names[1] != "y" || names[2] != "z")
+    throw_error(path, "expected float x, y, z as the first vertex properties");
+  const size_t body = end + 11;
+  // The declared count is checked against the bytes present before anything is allocated.
+  const size_t have = data.size() - body;
+  if (static_cast<unsigned long long>(n) > have / stride)
+    throw_error(path, "PLY data truncated: " + std::to_string(n) + " vertices of " + std::to_string(stride) +
+                          " bytes declared, " + std::to_string(have) + " bytes present");
+  std::vector<float> pts(3 * static_cast<size_t>(n));
+  for (size_t i = 0; i < static_cast<size_t>(n); ++i) std::memcpy(&pts[3 * i], data.data() + body + i * stride, 12);
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (!std::isfinite(pts[i]))
+      throw_error(path, "vertex " + std::to_string(i / 3) + " has a NaN or infinite coordinate");
   return pts;
 }
 

@@ -39,10 +39,13 @@ void write_file_atomic(const std::string& path, const std::string& bytes) {
 }
 
 std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw_error(path, "is a directory (expected a file)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw_error(path, "cannot open file (missing or unreadable)");
   std::ostringstream s;
   s << in.rdbuf();
+  if (in.bad()) throw_error(path, "read error");
   return s.str();
 }
 
