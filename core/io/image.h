@@ -22,8 +22,11 @@ struct ImageU8 {
 };
 
 // Reads PNG/JPEG/... as RGB (3 channels), or keeping its channels as stored
-// (grey stays 1, RGBA stays 4, 16-bit is scaled to 8) when `keep_channels`.
-// Throws pd::Error naming the path when it is missing or not a readable image.
+// (grey stays 1, RGBA stays 4, 16-bit is scaled to 8) when `keep_channels`; with
+// `keep_channels` a 16-bit file whose values all fit 0..255 (a 0/1 mask, label ids)
+// keeps its values instead. Throws pd::Error naming the path when it is missing, a
+// directory, empty, not a readable image, or above 100 megapixels (checked from the
+// PNG/JPEG header before decoding).
 ImageU8 load_image(const std::string& path, bool keep_channels = false);
 // Writes PNG (or JPEG by extension) atomically. 1, 3 (RGB) or 4 (RGBA) channels.
 void save_image(const std::string& path, const ImageU8& image);

@@ -24,9 +24,14 @@ std::string lower_ext(const std::string& path) {
   return e;
 }
 
-ImageU8 from_mat_bgr(const cv::Mat& m_in) {
+ImageU8 from_mat_bgr(const cv::Mat& m_in, bool values = false) {
   cv::Mat m = m_in;
-  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  if (m.depth() == CV_16U) {
+    double lo = 0, hi = 0;
+    if (values) cv::minMaxLoc(m.reshape(1), &lo, &hi);
+    // A 16-bit mask or label map (values 0/1, ids 0..19) keeps its values; images are scaled.
+    m.convertTo(m, CV_8U, values && hi <= 255 ? 1.0 : 1.0 / 257.0);
+  }
   else if (m.depth() != CV_8U) m.convertTo(m, CV_8U);
   cv::Mat out;
   if (m.channels() == 3) cv::cvtColor(m, out, cv::COLOR_BGR2RGB);
@@ -56,20 +61,66 @@ void check_image(const ImageU8& img, const std::string& where) {
     throw_error(where, "invalid image (expected width, height > 0, 1/3/4 channels and matching data size)");
 }
 
+// Width and height from a PNG (IHDR) or JPEG (SOFn) header, or {-1, -1} when the bytes
+// are neither (or the header is cut short): lets load_image refuse an oversized image
+// before decoding it.
+std::array<int64_t, 2> header_size(const std::string& b) {
+  auto u8 = [&](size_t i) { return static_cast<int64_t>(static_cast<uint8_t>(b[i])); };
+  if (b.size() >= 24 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && b.compare(12, 4, "IHDR") == 0)
+    return {(u8(16) << 24) | (u8(17) << 16) | (u8(18) << 8) | u8(19), (u8(20) << 24) | (u8(21) << 16) | (u8(22) << 8) | u8(23)};
+  if (b.size() >= 4 && u8(0) == 0xff && u8(1) == 0xd8) {
+    size_t p = 2;
+    while (p + 9 < b.size()) {
+      if (u8(p) != 0xff) return {-1, -1};
+      const int64_t marker = u8(p + 1);
+      if (marker == 0xff) {
+        ++p;
+        continue;
+      }
+      const size_t len = static_cast<size_t>((u8(p + 2) << 8) | u8(p + 3));
+      const bool sof = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
+      if (sof) return {(u8(p + 7) << 8) | u8(p + 8), (u8(p + 5) << 8) | u8(p + 6)};
+      if (len < 2) return {-1, -1};
+      p += 2 + len;
+    }
+  }
+  return {-1, -1};
+}
+
+// Largest image load_image accepts (width x height pixels).
+constexpr int64_t kMaxImagePixels = 100'000'000;
+
+void check_pixel_limit(int64_t w, int64_t h, const std::string& path) {
+  if (w * h > kMaxImagePixels)
+    throw_error(path, "image is " + std::to_string(w) + "x" + std::to_string(h) + " (" +
+                          std::to_string((w * h + 500000) / 1000000) + " megapixels), above the limit of " +
+                          std::to_string(kMaxImagePixels / 1000000) + " megapixels: downscale it first");
+}
+
 }  // namespace
 
 ImageU8 load_image(const std::string& path, bool keep_channels) {
   if (!fs::exists(path)) throw_error(path, "file not found");
-  std::string bytes = read_file(path);
+  std::string bytes = read_file(path);  // pd::Error for a directory
+  if (bytes.empty()) throw_error(path, "the file is empty (0 bytes), expected an image");
+  const auto dims = header_size(bytes);
+  if (dims[0] >= 0) {
+    if (dims[0] == 0 || dims[1] == 0)
+      throw_error(path, "the image header declares a zero-size image (" + std::to_string(dims[0]) + "x" +
+                            std::to_string(dims[1]) + ")");
+    check_pixel_limit(dims[0], dims[1], path);
+  }
   std::vector<uchar> buf(bytes.begin(), bytes.end());
   cv::Mat m;
   try {
     m = cv::imdecode(buf, keep_channels ? cv::IMREAD_UNCHANGED : cv::IMREAD_COLOR);
   } catch (const cv::Exception& e) {
-    throw_error(path, std::string("cannot decode image: ") + e.what());
+    throw_error(path, "cannot decode image (" + e.err + ")");
   }
-  if (m.empty()) throw_error(path, "not a readable image (expected PNG, JPEG, BMP, TIFF or WebP)");
-  return from_mat_bgr(m);
+  if (m.empty() || m.cols <= 0 || m.rows <= 0)
+    throw_error(path, "not a readable image (expected PNG, JPEG, BMP, TIFF or WebP)");
+  check_pixel_limit(m.cols, m.rows, path);
+  return from_mat_bgr(m, /*values=*/keep_channels);
 }
 
 void save_image(const std::string& path, const ImageU8& image) {

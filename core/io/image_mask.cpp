@@ -114,13 +114,61 @@ Mask mask_from_labels(const ImageU8& labels, const std::vector<int>& classes) {
   return m;
 }
 
-Mask mask_from_image(const ImageU8& img, const MaskOptions& opt, const std::string& where) {
-  if (img.empty()) throw_error(where, "empty image");
+namespace {
+
+// The RGB (or grey) part of an RGBA image, dropping the alpha channel.
+ImageU8 drop_alpha(const ImageU8& img) {
+  ImageU8 out;
+  out.width = img.width;
+  out.height = img.height;
+  out.channels = 3;
+  out.data.resize(size_t(img.width) * img.height * 3);
+  for (size_t i = 0, n = size_t(img.width) * img.height; i < n; ++i)
+    for (int c = 0; c < 3; ++c) out.data[3 * i + c] = img.data[4 * i + c];
+  return out;
+}
+
+bool channel_varies(const ImageU8& img, int c) {
+  for (size_t i = img.channels + c; i < img.data.size(); i += img.channels)
+    if (img.data[i] != img.data[c]) return true;
+  return false;
+}
+
+}  // namespace
+
+Mask mask_from_image(const ImageU8& img_in, const MaskOptions& opt, const std::string& where) {
+  if (img_in.empty() || img_in.width <= 0 || img_in.height <= 0) throw_error(where, "empty image (0 pixels)");
   MaskFormat f = opt.format;
-  if (f == MaskFormat::Auto) {
-    if (img.channels == 4) {
+  const ImageU8* src = &img_in;
+  ImageU8 rgb;
+  if (f == MaskFormat::Auto && img_in.channels == 4) {
+    // Alpha minus red only when both alpha and colour carry something: an opaque RGBA or
+    // grey+alpha PNG (alpha constant) is its colour part; a varying alpha over a constant
+    // colour is itself the mask; a grey+alpha image is its grey where opaque. Each of those
+    // is then read by the rules below (labels or binary).
+    const bool alpha_varies = channel_varies(img_in, 3);
+    const bool colour_varies = channel_varies(img_in, 0) || channel_varies(img_in, 1) || channel_varies(img_in, 2);
+    const ImageU8 colour = drop_alpha(img_in);
+    if (!alpha_varies) {
+      rgb = colour;
+    } else if (!colour_varies || is_grey(colour)) {
+      rgb.width = img_in.width;
+      rgb.height = img_in.height;
+      rgb.channels = 1;
+      rgb.data.resize(size_t(rgb.width) * rgb.height);
+      for (size_t i = 0; i < rgb.data.size(); ++i) {
+        const uint8_t a = img_in.data[4 * i + 3];
+        rgb.data[i] = !colour_varies ? a : (a > opt.threshold ? img_in.data[4 * i] : 0);
+      }
+    } else {
       f = MaskFormat::RgbaAlphaMinusRed;
-    } else if (is_grey(img)) {
+    }
+    if (f == MaskFormat::Auto) src = &rgb;
+    else src = &img_in;
+  }
+  const ImageU8& img = *src;
+  if (f == MaskFormat::Auto) {
+    if (is_grey(img)) {
       std::set<int> values;
       for (size_t i = 0; i < img.data.size(); i += img.channels) values.insert(img.data[i]);
       bool small = *values.rbegin() <= 19;
@@ -162,9 +210,13 @@ Mask mask_from_image(const ImageU8& img, const MaskOptions& opt, const std::stri
       break;
     }
   }
-  if (!opt.allow_empty && m.count() == 0)
+  const size_t on = m.count();
+  if (!opt.allow_empty && on == 0)
     throw_error(where, std::string("the mask is empty (no cloth pixels; format ") + mask_format_name(f) +
                            (f == MaskFormat::Labels ? ", check the clothing classes" : "") + ")");
+  if (on == m.data.size() && m.data.size() > 1)
+    log_warning(where, ": the mask covers the whole image (every pixel is cloth, format ", mask_format_name(f),
+                "): is it inverted, or the wrong file?");
   return m;
 }
 

@@ -44,11 +44,15 @@ struct MaskOptions {
 MaskFormat parse_mask_format(const std::string& name);  // "auto", "binary", "labels", "rgba"
 const char* mask_format_name(MaskFormat f);
 
-// Reads a mask file. Auto: 4 channels -> RgbaAlphaMinusRed; one channel (or grey
-// RGB) whose values are all in 0..19 and not only {0,1} -> Labels; a colour image
-// whose colours are all PASCAL/LIP palette colours -> Labels (palette index = id);
-// anything else -> Binary. `expected_width/height` (> 0) must match the file, else
-// pd::Error stating both sizes. Empty masks, unreadable files: pd::Error.
+// Reads a mask file. Auto: 4 channels whose alpha and colour both vary (the paper's
+// samples) -> RgbaAlphaMinusRed; an opaque RGBA / grey+alpha file (alpha constant) is
+// read as its colour part, a varying alpha over a constant colour as the alpha, a
+// grey+alpha file as its grey where alpha > threshold. Then: one channel (or grey RGB)
+// whose values are all in 0..19 and not only {0,1} -> Labels; a colour image whose
+// colours are all PASCAL/LIP palette colours -> Labels (palette index = id); anything
+// else -> Binary. 16-bit files with values in 0..255 keep their values (a 0/1 mask).
+// `expected_width/height` (> 0) must match the file, else pd::Error stating both sizes.
+// Empty masks, unreadable files: pd::Error; a mask covering every pixel: a warning.
 Mask load_cloth_mask(const std::string& path, const MaskOptions& options = {}, int expected_width = 0,
                      int expected_height = 0);
 // Converts an already loaded image (same rules; `where` names it in errors).
