@@ -176,6 +176,8 @@ BodyParams load_pose_file(const std::string& path) {
     for (const auto& x : a) {
       if (!x.is_number()) throw_error(path + ": " + key, "expected numbers");
       v.push_back(x.get<float>());
+      if (!std::isfinite(v.back()))
+        throw_error(path + ": " + key, "value " + std::to_string(v.size() - 1) + " is not a finite float (" + x.dump() + ")");
     }
     return v;
   };

@@ -132,6 +132,17 @@ BodyModel load_body_model(const std::string& path) {
                     Vs + ")");
   L.check_shape("J_regressor", *a, {kNumJoints, V}, "(24, " + Vs + ")");
   m.J_regressor = L.floats("J_regressor", *a, "(24, " + Vs + ")");
+  {
+    // Each joint is a weighted average of vertices: a row that does not sum to 1 (an
+    // all-zero regressor puts every joint at the origin) would pose a mangled body.
+    torch::Tensor s = m.J_regressor.sum(1);
+    auto acc = s.accessor<float, 1>();
+    for (int j = 0; j < kNumJoints; ++j)
+      if (!(std::fabs(acc[j] - 1.0f) <= 0.05f))
+        throw_error(L.where("J_regressor"), "row " + std::to_string(j) + " (" + kSmplJointNames[j] + ") sums to " +
+                                                std::to_string(acc[j]) +
+                                                "; every row must sum to 1 (a joint is a weighted average of vertices)");
+  }
 
   a = L.find("weights", true, "(" + Vs + ", 24)");
   L.check_shape("weights", *a, {V, kNumJoints}, "(" + Vs + ", 24)");
