@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "core/body/body_model.h"
 #include "core/io/torch_archive.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
@@ -15,9 +16,13 @@ namespace pd {
 void check_body_fingerprint(const std::string& path, const std::string& what, const std::string& fingerprint,
                             const std::string& body_name, const std::string& body_path, const std::string& remedy) {
   const std::string fp = body_fingerprint(body_path);
-  if (fp != fingerprint)
+  if (fp != fingerprint) {
+    // A file that is not a body model at all (garbage, a model file passed as --body) is
+    // named as such rather than as "another body": load_body_model says what is wrong.
+    load_body_model(body_path);
     throw_error(path, "this " + what + " for another body model ('" + body_name + "', fingerprint " + fingerprint +
                           ") than " + body_path + " (fingerprint " + fp + "); " + remedy);
+  }
 }
 
 std::string body_fingerprint(const std::string& body_path) {
@@ -79,8 +84,13 @@ DrapeModel load_drape_model(const std::string& path, const std::string& body_pat
   } catch (const pd::Error&) {
     throw;
   } catch (const std::exception& e) {
-    throw_error(path, std::string("malformed draping model: ") + e.what());
+    throw_error(path, "malformed draping model (a record is missing or corrupt: " + torch_error_text(e) + ")");
   }
+  // Weights that are NaN or infinite (corrupt, or saved from a diverged run) are refused
+  // here rather than drawing NaN points later.
+  check_finite_tensor(m.codes, path + ": codes");
+  for (const auto& p : m.net->named_parameters()) check_finite_tensor(p.value(), path + ": parameter '" + p.key() + "'");
+  for (const auto& b : m.net->named_buffers()) check_finite_tensor(b.value(), path + ": buffer '" + b.key() + "'");
   if (meta.value("format", "") != "pointdrape-drape-model")
     throw_error(path, "not a PointDrape draping model (meta.format)");
   m.body_fingerprint = meta.value("body_fingerprint", "");
