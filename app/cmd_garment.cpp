@@ -9,6 +9,7 @@
 #include "core/garment/cloth3d.h"
 #include "core/garment/generate.h"
 #include "core/garment/preview.h"
+#include "core/util/error.h"
 #include "core/util/job.h"
 
 namespace pd::app {
@@ -61,6 +62,11 @@ void add_garment_commands(Commands& c) {
     s->callback([o] {
       nlohmann::json j = check_garment_dataset(o->dir, o->check);
       std::printf("%s\n", o->json ? j.dump().c_str() : j.dump(2).c_str());
+      if (!j.value("pass", false)) {
+        std::string why;
+        for (const auto& f : j["failures"]) why += (why.empty() ? "" : "; ") + f.get<std::string>();
+        throw_error(o->dir, "check-data failed: " + why);  // exit status 1
+      }
     });
   }
   {

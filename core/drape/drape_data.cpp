@@ -47,6 +47,10 @@ DrapeData load_drape_data(const std::string& dir, const BodyModel& body, int max
     pts.push_back(drape_points(body, out.vertices));
   }
   d.body_points = torch::cat(pts).contiguous();
+  // The posed bodies feed the network: a non-finite one (extreme betas or poses posing
+  // through the body model) would train or evaluate NaN.
+  if (!torch::isfinite(d.body_points).all().item<bool>())
+    throw_error(dir, "posing the body model (" + body.source + ") on the samples' pose/betas/trans gave NaN or infinite points");
   d.global_orient = pose.narrow(1, 0, 3).contiguous();
   d.outfit = torch::tensor(outfit, torch::kInt64);
   log_info("drape data: ", dir, ": ", d.num_outfits(), " outfits, ", S, " samples, ", d.body_points.size(1),

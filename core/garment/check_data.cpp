@@ -31,6 +31,8 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
 
   struct Acc {
     long samples = 0, vertices = 0, penetrating = 0, nan = 0, hem_checked = 0, hem_ok = 0, points = 0;
+    long faces = 0, degenerate_faces = 0;
+    std::vector<std::string> no_faces;  // outfits whose rest mesh has no faces
     double max_stretch = 0, hem_margin_min = 1e9;
     std::vector<float> stretch_hist;  // per-sample max stretch
     std::string worst;                // "outfit/pose class" of the largest stretch
@@ -45,7 +47,25 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
         OutfitData o = read_outfit(dir, info.outfit_ids[i], true, true);
         a.classes[o.garment_class] += 1;
         const Body* body = nullptr;
-        if (o.body_path != "cloth3d" && o.body_path != "none") body = &get_body(o.body_path);
+        // CLOTH3D imports name "smpl" (not shipped): their body checks need --body.
+        if (!opt.body_path.empty() || (o.body_path != "cloth3d" && o.body_path != "smpl" && o.body_path != "none"))
+          body = &get_body(o.body_path);
+        // Rest-mesh faces: none at all, or degenerate ones (a repeated vertex, zero area),
+        // make the stretch check meaningless and break surface sampling.
+        const int nf = o.rest.num_faces();
+        a.faces += nf;
+        if (nf == 0) a.no_faces.push_back(o.id);
+        for (int f = 0; f < nf; ++f) {
+          const int32_t* t = &o.rest.faces[3 * f];
+          const float* p0 = &o.rest.vertices[3 * t[0]];
+          const float* p1 = &o.rest.vertices[3 * t[1]];
+          const float* p2 = &o.rest.vertices[3 * t[2]];
+          const double ux = p1[0] - p0[0], uy = p1[1] - p0[1], uz = p1[2] - p0[2];
+          const double vx = p2[0] - p0[0], vy = p2[1] - p0[1], vz = p2[2] - p0[2];
+          const double cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
+          const double area2 = std::sqrt(cx * cx + cy * cy + cz * cz);  // twice the area, m^2
+          a.degenerate_faces += t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !(area2 > 1e-12);
+        }
         std::vector<int32_t> edges = mesh_edges(o.rest.faces);
         std::vector<float> rest_len(edges.size() / 2);
         for (size_t k = 0; k < rest_len.size(); ++k) {
@@ -59,6 +79,9 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
         const bool skirtlike = o.garment_class.find("skirt") != std::string::npos || o.garment_class.find("dress") != std::string::npos;
         for (const auto& s : o.samples) {
           ++a.samples;
+          for (float v : s.pose) a.nan += !std::isfinite(v);
+          for (float v : s.betas) a.nan += !std::isfinite(v);
+          for (float v : s.trans) a.nan += !std::isfinite(v);
           for (float v : s.vertices) a.nan += !std::isfinite(v);
           for (float v : s.points) a.nan += !std::isfinite(v);
           a.points += static_cast<long>(s.points.size() / 3);
@@ -116,6 +139,9 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
     t.points += a.points;
     t.hem_checked += a.hem_checked;
     t.hem_ok += a.hem_ok;
+    t.faces += a.faces;
+    t.degenerate_faces += a.degenerate_faces;
+    t.no_faces.insert(t.no_faces.end(), a.no_faces.begin(), a.no_faces.end());
     if (a.max_stretch > t.max_stretch || t.worst.empty()) t.worst = a.worst;
     t.max_stretch = std::max(t.max_stretch, a.max_stretch);
     t.hem_margin_min = std::min(t.hem_margin_min, a.hem_margin_min);
@@ -146,10 +172,25 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
   j["hem_checked_samples"] = t.hem_checked;
   j["hem_below_hips_frac"] = t.hem_checked ? static_cast<double>(t.hem_ok) / t.hem_checked : 1.0;
   j["hem_min_margin_m"] = t.hem_checked ? t.hem_margin_min : 0.0;
-  const bool ok = j["penetration_frac"].get<double>() <= 0.01 && t.max_stretch <= 0.10 && t.nan == 0 &&
-                  (t.hem_checked == 0 || t.hem_ok == t.hem_checked);
-  j["targets"] = {{"penetration_frac", 0.01}, {"max_stretch", 0.10}, {"nan_count", 0}, {"hem_below_hips_frac", 1.0}};
-  j["pass"] = ok;
+  j["faces"] = t.faces;
+  j["degenerate_faces"] = t.degenerate_faces;
+  j["outfits_without_faces"] = t.no_faces;
+  std::vector<std::string> failures;
+  if (n_out == 0) failures.push_back("the outfit list is empty");
+  if (n_out > 0 && t.samples == 0) failures.push_back("no samples");
+  if (t.nan > 0) failures.push_back(std::to_string(t.nan) + " NaN or infinite values (poses, vertices or points)");
+  if (!t.no_faces.empty())
+    failures.push_back(std::to_string(t.no_faces.size()) + " outfit(s) whose rest mesh has no faces (first: " +
+                       t.no_faces.front() + ")");
+  if (t.degenerate_faces > 0)
+    failures.push_back(std::to_string(t.degenerate_faces) + " degenerate rest-mesh faces (repeated vertex or zero area)");
+  if (!(j["penetration_frac"].get<double>() <= 0.01)) failures.push_back("penetration_frac above 0.01");
+  if (!(t.max_stretch <= 0.10)) failures.push_back("max_stretch above 0.10");
+  if (t.hem_checked > 0 && t.hem_ok != t.hem_checked) failures.push_back("hems above the hips");
+  j["targets"] = {{"penetration_frac", 0.01}, {"max_stretch", 0.10},       {"nan_count", 0},
+                  {"hem_below_hips_frac", 1.0}, {"degenerate_faces", 0}, {"samples", ">= 1"}};
+  j["failures"] = failures;
+  j["pass"] = failures.empty();
   return j;
 }
 

@@ -16,6 +16,9 @@ struct CheckDataOptions {
   int max_outfits = 0;     // 0 = all
 };
 
+// "pass" is true only when "failures" (one line each) is empty: the targets met, no NaN
+// or infinite value (poses, betas, trans, vertices, points), rest meshes with faces and
+// none degenerate, at least one outfit and one sample.
 nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOptions& options = {});
 
 }  // namespace pd

@@ -112,6 +112,10 @@ PointCache read_point_cache(const std::string& path) {
   } else {
     std::memcpy(pc.xyz.data(), d, n * 4);
   }
+  for (size_t i = 0; i < n; ++i)
+    if (!std::isfinite(pc.xyz[i]))
+      throw_error(path, "frame " + std::to_string(i / (3 * static_cast<size_t>(np))) + ", point " +
+                            std::to_string(i / 3 % static_cast<size_t>(np)) + ": NaN or infinite coordinate");
   return pc;
 }
 
@@ -154,16 +158,17 @@ struct MatVar {
   }
 };
 
-size_t numel(const matvar_t* v) {
-  size_t n = 1;
-  for (int k = 0; k < v->rank; ++k) n *= v->dims[k];
-  return n;
-}
-
 std::vector<double> numeric(const matvar_t* v, const std::string& where) {
   if (!v) throw_error(where, "missing");
   if (v->isComplex) throw_error(where, "complex arrays are not supported");
-  const size_t n = numel(v);
+  size_t n = 1;
+  for (int k = 0; k < v->rank; ++k)
+    if (__builtin_mul_overflow(n, v->dims[k], &n)) throw_error(where, "array size overflows");
+  // matio allocated and read the data: its size must hold the declared dims.
+  const bool is_numeric = v->class_type >= MAT_C_DOUBLE && v->class_type <= MAT_C_UINT64;
+  if (is_numeric && n > 0 && v->data_size > 0 && v->nbytes / static_cast<size_t>(v->data_size) < n)
+    throw_error(where, "truncated array (dims " + std::to_string(n) + " elements, data " + std::to_string(v->nbytes) +
+                           " bytes)");
   std::vector<double> out(n);
   if (n == 0) return out;
   if (!v->data) throw_error(where, "no data");
@@ -186,6 +191,8 @@ std::vector<double> numeric(const matvar_t* v, const std::string& where) {
     default:
       throw_error(where, "expected a numeric array (class " + std::to_string(static_cast<int>(v->class_type)) + ")");
   }
+  for (size_t i = 0; i < n; ++i)
+    if (!std::isfinite(out[i])) throw_error(where, "value " + std::to_string(i) + " is NaN or infinite");
   return out;
 }
 
@@ -198,9 +205,23 @@ std::string dims_string(const matvar_t* v) {
 
 Cloth3dInfo read_cloth3d_info(const std::string& path) {
   if (!fs::exists(path)) throw_error(path, "file not found");
+  if (fs::is_directory(path)) throw_error(path, "is a directory (expected a MATLAB .mat file)");
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) throw_error(path, "cannot read the file size: " + ec.message());
+  if (size == 0) throw_error(path, "the file is empty (0 bytes; expected a MATLAB .mat file with poses, shape, trans, outfit)");
+  // A MATLAB v5 file starts with a 128-byte header (v7.3 files are HDF5 with the same header).
+  if (size < 128) throw_error(path, "not a readable MATLAB .mat file (" + std::to_string(size) + " bytes, shorter than the 128-byte header)");
   MatFile f;
   f.m = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
   if (!f.m) throw_error(path, "not a readable MATLAB .mat file");
+  {
+    // A file matio opens but in which it finds no variable at all is not a CLOTH3D info.mat.
+    MatVar first;
+    first.v = Mat_VarReadNextInfo(f.m);
+    if (!first.v) throw_error(path, "not a readable MATLAB .mat file (no variables found: corrupt or truncated)");
+    Mat_Rewind(f.m);
+  }
   MatVar info;
   info.v = Mat_VarRead(f.m, "info");
   // Fields either inside a struct "info" or as top-level variables.

@@ -1,6 +1,9 @@
 #include "core/garment/dataset.h"
 
+#include <cmath>
+
 #include "core/garment/dataset_io.h"
+#include "core/util/error.h"
 
 namespace pd {
 
@@ -27,7 +30,20 @@ GarmentDataset load_garment_dataset(const std::string& dir, bool with_vertices) 
     r.params_json = o.params_json;
     r.body_path = o.body_path;
     r.samples.reserve(o.samples.size());
-    for (auto& s : o.samples) {
+    for (size_t k = 0; k < o.samples.size(); ++k) {
+      const auto& s = o.samples[k];
+      // Training data with NaN or infinite values would train a NaN model: refused here.
+      auto check = [&](const float* v, size_t n, const char* what) {
+        for (size_t i = 0; i < n; ++i)
+          if (!std::isfinite(v[i]))
+            throw_error(dir + "/" + id + "/samples.bin", "sample " + std::to_string(k) + ": " + what +
+                                                              " value " + std::to_string(i) + " is NaN or infinite");
+      };
+      check(s.pose.data(), s.pose.size(), "pose");
+      check(s.betas.data(), s.betas.size(), "betas");
+      check(s.trans.data(), s.trans.size(), "trans");
+      check(s.points.data(), s.points.size(), "points");
+      check(s.vertices.data(), s.vertices.size(), "vertices");
       GarmentSample g;
       g.pose = s.pose;
       g.betas = s.betas;

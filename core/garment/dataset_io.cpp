@@ -157,6 +157,8 @@ OutfitData read_outfit(const std::string& dataset_dir, const std::string& id, bo
   o.params_json = meta.contains("params") ? meta["params"].dump() : "{}";
   const int nv = get_field<int>(meta, "num_vertices", meta_path);
   const int S = get_field<int>(meta, "num_samples", meta_path);
+  if (nv < 0) throw_error(meta_path, "field 'num_vertices': expected >= 0, got " + std::to_string(nv));
+  if (S < 0) throw_error(meta_path, "field 'num_samples': expected >= 0, got " + std::to_string(S));
   if (meta.contains("pieces"))
     for (const auto& p : meta["pieces"])
       o.pieces.push_back({p.value("name", ""), p.value("first_vertex", 0), p.value("num_vertices", 0)});
