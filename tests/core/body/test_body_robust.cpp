@@ -14,27 +14,12 @@
 #include "core/io/npz.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "tests/error_of.h"
+#include "tests/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string temp_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("pd_body_robust_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
-
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const pd::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 const pd::NpzArchive& default_arrays() {
   static pd::NpzArchive a = pd::read_npz(pd::default_body_path());
@@ -60,7 +45,7 @@ void set_float(pd::NpzArchive& a, const std::string& key, size_t i, float v) {
 }  // namespace
 
 TEST(BodyRobust, DegenerateJRegressorIsAnErrorAtLoad) {
-  const std::string dir = temp_dir("jreg");
+  const std::string dir = process_temp_dir("pd_body_robust_jreg");
   std::string e = load_variant(dir, "zero.npz", [](pd::NpzArchive& a) {
     std::vector<float> z(static_cast<size_t>(a["J_regressor"].numel()), 0.0f);
     a["J_regressor"] = pd::NpyArray::from_floats(z, a["J_regressor"].shape);
@@ -80,7 +65,7 @@ TEST(BodyRobust, DegenerateJRegressorIsAnErrorAtLoad) {
 }
 
 TEST(BodyRobust, NanOrInfInBodyArraysAreErrors) {
-  const std::string dir = temp_dir("nan");
+  const std::string dir = process_temp_dir("pd_body_robust_nan");
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
   for (const auto& [key, v] : std::vector<std::pair<std::string, float>>{
            {"v_template", nan}, {"shapedirs", inf}, {"weights", nan}, {"J_regressor", -inf}, {"posedirs", nan}}) {
@@ -92,7 +77,7 @@ TEST(BodyRobust, NanOrInfInBodyArraysAreErrors) {
 }
 
 TEST(BodyRobust, OverflowingShapeAndGarbageFilesAreClearErrors) {
-  const std::string dir = temp_dir("garbage");
+  const std::string dir = process_temp_dir("pd_body_robust_garbage");
   // v_template declaring (1537228672809129302, 3) in Fortran order (was a SIGSEGV in body-info).
   std::map<std::string, std::string> entries;
   for (const auto& [k, v] : default_arrays()) entries[k + ".npy"] = pd::serialize_npy(v);
@@ -122,7 +107,7 @@ TEST(BodyRobust, OverflowingShapeAndGarbageFilesAreClearErrors) {
 }
 
 TEST(BodyRobust, PoseFileWithOutOfRangeNumbersIsAnError) {
-  const std::string dir = temp_dir("pose");
+  const std::string dir = process_temp_dir("pd_body_robust_pose");
   std::string pose = "[1e39";
   for (int i = 1; i < 72; ++i) pose += ", 0";
   std::ofstream(dir + "/p.json") << "{\"pose\": " << pose << "]}";

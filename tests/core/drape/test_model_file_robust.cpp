@@ -12,27 +12,12 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "drape_test_data.h"
+#include "tests/error_of.h"
+#include "tests/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string temp_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("pd_model_robust_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
-
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const pd::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 std::string saved_model(const std::string& dir, const std::string& name) {
   pd::DrapeModel m = pd::make_drape_model(tiny_config(), 3, 0.1, 7);
@@ -48,7 +33,7 @@ uint32_t le16(const std::string& b, size_t at) {
 }  // namespace
 
 TEST(ModelFileRobust, BitFlipInATensorRecordIsACrcError) {
-  const std::string dir = temp_dir("flip");
+  const std::string dir = process_temp_dir("pd_model_robust_flip");
   const std::string path = saved_model(dir, "m.pt");
   ASSERT_EQ(error_of([&] { pd::load_drape_model(path); }), "");
   std::string b = pd::read_file(path);
@@ -67,7 +52,7 @@ TEST(ModelFileRobust, BitFlipInATensorRecordIsACrcError) {
 }
 
 TEST(ModelFileRobust, NanWeightsOrCodesAreRefusedAtLoad) {
-  const std::string dir = temp_dir("nan");
+  const std::string dir = process_temp_dir("pd_model_robust_nan");
   pd::DrapeModel m = pd::make_drape_model(tiny_config(), 3, 0.1, 7);
   {
     torch::NoGradGuard ng;
@@ -87,7 +72,7 @@ TEST(ModelFileRobust, NanWeightsOrCodesAreRefusedAtLoad) {
 }
 
 TEST(ModelFileRobust, TruncatedEmptyGarbageAndIncompleteFilesAreOneLineErrors) {
-  const std::string dir = temp_dir("cut");
+  const std::string dir = process_temp_dir("pd_model_robust_cut");
   const std::string path = saved_model(dir, "m.pt");
   const std::string b = pd::read_file(path);
   for (size_t n : {size_t(0), size_t(100), b.size() / 3, b.size() / 2, b.size() - 30}) {
@@ -121,7 +106,7 @@ TEST(ModelFileRobust, TorchMessagesLoseTheirBacktrace) {
 }
 
 TEST(ModelFileRobust, GarbageBodyFileIsNotCalledAnotherBody) {
-  const std::string dir = temp_dir("body");
+  const std::string dir = process_temp_dir("pd_model_robust_body");
   const std::string path = saved_model(dir, "m.pt");
   std::ofstream(dir + "/garbage.npz", std::ios::binary) << std::string(300, 'g');
   std::string e = error_of([&] { pd::load_drape_model(path, dir + "/garbage.npz"); });

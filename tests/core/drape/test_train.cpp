@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include "core/body/body.h"
 #include "core/drape/drape.h"
 #include "core/drape/losses.h"
 #include "core/drape/model_file.h"
@@ -67,7 +68,7 @@ TEST(DrapeTrain, ModelFileRoundTripAndBodyCheck) {
   fs::create_directories(dir);
   const std::string body_a = (dir / "a.npz").string(), body_b = (dir / "b.npz").string();
   pd::write_file_atomic(body_a, "body A bytes");
-  pd::write_file_atomic(body_b, "body B bytes");
+  pd::write_file_atomic(body_b, pd::read_file(pd::default_body_path()));  // a real body (garbage is "not a body")
   pd::DrapeModel m = pd::make_drape_model(tiny_config(), 3, 0.1, 11);
   m.outfit_ids = {"x", "y", "z"};
   m.outfit_classes = {"skirt", "dress", "top"};

@@ -17,28 +17,13 @@
 #include "core/garment/dataset_io.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "tests/error_of.h"
+#include "tests/temp_dir.h"
 
 using namespace pd;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string temp_dir(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("pd_garment_robust_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
-}
-
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const pd::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 const float kNan = std::numeric_limits<float>::quiet_NaN();
 
@@ -73,7 +58,7 @@ OutfitData quad_outfit(const std::string& id, int samples) {
 }
 
 std::string dataset_with(const std::string& name, const std::vector<OutfitData>& outfits) {
-  const std::string dir = temp_dir(name);
+  const std::string dir = process_temp_dir(std::string("pd_garment_robust_") + name);
   DatasetInfo di;
   for (const auto& o : outfits) {
     write_outfit(dir, o);
@@ -93,7 +78,7 @@ bool has_failure(const nlohmann::json& j, const std::string& text) {
 
 TEST(GarmentRobust, EmptyOrNonFiniteInfoMatIsAClearError) {
   if (!have_matio()) GTEST_SKIP() << "built without libmatio";
-  const std::string dir = temp_dir("mat");
+  const std::string dir = process_temp_dir("pd_garment_robust_mat");
   write_file_atomic(dir + "/info.mat", "");
   std::string e = error_of([&] { read_cloth3d_info(dir + "/info.mat"); });
   EXPECT_NE(e.find("info.mat"), std::string::npos) << e;
@@ -117,7 +102,7 @@ TEST(GarmentRobust, EmptyOrNonFiniteInfoMatIsAClearError) {
 }
 
 TEST(GarmentRobust, PointCachesWithNonFiniteValuesOrAbsurdHeadersAreErrors) {
-  const std::string dir = temp_dir("pc");
+  const std::string dir = process_temp_dir("pd_garment_robust_pc");
   PointCache pc;
   pc.num_points = 2;
   pc.num_frames = 2;
@@ -141,7 +126,7 @@ TEST(GarmentRobust, PointCachesWithNonFiniteValuesOrAbsurdHeadersAreErrors) {
 
 TEST(GarmentRobust, ImportCloth3dRefusesNaNVertices) {
   if (!have_matio()) GTEST_SKIP() << "built without libmatio";
-  const std::string src = temp_dir("imp"), out = temp_dir("impout");
+  const std::string src = process_temp_dir("pd_garment_robust_imp"), out = process_temp_dir("pd_garment_robust_impout");
   const std::string seq = src + "/00001";
   fs::create_directories(seq);
   write_cloth3d_info(seq + "/info.mat", small_info(3));

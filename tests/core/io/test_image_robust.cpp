@@ -14,28 +14,13 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/log.h"
+#include "tests/error_of.h"
+#include "tests/temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace pd;
 
 namespace {
-
-std::string temp_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("pd_image_robust_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
-
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const pd::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void be32(std::string& b, uint32_t v) {
   for (int k = 3; k >= 0; --k) b.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
@@ -86,7 +71,7 @@ bool truth(int x, int) { return x < 4; }
 }  // namespace
 
 TEST(ImageRobust, EmptyDirectoryZeroSizeAndOversizedImagesAreClearErrors) {
-  const std::string dir = temp_dir("img");
+  const std::string dir = process_temp_dir("pd_image_robust_img");
   write_bytes(dir + "/empty.png", "");
   std::string e = error_of([&] { load_image(dir + "/empty.png"); });
   EXPECT_NE(e.find("empty.png"), std::string::npos) << e;
@@ -130,7 +115,7 @@ TEST(ImageRobust, EmptyDirectoryZeroSizeAndOversizedImagesAreClearErrors) {
 }
 
 TEST(ImageRobust, OpaqueRgbaAndGreyAlphaMasksAreNotInverted) {
-  const std::string dir = temp_dir("mask");
+  const std::string dir = process_temp_dir("pd_image_robust_mask");
   // Opaque RGBA: white cloth on black, alpha 255 everywhere (was read as alpha - red: inverted).
   ImageU8 rgba = blank(10, 10, 4);
   for (int y = 0; y < 10; ++y)
@@ -177,7 +162,7 @@ TEST(ImageRobust, OpaqueRgbaAndGreyAlphaMasksAreNotInverted) {
 }
 
 TEST(ImageRobust, SixteenBitZeroOneMaskIsReadAsAMask) {
-  const std::string dir = temp_dir("m16");
+  const std::string dir = process_temp_dir("pd_image_robust_m16");
   std::string rows;
   for (int y = 0; y < 10; ++y)
     for (int x = 0; x < 10; ++x) rows += {0, static_cast<char>(truth(x, y) ? 1 : 0)};  // big-endian 16-bit 0/1
@@ -192,7 +177,7 @@ TEST(ImageRobust, SixteenBitZeroOneMaskIsReadAsAMask) {
 }
 
 TEST(ImageRobust, MaskCoveringEveryPixelWarns) {
-  const std::string dir = temp_dir("white");
+  const std::string dir = process_temp_dir("pd_image_robust_white");
   save_image(dir + "/white.png", blank(10, 10, 1, 255));
   std::vector<std::string> warnings;
   set_log_sink([&](LogLevel level, const std::string& text) {

@@ -16,27 +16,12 @@
 #include "core/io/ply.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "tests/error_of.h"
+#include "tests/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string temp_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("pd_loader_robust_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
-
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const pd::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void write_bytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
@@ -68,7 +53,7 @@ TEST(LoaderRobust, NpyShapeWhoseByteCountOverflowsIsAClearErrorNamingFileAndArra
   EXPECT_NE(e.find("x.npy"), std::string::npos) << e;
   EXPECT_NE(e.find("overflows"), std::string::npos) << e;
   // Inside a body-like archive: the message names the file and the entry.
-  const std::string dir = temp_dir("overflow");
+  const std::string dir = process_temp_dir("pd_loader_robust_overflow");
   pd::write_file_atomic(dir + "/body.npz", pd::serialize_zip({{"v_template.npy", npy}}));
   e = error_of([&] { pd::read_npz(dir + "/body.npz"); });
   EXPECT_NE(e.find("body.npz"), std::string::npos) << e;
@@ -136,7 +121,7 @@ TEST(LoaderRobust, ZipDeclaredSizesAndOffsetsAreBoundedBeforeAllocation) {
 }
 
 TEST(LoaderRobust, DirectoryGivenAsAFileSaysSo) {
-  const std::string dir = temp_dir("dir");
+  const std::string dir = process_temp_dir("pd_loader_robust_dir");
   fs::create_directories(dir + "/body.npz");
   EXPECT_NE(error_of([&] { pd::read_file(dir + "/body.npz"); }).find("is a directory"), std::string::npos);
   std::string e = error_of([&] { pd::read_npz(dir + "/body.npz"); });
@@ -147,7 +132,7 @@ TEST(LoaderRobust, DirectoryGivenAsAFileSaysSo) {
 }
 
 TEST(LoaderRobust, PlyVertexCountIsCheckedAgainstTheFileSize) {
-  const std::string dir = temp_dir("ply");
+  const std::string dir = process_temp_dir("pd_loader_robust_ply");
   const std::string head = "ply\nformat binary_little_endian 1.0\n";
   const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
   // A count far beyond the data: an error stating both, no allocation of 3e18 floats.
