@@ -159,10 +159,21 @@ OutfitData read_outfit(const std::string& dataset_dir, const std::string& id, bo
   const int S = get_field<int>(meta, "num_samples", meta_path);
   if (nv < 0) throw_error(meta_path, "field 'num_vertices': expected >= 0, got " + std::to_string(nv));
   if (S < 0) throw_error(meta_path, "field 'num_samples': expected >= 0, got " + std::to_string(S));
-  if (meta.contains("pieces"))
-    for (const auto& p : meta["pieces"])
-      o.pieces.push_back({p.value("name", ""), p.value("first_vertex", 0), p.value("num_vertices", 0)});
-  if (meta.contains("hem_vertices")) o.hem_vertices = meta["hem_vertices"].get<std::vector<int32_t>>();
+  if (meta.contains("pieces")) {
+    if (!meta["pieces"].is_array()) throw_error(meta_path, "field 'pieces': expected an array");
+    for (const auto& p : meta["pieces"]) {
+      if (!p.is_object()) throw_error(meta_path, "field 'pieces': expected objects {name, first_vertex, num_vertices}");
+      GarmentPiece piece{get_field<std::string>(p, "name", meta_path + ": pieces"),
+                         get_field<int>(p, "first_vertex", meta_path + ": pieces"),
+                         get_field<int>(p, "num_vertices", meta_path + ": pieces")};
+      if (piece.first_vertex < 0 || piece.num_vertices < 0 || piece.first_vertex > nv - piece.num_vertices)
+        throw_error(meta_path + ": pieces", "piece '" + piece.name + "' (vertices " + std::to_string(piece.first_vertex) +
+                                                " + " + std::to_string(piece.num_vertices) + ") lies outside the " +
+                                                std::to_string(nv) + " vertices");
+      o.pieces.push_back(piece);
+    }
+  }
+  if (meta.contains("hem_vertices")) o.hem_vertices = get_field<std::vector<int32_t>>(meta, "hem_vertices", meta_path);
   o.rest = read_obj(dir + "/rest.obj");
   if (o.rest.num_vertices() != nv)
     throw_error(dir + "/rest.obj", "has " + std::to_string(o.rest.num_vertices()) + " vertices, outfit.json says " +

@@ -210,3 +210,25 @@ TEST(GarmentRobust, TrainingDataWithNaNIsRefusedAtLoad) {
   EXPECT_NE(e.find("a/samples.bin"), std::string::npos) << e;
   EXPECT_NE(e.find("sample 1: points"), std::string::npos) << e;
 }
+
+TEST(GarmentRobust, OutfitJsonWithBadPiecesOrHemIsAnErrorNamingTheFile) {
+  const std::string dir = dataset_with("meta", {quad_outfit("a", 1)});
+  const std::string meta_path = dir + "/a/outfit.json";
+  nlohmann::json meta = nlohmann::json::parse(read_file(meta_path));
+  nlohmann::json good = meta;
+  meta["pieces"] = nlohmann::json::array({nlohmann::json{{"name", "top"}, {"first_vertex", 2}, {"num_vertices", 5}}});
+  write_file_atomic(meta_path, meta.dump());
+  std::string e = error_of([&] { read_outfit(dir, "a", false, false); });
+  EXPECT_NE(e.find("outfit.json: pieces"), std::string::npos) << e;
+  EXPECT_NE(e.find("outside the 4 vertices"), std::string::npos) << e;
+  meta = good;
+  meta["hem_vertices"] = nlohmann::json::array({"x"});
+  write_file_atomic(meta_path, meta.dump());
+  e = error_of([&] { read_outfit(dir, "a", false, false); });
+  EXPECT_NE(e.find("outfit.json"), std::string::npos) << e;
+  EXPECT_NE(e.find("hem_vertices"), std::string::npos) << e;
+  meta = good;
+  meta["num_samples"] = -3;
+  write_file_atomic(meta_path, meta.dump());
+  EXPECT_NE(error_of([&] { read_outfit(dir, "a", false, false); }).find("num_samples"), std::string::npos);
+}
