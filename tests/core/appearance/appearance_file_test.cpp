@@ -69,7 +69,7 @@ struct Fixture {
     body_a = (tmp.dir / "body_a.npz").string();
     body_b = (tmp.dir / "body_b.npz").string();
     pd::write_file_atomic(body_a, "body A bytes");
-    pd::write_file_atomic(body_b, "body B bytes");
+    pd::write_file_atomic(body_b, pd::read_file(pd::default_body_path()));
   }
   std::string path(const std::string& name) const { return (tmp.dir / name).string(); }
 
