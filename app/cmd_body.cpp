@@ -18,7 +18,7 @@ namespace pd::app {
 void add_body_commands(Commands& c) {
   {
     struct Opts {
-      std::string out = "assets/body/default.npz";
+      std::string out;
       std::string config;
       long long seed = -1;
       double voxel = 0;
@@ -26,7 +26,7 @@ void add_body_commands(Commands& c) {
     };
     auto o = std::make_shared<Opts>();
     CLI::App* s = c.root.add_subcommand("make-body", "Generate the default body model (SMPL interface) as .npz");
-    s->add_option("--out", o->out, "Output .npz")->capture_default_str();
+    s->add_option("--out", o->out, "Output .npz (the bundled body is assets/body/default.npz)")->required();
     s->add_option("--config", o->config, "JSON options (default assets/configs/make_body.json)");
     s->add_option("--seed", o->seed, "Seed (shape samples, drape sample list)");
     s->add_option("--voxel", o->voxel, "Marching-cubes cell in metres (smaller = more vertices)");

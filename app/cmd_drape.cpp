@@ -1,6 +1,7 @@
 // Subcommands: train-drape, eval-drape, compare-garments, bench drape.
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -16,6 +17,7 @@
 #include "core/eval/dataset_distance.h"
 #include "core/eval/drape_bench.h"
 #include "core/eval/eval_drape.h"
+#include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/job.h"
 #include "core/util/log.h"
@@ -29,12 +31,29 @@ std::string command_line(const std::vector<std::string>& parts) {
   for (const auto& p : parts) s << ' ' << p;
   return s.str();
 }
+// The key path of the first null or non-finite number in `j` ("" when there is none).
+std::string first_non_finite(const nlohmann::json& j, const std::string& at = "") {
+  if (j.is_null()) return at.empty() ? "(the result)" : at;
+  if (j.is_number_float() && !std::isfinite(j.get<double>())) return at;
+  if (j.is_object())
+    for (const auto& [k, v] : j.items())
+      if (std::string b = first_non_finite(v, at.empty() ? k : at + "." + k); !b.empty()) return b;
+  if (j.is_array())
+    for (size_t i = 0; i < j.size(); ++i)
+      if (std::string b = first_non_finite(j[i], at + "[" + std::to_string(i) + "]"); !b.empty()) return b;
+  return "";
+}
+
+// A count option that must be at least 1.
+void require_positive(const char* option, int value) {
+  if (value < 1) throw_error(option, "expected a positive count, got " + std::to_string(value));
+}
 }  // namespace
 
 void add_drape_commands(Commands& c) {
   {
     struct Opts {
-      std::string data, val, config = "assets/configs/drape_fast.json", out, body, init;
+      std::string data, val, config, out, body, init;
       long long seed = -1;
       int epochs = 0, max_outfits = 0;
       double max_minutes = 0;
@@ -44,7 +63,7 @@ void add_drape_commands(Commands& c) {
     CLI::App* s = c.root.add_subcommand("train-drape", "Train the draping network (GLO: network + one code per outfit)");
     s->add_option("--data", o->data, "Training dataset folder (make-garments output)")->required();
     s->add_option("--val", o->val, "Validation dataset folder (codes fitted on the first pose each epoch)");
-    s->add_option("--config", o->config, "Network + training config JSON")->capture_default_str();
+    s->add_option("--config", o->config, "Network + training config JSON (default: the bundled configs/drape_fast.json)");
     s->add_option("--out", o->out, "Output model file (.pt)")->required();
     s->add_option("--body", o->body, "Body model the data were made with (default: the bundled body)");
     s->add_option("--seed", o->seed, "Seed (overrides train.seed)");
@@ -64,7 +83,7 @@ void add_drape_commands(Commands& c) {
           if (opt->get_type_size() != 0)
             for (const auto& r : opt->results()) args.push_back(r);
         }
-      const std::string cfg_path = o->config;
+      const std::string cfg_path = o->config.empty() ? asset_path("configs/drape_fast.json") : o->config;
       DrapeConfig cfg = load_drape_config(cfg_path);
       DrapeTrainOptions topt = parse_train_options(cfg.json, cfg_path);
       if (o->seed >= 0) topt.seed = static_cast<uint64_t>(o->seed);
@@ -130,7 +149,8 @@ void add_drape_commands(Commands& c) {
     s->add_flag("--json", o->json, "Print one JSON object");
     s->callback([o] {
       const std::string body_path = o->body.empty() ? default_body_path() : o->body;
-      DrapeModel model = load_drape_model(o->model.empty() ? default_drape_model_path() : o->model, body_path);
+      const std::string model_path = o->model.empty() ? default_drape_model_path() : o->model;
+      DrapeModel model = load_drape_model(model_path, body_path);
       BodyModel body = load_body_model(body_path);
       DrapeData data = load_drape_data(o->data, body, o->max_outfits);
       DrapeEvalOptions eo;
@@ -141,6 +161,10 @@ void add_drape_commands(Commands& c) {
       std::string result;
       run_with_progress_bar("eval-drape", [&](JobContext& ctx) { result = eval_drape(model, data, eo, &ctx); });
       nlohmann::json j = nlohmann::json::parse(result);
+      // NaN/inf metrics (written as null) come from a network whose output is not finite.
+      if (const std::string bad = first_non_finite(j); !bad.empty())
+        throw_error(model_path, "the draping network's output is not finite (NaN/inf; metric '" + bad +
+                                    "'): corrupt weights?");
       if (!o->no_floor) {
         const SamplingFloor fl = sampling_floor(o->data, o->fit_poses, o->max_outfits);
         j["sampling_floor_chamfer_m2"] = fl.chamfer_m2;
@@ -196,6 +220,12 @@ void add_drape_commands(Commands& c) {
     s->add_option("--profile", o->profile, "With --code-grad: write a chrome://tracing profile of one step here");
     s->add_flag("--json", *json, "Print one JSON object");
     s->callback([o, json] {
+      // Counts checked before any model is loaded: 0 points would drape nothing, 0 repeats time nothing.
+      require_positive("--points", o->points);
+      require_positive("--repeats", o->repeats);
+      require_positive("--paper-repeats", o->paper_repeats);
+      require_positive("--code-grad-repeats", o->code_grad_repeats);
+      if (o->code_grad_batch < 0) throw_error("--code-grad", "expected a batch of codes >= 0, got " + std::to_string(o->code_grad_batch));
       nlohmann::json j = bench_drape(*o);
       std::printf("%s\n", *json ? j.dump().c_str() : j.dump(2).c_str());
     });

@@ -12,8 +12,10 @@
 #include "core/eval/fit_bench.h"
 #include "core/eval/make_capture.h"
 #include "core/eval/make_sample.h"
+#include "core/fit/body_params_check.h"
 #include "core/fit/fit_session.h"
 #include "core/fit/retarget.h"
+#include "core/io/session_io.h"
 #include "core/util/error.h"
 #include "core/util/job.h"
 #include "core/util/log.h"
@@ -65,6 +67,16 @@ BodyParams parse_body_params(const std::string& preset, const std::vector<float>
     if (betas.size() > 10) throw_error("--betas", "at most 10 values");
     p.betas.fill(0.0f);
     for (size_t i = 0; i < betas.size(); ++i) p.betas[i] = betas[i];
+    try {
+      check_body_params(p, "--betas");
+    } catch (const Error&) {
+      throw_error("--betas", "expected finite shape coefficients within +-" + std::to_string(int(kMaxAbsBeta)) +
+                                 " (standard deviations), got " + [&] {
+                                   std::string r;
+                                   for (float b : betas) r += (r.empty() ? "" : ",") + std::to_string(b);
+                                   return r;
+                                 }());
+    }
   }
   return p;
 }
@@ -78,6 +90,7 @@ void add_fit_commands(Commands& c) {
     add_fit_inputs(s, *o, false);
     s->callback([o] {
       finish_opts(*o);
+      check_session_folder_target(o->out);  // before the fit, not after it
       o->req.fit_outfit = false;
       FitSession session;
       run_with_progress_bar("fit-body", [&](JobContext& ctx) { session = run_fit(o->req, &ctx); });
@@ -95,6 +108,7 @@ void add_fit_commands(Commands& c) {
     add_fit_inputs(s, *o, true);
     s->callback([o] {
       finish_opts(*o);
+      check_session_folder_target(o->out);  // before the fit, not after it
       FitSession session;
       run_with_progress_bar("fit", [&](JobContext& ctx) { session = run_fit(o->req, &ctx); });
       save_session(o->out, session);
@@ -126,9 +140,9 @@ void add_fit_commands(Commands& c) {
   }
   {
     auto o = std::make_shared<SampleOptions>();
-    auto dir = std::make_shared<std::string>("assets/samples");
+    auto dir = std::make_shared<std::string>();
     CLI::App* s = c.root.add_subcommand("make-sample", "Synthesize the bundled sample photo, mask and keypoints");
-    s->add_option("--out", *dir, "Output folder")->capture_default_str();
+    s->add_option("--out", *dir, "Output folder (the bundled sample is assets/samples)")->required();
     s->add_option("--seed", o->seed, "Seed")->capture_default_str();
     s->add_option("--class", o->outfit_class, "Garment-template class")->capture_default_str();
     s->add_option("--width", o->width, "Image width")->capture_default_str();

@@ -3,11 +3,13 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <sstream>
 
 #include "app/commands.h"
+#include "core/fit/body_params_check.h"
 #include "core/util/error.h"
 #include "render/body_view.h"
 #include "ui/app_state.h"
@@ -32,9 +34,9 @@ std::vector<float> parse_floats(const std::string& option, const std::string& te
     try {
       size_t used = 0;
       out.push_back(std::stof(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
+      if (used != item.size() || !std::isfinite(out.back())) throw std::invalid_argument(item);
     } catch (const std::exception&) {
-      throw_error(option, "expected comma-separated numbers (e.g. 1.5,-2,0), got '" + text + "'");
+      throw_error(option, "expected comma-separated finite numbers (e.g. 1.5,-2,0), got '" + text + "'");
     }
   }
   return out;
@@ -103,6 +105,10 @@ std::function<int()> add_gui_commands(Commands& c) {
     req.preset = ra->preset;
     req.out_path = ra->out;
     if (!ra->betas.empty()) req.betas = parse_floats("render: --betas", ra->betas);
+    for (float b : req.betas)
+      if (std::abs(b) > kMaxAbsBeta)
+        throw_error("render: --betas", "expected shape coefficients within +-" + std::to_string(int(kMaxAbsBeta)) +
+                                           " (standard deviations), got '" + ra->betas + "'");
     auto& o = req.options;
     parse_size("render: --size", ra->size, o.width, o.height);
     o.show_points = ra->points;

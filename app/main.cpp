@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "app/commands.h"
+#include "core/util/error_text.h"
 #include "core/util/log.h"
 #include "core/util/runtime.h"
 
@@ -35,13 +36,13 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return root.exit(e);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "pointdrape: error: %s\n", e.what());
+    std::fprintf(stderr, "pointdrape: error: %s\n", pd::without_backtrace(e.what()).c_str());
     return 1;
   }
   try {
     if (root.get_subcommands().empty()) return gui();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "pointdrape: error: %s\n", e.what());
+    std::fprintf(stderr, "pointdrape: error: %s\n", pd::without_backtrace(e.what()).c_str());
     return 1;
   }
   return 0;

@@ -1,6 +1,7 @@
 // Body step logic (no ImGui): the body model loaded off the UI thread, re-posed when the pose changed.
 #include "ui/body.h"
 
+#include "core/fit/body_params_check.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "render/body_view.h"
@@ -43,6 +44,10 @@ void update_body(AppState& s) {
     s.body_job_reported = true;
   }
   if (s.body && s.pose_dirty) {
+    // A typed-in shape (Ctrl+click on a slider), a pose file or a state file may hold NaN/inf or
+    // values no body has: clamped with a message, never posed into NaN vertices.
+    if (const std::string changed = clamp_body_params(s.params); !changed.empty())
+      log_warning("body parameters out of range, clamped: ", changed);
     s.posed = s.body->pose(s.params);
     s.drape_points = s.body->drape_points(s.posed);
     s.pose_dirty = false;

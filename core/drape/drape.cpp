@@ -13,6 +13,7 @@ namespace pd {
 
 struct Draper::Impl {
   DrapeModel model;
+  std::string path;  // the model file, for messages
   bool loaded = false;
   mutable std::mutex mutex;
 };
@@ -23,9 +24,11 @@ Draper::Draper(Draper&&) noexcept = default;
 Draper& Draper::operator=(Draper&&) noexcept = default;
 
 void Draper::load(const std::string& model_path, const std::string& body_path) {
-  DrapeModel m = load_drape_model(model_path.empty() ? default_drape_model_path() : model_path, body_path);
+  const std::string path = model_path.empty() ? default_drape_model_path() : model_path;
+  DrapeModel m = load_drape_model(path, body_path);
   std::lock_guard<std::mutex> lock(impl_->mutex);
   impl_->model = std::move(m);
+  impl_->path = path;
   impl_->loaded = true;
 }
 
@@ -47,6 +50,9 @@ std::vector<float> Draper::drape(const std::vector<float>& code, const std::vect
   torch::Tensor o = torch::from_blob(const_cast<float*>(global_orient.data()), {1, 3}, torch::kFloat32);
   std::lock_guard<std::mutex> lock(impl_->mutex);
   torch::Tensor out = drape_world(impl_->model.net, p, o, z).contiguous();
+  if (!torch::isfinite(out).all().item<bool>())
+    throw_error(impl_->path, "the draping network's output is not finite (NaN/inf): corrupt weights, or non-finite "
+                             "body points or code");
   return std::vector<float>(out.data_ptr<float>(), out.data_ptr<float>() + out.numel());
 }
 

@@ -272,6 +272,7 @@ torch::Tensor DrapeNetImpl::head_forward(Head& h, const torch::Tensor& delta_raw
 torch::Tensor DrapeNetImpl::forward(const torch::Tensor& points, const torch::Tensor& codes) {
   if (points.dim() != 3 || points.size(2) != 3)
     throw_error("DrapeNet::forward", "points must be (B,N,3), got " + std::to_string(points.dim()) + "-D");
+  if (points.size(1) < 1) throw_error("DrapeNet::forward", "points must be (B,N,3) with N >= 1, got N = 0");
   if (codes.dim() != 2 || codes.size(1) != config_.code_dim || codes.size(0) != points.size(0))
     throw_error("DrapeNet::forward", "codes must be (B," + std::to_string(config_.code_dim) + ") with B = " +
                                          std::to_string(points.size(0)));

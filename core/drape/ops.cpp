@@ -349,6 +349,11 @@ struct AdaInFn : public torch::autograd::Function<AdaInFn> {
 // row keeps the one-pass variance accurate), combined in double across chunks
 // and threads.
 void strided_moments(const float* x, int64_t ld, int64_t N, int64_t C, double* mean, double* var) {
+  if (N <= 0) {  // no rows: zero moments (the shift below reads row 0)
+    std::fill(mean, mean + C, 0.0);
+    std::fill(var, var + C, 0.0);
+    return;
+  }
   const int nt = at::get_num_threads();
   std::vector<double> part(static_cast<size_t>(nt) * 2 * C, 0.0);
   std::vector<float> k(x, x + C);

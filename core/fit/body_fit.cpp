@@ -272,6 +272,8 @@ BodyFitOptions load_body_fit_options(const std::string& path_in) {
   nlohmann::json j = parse_json(read_file(path), path);
   check_config_version(j, path);
   read_opt(j, "focal", o.focal, path);
+  read_opt(j, "crop_size", o.crop_size, path);
+  read_opt(j, "crop_margin", o.crop_margin, path);
   read_opt(j, "rho", o.rho, path);
   read_opt(j, "zero_weight_keypoints", o.zero_weight_keypoints, path);
   read_opt(j, "min_confidence", o.min_confidence, path);
@@ -290,6 +292,12 @@ BodyFitOptions load_body_fit_options(const std::string& path_in) {
   read_opt(j, "pose_prior_jitter_rad", o.pose_prior_jitter_rad, path);
   read_opt(j, "pose_prior_covariance_reg", o.pose_prior_covariance_reg, path);
   read_opt(j, "seed", o.seed, path);
+  if (!std::isfinite(o.focal) || !(o.focal > 0))
+    throw_error(path + ": key 'focal'", "expected a focal length > 0 px, got " + std::to_string(o.focal));
+  if (o.crop_size < 64 || o.crop_size > 4096)
+    throw_error(path + ": key 'crop_size'", "expected 64 .. 4096 px, got " + std::to_string(o.crop_size));
+  if (!std::isfinite(o.crop_margin) || o.crop_margin < 0.5 || o.crop_margin > 10)
+    throw_error(path + ": key 'crop_margin'", "expected 0.5 .. 10, got " + std::to_string(o.crop_margin));
   return o;
 }
 
@@ -393,7 +401,22 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
         l.backward();
         return l;
       };
+      std::vector<torch::Tensor> good;  // the parameters before this chunk
+      for (const auto& t : params) good.push_back(t.detach().clone());
       double l = optim.step(closure).item<double>();
+      bool finite = std::isfinite(l);
+      for (const auto& t : params) finite = finite && torch::isfinite(t.detach()).all().item<bool>();
+      if (!finite) {
+        // Stop with the last good state restored (and shown), naming the step.
+        torch::NoGradGuard ng;
+        for (size_t i = 0; i < params.size(); ++i) params[i].detach().copy_(good[i]);
+        for (auto& t : params) t.set_requires_grad(false);
+        if (snapshot) snapshot->publish(BodyFitState{to_params(state), with_t(F.cam_, state.cam_t), stage, last});
+        throw_error("body fit", std::string("the loss or the parameters became non-finite (NaN/inf) in ") +
+                                    (stage == 0 ? std::string("the camera stage") : cat("stage ", stage, "/4")) +
+                                    ", L-BFGS step " + std::to_string(5 * c + 1) + "-" + std::to_string(5 * c + 5) +
+                                    ": keypoints or a silhouette with absurd values? The last finite state is kept");
+      }
       done += 5;
       publish(state, stage, l);
       if (c > 0 && std::abs(last - l) < 1e-6 * std::max(1.0, std::abs(l))) {

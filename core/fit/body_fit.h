@@ -24,7 +24,9 @@ namespace pd {
 struct Mask;
 
 struct BodyFitOptions {
-  double focal = 5000.0;
+  double focal = 5000.0;                        // px of the working crop, > 0
+  int crop_size = 512;                          // working crop side, px (the fit pipeline's crop)
+  double crop_margin = 1.2;                     // crop side / person box side
   double rho = 100.0;                           // Geman-McClure scale, pixels
   std::vector<int> zero_weight_keypoints = {1, 8, 9, 12};  // OpenPose neck and hips (FACTS)
   double min_confidence = 0.05;                 // keypoints below are ignored
@@ -43,7 +45,8 @@ struct BodyFitOptions {
 };
 
 // Reads assets/configs/fit_body.json (or `path`); missing keys keep their defaults,
-// wrong types are a pd::Error naming the key.
+// wrong types, a focal <= 0, a crop_size outside 64..4096 or a crop_margin outside 0.5..10
+// are a pd::Error naming the key.
 BodyFitOptions load_body_fit_options(const std::string& path = "");
 
 // Snapshot published while fitting (for a live overlay).

@@ -2,6 +2,7 @@
 #include "core/fit/fit_pipeline.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 
 #include "core/body/body_model.h"
@@ -26,6 +27,22 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 std::vector<unsigned> faces_of(const Body& body) { return body.faces(); }
 
 }  // namespace
+
+void check_keypoints_in_image(const PersonKeypoints& kp, const std::string& where, int width, int height) {
+  int inside = 0, detected = 0;
+  for (const auto& p : kp.points) {
+    if (!(p.confidence > 0.1f)) continue;
+    ++detected;
+    if (!std::isfinite(p.x) || !std::isfinite(p.y))
+      throw_error(where, "a detected keypoint has a non-finite position");
+    if (p.x >= -0.5f && p.y >= -0.5f && p.x <= width - 0.5f && p.y <= height - 0.5f) ++inside;
+  }
+  if (inside < kMinKeypointsInImage)
+    throw_error(where, std::to_string(inside) + " of " + std::to_string(detected) +
+                           " detected keypoints (confidence > 0.1) lie inside the " + std::to_string(width) + "x" +
+                           std::to_string(height) + " image, expected at least " +
+                           std::to_string(kMinKeypointsInImage) + ": keypoints of another image?");
+}
 
 CropTransform working_crop(const PersonKeypoints* kp, const Mask* mask, int size, double margin) {
   std::array<double, 4> box{1e30, 1e30, -1e30, -1e30};
@@ -82,6 +99,10 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
                    Snapshot<OutfitFitState>* outfit_snap) {
   auto t0 = std::chrono::steady_clock::now();
   if (in.image.empty()) throw_error("fit", "no image given");
+  if (in.image.width < kMinFitImageSide || in.image.height < kMinFitImageSide)
+    throw_error(in.image_source.describe(), "image is " + std::to_string(in.image.width) + "x" +
+                                                std::to_string(in.image.height) + ", expected at least " +
+                                                std::to_string(kMinFitImageSide) + " px on each side to fit a person");
   if (req.fit_outfit && in.mask.data.empty()) throw_error("fit", "no cloth mask given");
   for (const auto& [m, src] : {std::pair<const Mask*, const InputSource*>{&in.mask, &in.mask_source},
                                {&in.person_mask, &in.person_mask_source}})
@@ -108,8 +129,13 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
   const Mask& person_mask = in.person_mask;
   s.image_width = image.width;
   s.image_height = image.height;
-  const int S = req.crop_size;
-  s.crop = working_crop(&kp, mask.data.empty() ? nullptr : &mask, S, req.crop_margin);
+  check_keypoints_in_image(kp, in.keypoints_source.describe(), image.width, image.height);
+  BodyFitOptions bopt = load_body_fit_options(req.body_config);
+  const int S = req.crop_size > 0 ? req.crop_size : bopt.crop_size;
+  const double margin = req.crop_margin > 0 ? req.crop_margin : bopt.crop_margin;
+  s.inputs.crop_size = S;
+  s.inputs.crop_margin = margin;
+  s.crop = working_crop(&kp, mask.data.empty() ? nullptr : &mask, S, margin);
   s.keypoints_crop = kp;
   for (auto& p : s.keypoints_crop.points) {
     auto c = s.crop.to_crop(p.x, p.y);
@@ -122,7 +148,6 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
 
   s.body_path = req.body_path.empty() ? default_body_path() : absolute(req.body_path);
   Body body(s.body_path);
-  BodyFitOptions bopt = load_body_fit_options(req.body_config);
   auto tb = std::chrono::steady_clock::now();
   BodyFitResult bf = fit_body(body, s.keypoints_crop, S, S, bopt, ctx, body_snap,
                               person_crop_mask.data.empty() ? nullptr : &person_crop_mask);
@@ -138,7 +163,7 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
 
   if (req.fit_outfit) {
     OutfitFitOptions oopt = load_outfit_fit_options(req.outfit_config);
-    OutfitModel model = load_outfit_model(req.model_path);
+    OutfitModel model = load_outfit_model(req.model_path, s.body_path);
     oopt.start_candidates = model.codes;
     s.model_source = model.source;
     const int So = oopt.image_size;

@@ -32,8 +32,8 @@ struct FitRequest {
   std::string body_path;    // "" = default body
   std::string model_path;   // "" = default draping model (see load_outfit_model)
   std::string body_config, outfit_config;  // "" = assets/configs/fit_body.json / fit_outfit.json
-  int crop_size = 512;      // body-fit crop
-  double crop_margin = 1.2;
+  int crop_size = 0;        // body-fit crop, px (0 = the body-fit config's crop_size)
+  double crop_margin = 0;   // person box -> crop side (0 = the body-fit config's crop_margin)
   bool fit_outfit = true;
 };
 
@@ -53,6 +53,14 @@ struct FitInputs {
 // Loads each input `given` does not hold (its source not given()) from the file `request`
 // names, with the request's frame, mask options and person. pd::Error naming what is missing.
 FitInputs load_fit_inputs(const FitRequest& request, FitInputs given = {});
+
+// The smallest photo a person is fitted in, and the fewest detected keypoints that must lie
+// inside it (fit_body needs 4).
+constexpr int kMinFitImageSide = 32;
+constexpr int kMinKeypointsInImage = 4;
+// pd::Error naming `where` unless at least kMinKeypointsInImage keypoints of confidence > 0.1
+// lie inside the width x height image (pixel centres at integers) and all of them are finite.
+void check_keypoints_in_image(const PersonKeypoints& kp, const std::string& where, int width, int height);
 
 struct FitSession {
   FitRequest inputs;                   // the inputs' paths absolute ("" for one edited in the app)

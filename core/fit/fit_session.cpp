@@ -1,9 +1,11 @@
 // The fit session folder <-> FitSession (see fit_session.h).
 #include "core/fit/fit_session.h"
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "core/fit/body_params_check.h"
 #include "core/io/session_io.h"
 #include "core/util/error.h"
 
@@ -14,7 +16,7 @@ namespace pd {
 void save_session(const std::string& dir, const FitSession& s) {
   nlohmann::json j;
   j["format"] = kSessionFormat;
-  j["version"] = 1;
+  j["version"] = kSessionVersion;
   SessionFolder f;
   // An input edited in the app is saved into the folder and named by its file there.
   FitRequest in = s.inputs;
@@ -132,6 +134,17 @@ FitSession load_session(const std::string& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw_error(path + ": " + field, std::string("missing or wrong type: ") + e.what());
   }
+  // Values the fit could not have written: a crop that maps every keypoint to one pixel (scale 0),
+  // non-finite or absurd body parameters, a non-finite code.
+  if (!(s.image_width > 0 && s.image_height > 0)) throw_error(path + ": image_size", "expected a positive width and height");
+  if (!std::isfinite(s.crop.scale) || !(s.crop.scale > 0) || !std::isfinite(s.crop.dx) || !std::isfinite(s.crop.dy))
+    throw_error(path + ": crop", "expected a finite scale > 0 and finite dx, dy, got scale " + std::to_string(s.crop.scale));
+  if (s.crop.size <= 0) throw_error(path + ": crop.size", "expected a positive crop size");
+  check_body_params(s.body, path + ": body");
+  for (size_t i = 0; i < s.code.size(); ++i)
+    if (!std::isfinite(s.code[i])) throw_error(path + ": outfit.code[" + std::to_string(i) + "]", "expected a finite number");
+  for (float v : f.points)
+    if (!std::isfinite(v)) throw_error(dir + "/" + kSessionPoints, "expected finite point coordinates");
   s.points = std::move(f.points);
   if (f.has_keypoints) s.keypoints_crop = f.keypoints;
   // The edited inputs are files of this folder (named relative to it).

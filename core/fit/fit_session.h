@@ -12,7 +12,11 @@
 
 namespace pd {
 
-void save_session(const std::string& dir, const FitSession& session);  // atomic files
-FitSession load_session(const std::string& dir);                       // pd::Error naming file and field
+// Writes the whole folder atomically (a staging folder swapped in: core/io/session_io.h); a save
+// that fails leaves the old session as it was.
+void save_session(const std::string& dir, const FitSession& session);
+// pd::Error naming file and field: of another version, files that do not match session.json's
+// manifest, a crop scale <= 0, non-finite or absurd body parameters (body_params_check.h).
+FitSession load_session(const std::string& dir);
 
 }  // namespace pd

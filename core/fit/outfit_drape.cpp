@@ -5,6 +5,7 @@
 #include "core/body/body_model.h"
 #include "core/drape/model_file.h"
 #include "core/drape/network.h"
+#include "core/fit/body_params_check.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/log.h"
@@ -43,7 +44,7 @@ std::pair<torch::Tensor, torch::Tensor> body_input(const Body& body, const BodyP
 
 }  // namespace
 
-OutfitModel load_outfit_model(const std::string& path_in) {
+OutfitModel load_outfit_model(const std::string& path_in, const std::string& body_path) {
   std::string path = path_in;
   if (path.empty()) {
     path = default_drape_model_path();
@@ -55,7 +56,7 @@ OutfitModel load_outfit_model(const std::string& path_in) {
   }
   if (!std::filesystem::exists(path)) throw_error(path, "model file not found");
   if (ends_with(path, ".json")) return untrained(path);
-  DrapeModel dm = load_drape_model(path);
+  DrapeModel dm = load_drape_model(path, body_path);
   dm.net->eval();
   OutfitModel m;
   m.net = std::make_shared<DrapeNet>(dm.net);
@@ -67,12 +68,17 @@ OutfitModel load_outfit_model(const std::string& path_in) {
 
 DrapeFunction make_drape_function(const OutfitModel& model, const Body& body, const BodyParams& params) {
   if (!model.net) throw_error("make_drape_function", "no model loaded");
+  check_body_params(params, "drape: body");
   auto [pts, glob] = body_input(body, params);
   auto net = model.net;
   for (auto& p : (*net)->parameters()) p.set_requires_grad(false);
-  return [net, pts = pts, glob = glob](const torch::Tensor& codes) {
+  return [net, pts = pts, glob = glob, source = model.source](const torch::Tensor& codes) {
     const int64_t T = codes.size(0);
-    return drape_world(*net, pts.expand({T, -1, -1}).contiguous(), glob.expand({T, -1}).contiguous(), codes);
+    torch::Tensor out = drape_world(*net, pts.expand({T, -1, -1}).contiguous(), glob.expand({T, -1}).contiguous(), codes);
+    if (!torch::isfinite(out).all().item<bool>())
+      throw_error(source, "the draping network's output is not finite (NaN/inf): corrupt weights, or a non-finite "
+                          "outfit code");
+    return out;
   };
 }
 

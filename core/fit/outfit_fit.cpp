@@ -303,6 +303,10 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
       g.losses[t] = l.item<double>();
       total_loss = total_loss + l;
     }
+    for (double l : g.losses)
+      if (!std::isfinite(l))
+        throw_error("outfit fit", "the mask loss is not finite (NaN/inf) in the phase from iteration " +
+                                      std::to_string(it_global) + ": a non-finite drape or camera; the best code so far is the last good state");
     g.loss = since(ta);
     ta = clk::now();
     total_loss.backward();

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "core/body/body_model.h"
+#include "core/fit/body_params_check.h"
 #include "core/fit/outfit_drape.h"
 #include "core/fit/soft_render.h"
 #include "core/io/ply.h"
@@ -20,11 +21,12 @@ std::vector<float> retarget_outfit(const FitSession& s, const BodyParams& params
   std::string mp = model_path;
   if (mp.empty() && s.model_source.rfind("untrained:", 0) == 0) mp = s.model_source.substr(10);
   else if (mp.empty()) mp = s.model_source;
-  OutfitModel model = load_outfit_model(mp);
+  OutfitModel model = load_outfit_model(mp, body.path());
   return drape_outfit(model, body, params, s.code);
 }
 
 void write_retarget(const FitSession& s, const BodyParams& params, const std::string& out, const std::string& model_path) {
+  check_body_params(params, "retarget");
   std::vector<float> pts = retarget_outfit(s, params, model_path);
   std::string ext = fs::path(out).extension().string();
   if (ext == ".ply") {

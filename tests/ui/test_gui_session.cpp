@@ -31,10 +31,11 @@ constexpr int kW = 320, kH = 480;
 
 struct TinySession {
   pd::ui::testing::TempDir tmp;
-  fs::path dir = tmp.dir;
+  fs::path dir = tmp.dir / "session";  // the session folder (saving swaps it whole)
+  fs::path inputs = tmp.dir / "inputs";  // the photo and mask it was fitted to
   pd::FitSession session;
   explicit TinySession(const std::string& name) : tmp(name) {
-    fs::create_directories(dir / "inputs");
+    fs::create_directories(inputs);
     // Photo: blue with a lighter box where the torso is; mask: that box.
     pd::ImageU8 img{kW, kH, 3, std::vector<uint8_t>(size_t(kW) * kH * 3)};
     pd::Mask mask{kW, kH, std::vector<uint8_t>(size_t(kW) * kH, 0)};
@@ -45,11 +46,11 @@ struct TinySession {
         for (int k = 0; k < 3; ++k) img.at(x, y, k) = c[k];
         mask.at(x, y) = box;
       }
-    pd::save_image((dir / "inputs" / "photo.png").string(), img);
-    pd::save_mask((dir / "inputs" / "mask.png").string(), mask);
+    pd::save_image((inputs / "photo.png").string(), img);
+    pd::save_mask((inputs / "mask.png").string(), mask);
     pd::FitSession& s = session;
-    s.inputs.image = (dir / "inputs" / "photo.png").string();
-    s.inputs.mask = (dir / "inputs" / "mask.png").string();
+    s.inputs.image = (inputs / "photo.png").string();
+    s.inputs.mask = (inputs / "mask.png").string();
     s.inputs.mask_options.format = pd::MaskFormat::Binary;
     s.image_width = kW;
     s.image_height = kH;
@@ -177,7 +178,7 @@ TEST(GuiSession, AMalformedSessionNamesTheFileAndKeepsTheState) {
   EXPECT_FLOAT_EQ(s.params.betas[2], 1.25f);
   // The photo missing: the error names it.
   TinySession ts2("pd_gui_session_nophoto");
-  fs::remove(ts2.dir / "inputs" / "photo.png");
+  fs::remove(ts2.inputs / "photo.png");
   try {
     open_session(s, ts2.dir.string());
     FAIL() << "expected pd::Error";
