@@ -73,7 +73,11 @@ BodyParams parse_body_params(const std::string& preset, const std::vector<float>
       throw_error("--betas", "expected finite shape coefficients within +-" + std::to_string(int(kMaxAbsBeta)) +
                                  " (standard deviations), got " + [&] {
                                    std::string r;
-                                   for (float b : betas) r += (r.empty() ? "" : ",") + std::to_string(b);
+                                   for (float b : betas) {
+                                     char v[32];
+                                     std::snprintf(v, sizeof v, "%g", static_cast<double>(b));
+                                     r += (r.empty() ? "" : ",") + std::string(v);
+                                   }
                                    return r;
                                  }());
     }

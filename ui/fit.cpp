@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "core/fit/fit_session.h"
+#include "core/io/session_io.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "ui/app_state.h"
@@ -51,6 +52,7 @@ void start_fit(AppState& s) {
   }
   for (const std::string* p : {&req.image, &req.mask, &req.keypoints})
     if (!std::filesystem::exists(*p)) throw_error(*p, "file not found");
+  check_session_folder_target(out);  // before the fit, not after it
   req.body_path = s.loaded_body_path;
   req.model_path = s.outfit.model_path;
   req.outfit_config = f.outfit_config;

@@ -153,20 +153,26 @@ DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const Drape
       torch::Tensor loss = opt.chamfer_weight * chamfer_squared(pred, b.target).mean();
       if (opt.emd_weight > 0) loss = loss + opt.emd_weight * emd_loss(pred, b.target, opt.emd).mean();
       const double lv = loss.item<double>();
-      // A non-finite loss stops training before the step: the weights and codes stay those of the
-      // last good step, and the last checkpoint is left as it was (a NaN model is never written).
-      if (!std::isfinite(lv))
-        throw_error("train-drape", "the loss is not finite (" + std::to_string(lv) + ") at epoch " +
+      opt_net.zero_grad();
+      opt_codes.zero_grad();
+      loss.backward();
+      // A non-finite loss or gradient stops training before the step: the weights and codes stay
+      // those of the last good step, and the last checkpoint is left as it was (a NaN model is
+      // never written). A NaN target can give a finite loss (the nearest-neighbour minimum skips
+      // it) but a NaN gradient, hence both checks.
+      std::vector<torch::Tensor> finite{torch::isfinite(loss.detach())};
+      for (const auto& p : net->parameters())
+        if (p.grad().defined()) finite.push_back(torch::isfinite(p.grad()).all());
+      if (codes.grad().defined()) finite.push_back(torch::isfinite(codes.grad()).all());
+      if (!torch::stack(finite).all().item<bool>())
+        throw_error("train-drape", "the loss or its gradient is not finite (loss " + std::to_string(lv) + ") at epoch " +
                                        std::to_string(epoch + 1) + ", step " + std::to_string(s0 / opt.batch + 1) +
                                        " of " + std::to_string(steps_per_epoch) + " (training step " +
                                        std::to_string(log.steps + 1) +
                                        "): NaN/inf in the training data (check-data) or a diverging learning rate; " +
-                                       (opt.checkpoint.empty() ? std::string("no checkpoint")
-                                                               : "the checkpoint " + opt.checkpoint) +
-                                       " keeps the last complete epoch");
-      opt_net.zero_grad();
-      opt_codes.zero_grad();
-      loss.backward();
+                                       (!opt.checkpoint.empty() && std::filesystem::exists(opt.checkpoint)
+                                            ? "the checkpoint " + opt.checkpoint + " keeps the last complete epoch"
+                                            : std::string("no model is written")));
       opt_net.step();
       opt_codes.step();
       sum += lv;

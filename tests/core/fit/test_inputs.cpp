@@ -14,6 +14,7 @@
 #include "core/io/mask.h"
 #include "core/util/error.h"
 #include "tests/temp_dir.h"
+#include "tests/test_util.h"
 
 namespace fs = std::filesystem;
 using namespace pd;
@@ -31,14 +32,7 @@ ImageU8 make_image(int w, int h, int c, uint8_t fill = 0) {
   return img;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using pd_test::error_of;
 
 }  // namespace
 

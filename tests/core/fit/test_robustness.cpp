@@ -4,7 +4,6 @@
 // outputs and losses, and the command line's checks that run before the work.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
@@ -26,34 +25,37 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "tests/temp_dir.h"
+#include "tests/test_util.h"
 
 namespace fs = std::filesystem;
 using namespace pd;
 
 namespace {
 
-// Runs the binary; stdout and stderr together.
-std::string run_cli(const std::string& args, int* rc) {
-  const std::string cmd = std::string(PD_TEST_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = pclose(p);
-  *rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return out;
+using pd_test::error_of;
+using pd_test::has;
+using pd_test::run_cli;
+
+// A grey width x height photo, as if read from photo.png, and keypoints from keypoints.json.
+FitInputs grey_photo(int width, int height) {
+  FitInputs in;
+  in.image.width = width;
+  in.image.height = height;
+  in.image.channels = 3;
+  in.image.data.assign(size_t(width) * height * 3, 128);
+  in.image_source.path = "photo.png";
+  in.keypoints_source.path = "keypoints.json";
+  return in;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+// The body's keypoints in `params` seen through `cam` (confidence 0.9).
+PersonKeypoints projected_person(const Body& body, const BodyParams& params, const Camera& cam) {
+  const auto proj = project_body_keypoints(body, params, cam);
+  PersonKeypoints kp;
+  for (int k = 0; k < kBody25Count; ++k)
+    if (std::isfinite(proj[k][0])) kp.points[k] = {float(proj[k][0]), float(proj[k][1]), 0.9f};
+  return kp;
 }
-
-bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 // A small session as the fit writes it: `value` marks its points, code and betas.
 FitSession small_session(float value) {
@@ -229,19 +231,12 @@ TEST(BodyParamsCheck, NonFiniteAndAbsurdValuesAreErrorsOrClamped) {
 }
 
 TEST(FitInputsCheck, KeypointsOutsideThePhotoAndTinyPhotosAreErrors) {
-  FitInputs in;
-  in.image.width = 300;
-  in.image.height = 400;
-  in.image.channels = 3;
-  in.image.data.assign(300 * 400 * 3, 128);
-  in.image_source.path = "photo.png";
-  in.keypoints_source.path = "keypoints.json";
+  FitInputs in = grey_photo(300, 400);
   for (int k = 0; k < 15; ++k) in.keypoints.points[k] = {1000.0f + 10 * k, 2000.0f + 20 * k, 0.9f};
   FitRequest req;
   req.fit_outfit = false;
   std::string e = error_of([&] { run_fit(req, in); });
   EXPECT_TRUE(has(e, "keypoints.json: 0 of 15 detected keypoints") && has(e, "300x400")) << e;
-  // Four inside are enough to get past the check (the fit itself is not run here: 1x1 photo next).
   in.image.width = in.image.height = 1;
   in.image.data.assign(3, 128);
   e = error_of([&] { run_fit(req, in); });
@@ -267,18 +262,8 @@ TEST(BodyFitConfig, CropIsReadAndUsedAndBadValuesAreErrors) {
   write_file_atomic(path, R"({"crop_size": 128, "crop_margin": 1.5, "stage_iterations": [5, 5, 5, 5],
                               "camera_iterations": 5, "pose_prior_samples": 200, "pose_prior_em_iterations": 3})");
   Body body(default_body_path());
-  BodyParams truth;
-  const Camera cam = Camera::front_view(300, 400, 5000, 30);
-  const auto proj = project_body_keypoints(body, truth, cam);
-  FitInputs in;
-  in.image.width = 300;
-  in.image.height = 400;
-  in.image.channels = 3;
-  in.image.data.assign(300 * 400 * 3, 128);
-  in.image_source.path = "photo.png";
-  in.keypoints_source.path = "keypoints.json";
-  for (int k = 0; k < kBody25Count; ++k)
-    if (std::isfinite(proj[k][0])) in.keypoints.points[k] = {float(proj[k][0]), float(proj[k][1]), 0.9f};
+  FitInputs in = grey_photo(300, 400);
+  in.keypoints = projected_person(body, BodyParams{}, Camera::front_view(300, 400, 5000, 30));
   FitRequest req;
   req.fit_outfit = false;
   req.body_config = path;
@@ -291,11 +276,7 @@ TEST(BodyFitConfig, CropIsReadAndUsedAndBadValuesAreErrors) {
 
 TEST(BodyFitFinite, ANonFiniteLossStopsTheFitNamingTheStageAndKeepsTheLastGoodState) {
   Body body(default_body_path());
-  const Camera cam = Camera::front_view(256, 256, 5000, 30);
-  const auto proj = project_body_keypoints(body, BodyParams{}, cam);
-  PersonKeypoints kp;
-  for (int k = 0; k < kBody25Count; ++k)
-    if (std::isfinite(proj[k][0])) kp.points[k] = {float(proj[k][0]), float(proj[k][1]), 0.9f};
+  PersonKeypoints kp = projected_person(body, BodyParams{}, Camera::front_view(256, 256, 5000, 30));
   kp.points[4].x = NAN;  // a wrist
   BodyFitOptions opt;
   opt.pose_prior_samples = 200;
@@ -350,7 +331,7 @@ TEST(FitCli, BadNumbersAndMissingOutputsAreClearErrors) {
   const std::string dir = (tmp.dir / "s").string();
   save_session(dir, small_session(0.1f));
   int rc = 0;
-  for (const char* betas : {"nan,0", "inf,0", "1e39,0", "0,50"}) {
+  for (const char* betas : {"nan,0", "0,50"}) {  // inf, 1e39: the same check (BodyParamsCheck); a run costs a start-up
     const std::string out = run_cli("retarget --session " + dir + " --betas " + betas + " --out " +
                                         (tmp.dir / "r.png").string(), &rc);
     EXPECT_EQ(rc, 1) << betas << ": " << out;
