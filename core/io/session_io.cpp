@@ -69,10 +69,17 @@ void exchange_folders(const fs::path& a, const fs::path& b) {
   fs::rename(aside, a);
 }
 
+// `dir` absolute and normal, without a trailing separator ("s/" names the folder s).
+fs::path folder_path(const std::string& dir) {
+  fs::path p = fs::absolute(dir).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  return p;
+}
+
 }  // namespace
 
 void check_session_folder_target(const std::string& dir) {
-  const fs::path d(dir);
+  const fs::path d = folder_path(dir);
   std::error_code ec;
   if (fs::exists(d, ec)) {
     if (!fs::is_directory(d, ec)) throw_error(dir, "is a file, expected a session folder (new, empty, or a fit session)");
@@ -81,7 +88,7 @@ void check_session_folder_target(const std::string& dir) {
                        "session to replace (saving swaps the whole folder)");
   }
   // The parent must take the staging folder beside `dir`: probe it now rather than after a fit.
-  const fs::path parent = fs::absolute(d).lexically_normal().parent_path();
+  const fs::path parent = d.parent_path();
   fs::create_directories(parent, ec);
   if (ec) throw_error(parent.string(), "cannot create the folder of the session: " + ec.message());
   if (::access(parent.c_str(), W_OK | X_OK) != 0)
@@ -90,7 +97,7 @@ void check_session_folder_target(const std::string& dir) {
 
 void write_session_folder(const std::string& dir_in, const SessionFolder& f) {
   check_session_folder_target(dir_in);
-  const fs::path dir = fs::absolute(dir_in).lexically_normal();
+  const fs::path dir = folder_path(dir_in);
   // Everything is written into a staging folder beside `dir`, which is then swapped in whole:
   // a save that fails or is killed partway leaves the old session as it was.
   const fs::path staging = dir.parent_path() / ("." + dir.filename().string() + ".saving" + std::to_string(::getpid()));

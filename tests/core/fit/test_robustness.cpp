@@ -118,6 +118,10 @@ TEST(SessionAtomic, AFailedSaveLeavesTheOldSessionWholeAndLoadable) {
   EXPECT_TRUE(fs::is_regular_file(dir + "/overlay.png"));
   EXPECT_EQ(read_file(dir + "/notes.txt"), "mine");
   EXPECT_EQ(read_file(dir + "/renders/front.png"), "png");
+  // A trailing separator names the same folder.
+  save_session(dir + "/", small_session(0.125f));
+  EXPECT_EQ(load_session(dir).code, std::vector<float>(8, 0.125f));
+  EXPECT_EQ(read_file(dir + "/notes.txt"), "mine");
 }
 
 TEST(SessionAtomic, AMixedFolderIsRefused) {
