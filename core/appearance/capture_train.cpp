@@ -363,7 +363,7 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
 
   const std::string body_path = o.body_path.empty() ? default_body_path() : o.body_path;
   Body body(body_path);
-  OutfitModel drape = load_outfit_model(o.drape_model);
+  OutfitModel drape = load_outfit_model(o.drape_model, body_path);
   const std::string drape_fp = std::filesystem::exists(drape.source) ? body_fingerprint(drape.source) : "";
 
   // Renderer: the prior (or --init), else a fresh one.

@@ -68,7 +68,7 @@ AppearanceRenderer::AppearanceRenderer(const std::string& path, const std::strin
   appearance_.renderer->eval();
   appearance_.renderer->fold_batchnorm();  // inference only from here on
   body_ = std::make_unique<Body>(bp);
-  drape_ = std::make_shared<OutfitModel>(load_outfit_model(drape_model));
+  drape_ = std::make_shared<OutfitModel>(load_outfit_model(drape_model, bp));
   if (appearance_.point_descriptors.defined()) {
     const std::string fp = std::filesystem::exists(drape_->source) ? body_fingerprint(drape_->source) : "";
     if (!appearance_.drape_fingerprint.empty() && fp != appearance_.drape_fingerprint)

@@ -132,7 +132,7 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
   if (info.outfit_ids.empty()) throw_error(o.data, "no outfits in the dataset");
   size_t n_outfits = o.max_outfits > 0 ? std::min<size_t>(o.max_outfits, info.outfit_ids.size()) : info.outfit_ids.size();
   Body body(default_body_path());
-  OutfitModel model = load_outfit_model(o.model);
+  OutfitModel model = load_outfit_model(o.model, default_body_path());
   OutfitFitOptions oopt = load_outfit_fit_options(o.outfit_config);
   oopt.start_candidates = model.codes;
   BodyFitOptions bopt = load_body_fit_options();
