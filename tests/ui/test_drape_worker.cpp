@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "core/body/body.h"
+#include "core/io/npz.h"
 #include "core/util/files.h"
 #include "ui/drape_worker.h"
 
@@ -114,9 +115,18 @@ TEST(DrapeWorker, MissingModelIsReportedAndDrapesFailCleanly) {
 }
 
 TEST(DrapeWorker, AModelTrainedForAnotherBodyIsRefused) {
-  // Any other file as "the body": its fingerprint cannot match the model's.
+  // Another valid body (the bundled one with its template moved 1 cm up): its fingerprint cannot
+  // match the model's.
   const std::string other = (std::filesystem::temp_directory_path() / ("pd_other_body_" + std::to_string(::getpid()) + ".npz")).string();
-  std::ofstream(other) << "not the body the model was trained for";
+  {
+    pd::NpzArchive body = pd::read_npz(pd::default_body_path());
+    pd::NpyArray& vt = body.at("v_template");
+    std::vector<double> v(size_t(vt.numel()));
+    for (size_t i = 0; i < v.size(); ++i) v[i] = vt.as_double(int64_t(i)) + (i % 3 == 1 ? 0.01 : 0.0);
+    vt = vt.itemsize() == 8 ? pd::NpyArray::from_doubles(v, vt.shape)
+                            : pd::NpyArray::from_floats(std::vector<float>(v.begin(), v.end()), vt.shape);
+    pd::write_npz(other, body);
+  }
   DrapeWorker w;
   w.load_model("", other);
   ASSERT_TRUE(wait_for([&] { return !w.busy(); }));

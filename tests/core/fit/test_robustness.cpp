@@ -311,7 +311,7 @@ TEST(OutfitModelChecks, AnotherBodyAndNonFiniteOutputsAreErrorsNamingTheModel) {
   e = error_of([&] { retarget_outfit(s, s.body, ""); });
   EXPECT_TRUE(has(e, "another body")) << e;
 
-  // NaN weights: the drape is an error naming the model, never NaN points.
+  // NaN weights: refused when the model loads, naming the model.
   m.body_fingerprint = body_fingerprint(default_body_path());
   {
     torch::NoGradGuard ng;
@@ -319,10 +319,20 @@ TEST(OutfitModelChecks, AnotherBodyAndNonFiniteOutputsAreErrorsNamingTheModel) {
   }
   const std::string nan_model = (tmp.dir / "nan.pt").string();
   save_drape_model(m, nan_model);
-  const OutfitModel om = load_outfit_model(nan_model, default_body_path());
+  e = error_of([&] { load_outfit_model(nan_model, default_body_path()); });
+  EXPECT_TRUE(has(e, nan_model) && has(e, "NaN")) << e;
+  // Finite weights whose output overflows: the drape is an error naming the model, never
+  // non-finite points.
+  {
+    torch::NoGradGuard ng;
+    for (auto& w : m.net->parameters()) w.fill_(1e30f);
+  }
+  const std::string huge_model = (tmp.dir / "huge.pt").string();
+  save_drape_model(m, huge_model);
+  const OutfitModel om = load_outfit_model(huge_model, default_body_path());
   Body body(default_body_path());
   e = error_of([&] { drape_outfit(om, body, BodyParams{}, std::vector<float>(cfg.code_dim, 0.1f)); });
-  EXPECT_TRUE(has(e, nan_model) && has(e, "not finite")) << e;
+  EXPECT_TRUE(has(e, huge_model) && has(e, "not finite")) << e;
   // Non-finite shape coefficients are refused before the network runs.
   BodyParams p;
   p.betas[0] = NAN;
