@@ -12,7 +12,9 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "drape_test_data.h"
-#include "tests/error_of.h"
+#include "tests/test_util.h"
+
+using pd_test::error_of;
 #include "tests/temp_dir.h"
 
 namespace fs = std::filesystem;

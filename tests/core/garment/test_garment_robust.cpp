@@ -17,7 +17,9 @@
 #include "core/garment/dataset_io.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
-#include "tests/error_of.h"
+#include "tests/test_util.h"
+
+using pd_test::error_of;
 #include "tests/temp_dir.h"
 
 using namespace pd;
