@@ -1,4 +1,4 @@
-// Subcommands: train-drape, eval-drape, compare-garments, bench drape.
+// Subcommands: train-drape, eval-drape, make-sliders, eval-sliders, compare-garments, bench drape.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -17,6 +17,7 @@
 #include "core/eval/dataset_distance.h"
 #include "core/eval/drape_bench.h"
 #include "core/eval/eval_drape.h"
+#include "core/eval/eval_sliders.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/job.h"
@@ -173,6 +174,48 @@ void add_drape_commands(Commands& c) {
             "the stored target points against an independent area-uniform resampling of the same simulated surface "
             "(as many points), same Chamfer convention: what a prediction exactly on the true surface scores";
       }
+      std::printf("%s\n", (o->json ? j.dump() : j.dump(2)).c_str());
+    });
+  }
+  {
+    auto o = std::make_shared<MakeSlidersOptions>();
+    CLI::App* s = c.root.add_subcommand(
+        "make-sliders", "Fit the semantic outfit sliders (longer, wider, looser, longer sleeves) to a model's training codes");
+    s->add_option("--model", o->model, "Model file (default: the shipped model)");
+    s->add_option("--garments-config", o->garment_config,
+                  "Garment generator config the training set was made with (default: the bundled garments.json)");
+    s->add_option("--body", o->body, "Body model (default: the bundled body)");
+    s->add_option("--seed", o->seed, "make-garments --seed of the training set")->capture_default_str();
+    s->add_option("--split", o->split, "make-garments --split of the training set")->capture_default_str();
+    s->add_option("--min-samples", o->min_samples, "Fewest outfits of a class that get a slider")->capture_default_str();
+    s->add_option("--min-r2", o->min_r2_heldout, "Lowest held-out R^2 of a parameter on the codes that gets a slider")
+        ->capture_default_str();
+    s->add_option("--out", o->out, "Sliders JSON to write")->required();
+    s->callback([o] {
+      nlohmann::json j;
+      run_with_progress_bar("make-sliders", [&](JobContext& ctx) { j = make_outfit_sliders(*o, &ctx); });
+      std::printf("%s\n", j.dump(2).c_str());
+    });
+  }
+  {
+    struct Opts : EvalSlidersOptions {
+      bool json = false;
+    };
+    auto o = std::make_shared<Opts>();
+    CLI::App* s = c.root.add_subcommand(
+        "eval-sliders", "Measure the semantic sliders on draped clouds: own feature change against the others'");
+    s->add_option("--model", o->model, "Model file (default: the shipped model)");
+    s->add_option("--sliders", o->sliders, "Sliders JSON (default: the shipped assets/models/outfit_sliders.json)");
+    s->add_option("--body", o->body, "Body model (default: the bundled body)");
+    s->add_option("--codes", o->codes_per_class, "Training codes per class")->capture_default_str();
+    s->add_option("--amount", o->amount, "Each code is draped at -amount, 0, +amount")->capture_default_str();
+    s->add_option("--class", o->only_class, "Only this outfit class");
+    s->add_option("--half", o->half, "Codes measured: 1 = odd half of each class (make-sliders validated on the even), 0 = even")
+        ->capture_default_str();
+    s->add_flag("--json", o->json, "Print one JSON object");
+    s->callback([o] {
+      nlohmann::json j;
+      run_with_progress_bar("eval-sliders", [&](JobContext& ctx) { j = eval_outfit_sliders(*o, &ctx); });
       std::printf("%s\n", (o->json ? j.dump() : j.dump(2)).c_str());
     });
   }

@@ -9,6 +9,7 @@
 #include "core/body/body_model.h"
 #include "core/io/torch_archive.h"
 #include "core/util/error.h"
+#include "core/util/hash.h"
 #include "core/util/files.h"
 
 namespace pd {
@@ -27,14 +28,7 @@ void check_body_fingerprint(const std::string& path, const std::string& what, co
 
 std::string body_fingerprint(const std::string& body_path) {
   const std::string bytes = read_file(body_path);
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  return fnv1a64_hex(bytes.data(), bytes.size());
 }
 
 DrapeModel make_drape_model(const DrapeConfig& config, int num_codes, double init_std, uint64_t seed) {

@@ -42,6 +42,40 @@ std::string pick_sequence(std::mt19937_64& rng) {
   std::discrete_distribution<int> d(w.begin(), w.end());
   return names[d(rng)];
 }
+
+// An outfit drawn but not simulated: body shape, class, template parameters, rest mesh.
+// `rng` continues with the draws generate() makes next (the pose sequence).
+struct OutfitDraw {
+  std::mt19937_64 rng;
+  BodyParams bp;
+  TemplateBody tb;
+  std::string cls;
+  nlohmann::json params;
+  GarmentBuild g;
+};
+
+// Outfits whose rest mesh has fewer vertices are redrawn.
+constexpr int kMinOutfitVertices = 1000;
+
+OutfitDraw draw_outfit(const GarmentGenerator& gen, uint64_t effective_seed, int index, int attempt,
+                       const std::string& only_class) {
+  OutfitDraw d;
+  d.rng.seed(splitmix(effective_seed ^ splitmix(static_cast<uint64_t>(index) * 1000003ull + attempt)));
+  const nlohmann::json& bc = gen.config.at("body");
+  const double beta_sigma = bc.value("betas_sigma", 1.0), beta_clip = bc.value("betas_clip", 2.0);
+  const int num_betas = std::min(10, std::min(bc.value("num_betas", 10), gen.body->num_betas()));
+  std::normal_distribution<double> N(0.0, beta_sigma);
+  for (int k = 0; k < num_betas; ++k) d.bp.betas[k] = static_cast<float>(std::clamp(N(d.rng), -beta_clip, beta_clip));
+  PosedBody rest = gen.body->pose(d.bp);
+  d.tb.vertices = rest.vertices;
+  d.tb.faces.assign(gen.body->faces().begin(), gen.body->faces().end());
+  d.tb.parts = gen.body->parts();
+  d.tb.joints = rest.joints;
+  d.cls = only_class.empty() ? sample_outfit_class(gen.config, d.rng) : only_class;
+  d.params = sample_outfit_params(d.cls, gen.config, d.rng);
+  d.g = build_outfit(d.params, d.tb);
+  return d;
+}
 }  // namespace
 
 uint64_t split_seed(uint64_t seed, const std::string& split) {
@@ -77,6 +111,16 @@ GarmentGenerator::GarmentGenerator(const std::string& config_path, const std::st
 
 GarmentGenerator::~GarmentGenerator() = default;
 
+nlohmann::json GarmentGenerator::outfit_params(uint64_t effective_seed, int index, const std::string& only_class) const {
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    OutfitDraw d = draw_outfit(*this, effective_seed, index, attempt, only_class);
+    if (d.g.mesh.num_vertices() < kMinOutfitVertices) continue;
+    d.params["betas"] = std::vector<float>(d.bp.betas.begin(), d.bp.betas.end());
+    return d.params;
+  }
+  throw_error("outfit " + std::to_string(index), "no valid outfit after 5 attempts");
+}
+
 OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int poses, const std::string& only_class,
                                       const std::string& only_sequence,
                                       const std::vector<std::array<float, 72>>& pose_override) const {
@@ -98,26 +142,15 @@ OutfitData GarmentGenerator::generate(uint64_t effective_seed, int index, int po
   const std::string history = sched.value("history", std::string("sequence"));
   if (history != "sequence" && history != "rest")
     throw_error("garments config 'schedule.history'", "expected \"sequence\" or \"rest\", got \"" + history + "\"");
-  const nlohmann::json& bc = config.at("body");
-  const double beta_sigma = bc.value("betas_sigma", 1.0), beta_clip = bc.value("betas_clip", 2.0);
-  const int num_betas = std::min(10, std::min(bc.value("num_betas", 10), body->num_betas()));
-
   for (int attempt = 0; attempt < 5; ++attempt) {
-    std::mt19937_64 rng(splitmix(effective_seed ^ splitmix(static_cast<uint64_t>(index) * 1000003ull + attempt)));
-    BodyParams bp;
-    std::normal_distribution<double> N(0.0, beta_sigma);
-    for (int k = 0; k < num_betas; ++k) bp.betas[k] = static_cast<float>(std::clamp(N(rng), -beta_clip, beta_clip));
-    PosedBody rest = body->pose(bp);
-    TemplateBody tb;
-    tb.vertices = rest.vertices;
-    tb.faces.assign(body->faces().begin(), body->faces().end());
-    tb.parts = body->parts();
-    tb.joints = rest.joints;
-    const std::string cls = only_class.empty() ? sample_outfit_class(config, rng) : only_class;
-    nlohmann::json params = sample_outfit_params(cls, config, rng);
-    GarmentBuild g = build_outfit(params, tb);
-    const int nv = g.mesh.num_vertices();
-    if (nv < 1000) continue;
+    OutfitDraw d = draw_outfit(*this, effective_seed, index, attempt, only_class);
+    if (d.g.mesh.num_vertices() < kMinOutfitVertices) continue;
+    std::mt19937_64& rng = d.rng;
+    const BodyParams& bp = d.bp;
+    const TemplateBody& tb = d.tb;
+    const std::string& cls = d.cls;
+    nlohmann::json& params = d.params;
+    const GarmentBuild& g = d.g;
 
     ClothSim cloth(g.mesh, sim);
     cloth.set_body(tb.vertices, tb.faces);

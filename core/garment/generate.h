@@ -52,6 +52,11 @@ struct GarmentGenerator {
   OutfitData generate(uint64_t effective_seed, int index, int poses, const std::string& only_class = {},
                       const std::string& only_sequence = {},
                       const std::vector<std::array<float, 72>>& pose_override = {}) const;
+  // The template parameters generate() records for outfit `index` (its params_json without
+  // "sequence"; with "class", "pieces" and "betas"), drawn without simulating: cheap (no
+  // cloth simulation). Differs from generate() only for an outfit whose simulation failed and
+  // was redrawn (make-garments logs those).
+  nlohmann::json outfit_params(uint64_t effective_seed, int index, const std::string& only_class = {}) const;
   ClothParams sim_params() const { return sim; }
 };
 

@@ -3,7 +3,9 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <string>
 #include <type_traits>
 
 namespace pd {
@@ -34,5 +36,19 @@ struct Hasher64 {
     return bytes(&v, sizeof(T));
   }
 };
+
+// FNV-1a 64 of a byte range as 16 hex digits: stable across versions and machines, so a
+// fingerprint stored in a file (a body model's, a draping model's codes') can be checked later.
+inline std::string fnv1a64_hex(const void* data, size_t n) {
+  const unsigned char* p = static_cast<const unsigned char*>(data);
+  uint64_t h = 1469598103934665603ull;
+  for (size_t i = 0; i < n; ++i) {
+    h ^= p[i];
+    h *= 1099511628211ull;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
 
 }  // namespace pd

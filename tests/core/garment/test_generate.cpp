@@ -154,3 +154,19 @@ TEST(Generate, RestHistoryMakesASampleIndependentOfThePoseBefore) {
   EXPECT_THROW(bad.generate(split_seed(3, "train"), 1, 1), Error);
   fs::remove_all(root);
 }
+
+TEST(Generate, OutfitParamsWithoutSimulationAreThoseGenerateRecords) {
+  const std::string root = temp_dir("outfit_params");
+  const std::string body_path = test::garment_test_body();
+  GarmentGenerator gen(fast_config(root), body_path);
+  const uint64_t eff = split_seed(4, "train");
+  for (int index : {0, 5}) {
+    const OutfitData o = gen.generate(eff, index, 1);
+    nlohmann::json recorded = nlohmann::json::parse(o.params_json);
+    recorded.erase("sequence");
+    const nlohmann::json drawn = gen.outfit_params(eff, index);
+    EXPECT_EQ(drawn, recorded) << "outfit " << index;
+    EXPECT_EQ(drawn.value("class", std::string()), o.garment_class);
+  }
+  fs::remove_all(root);
+}
