@@ -17,6 +17,7 @@
 #include "ui/dataset.h"
 #include "ui/drape_worker.h"
 #include "ui/fit.h"
+#include "ui/history.h"
 #include "ui/keypoints_edit.h"
 #include "ui/log_buffer.h"
 #include "ui/mask_edit.h"
@@ -27,6 +28,7 @@
 #include "ui/pose_sliders.h"
 #include "ui/session.h"
 #include "ui/ui_state_file.h"
+#include "ui/wardrobe.h"
 #include "ui/workflow.h"
 
 namespace pd::ui {
@@ -84,9 +86,15 @@ struct AppState {
   struct RenderRequest { std::string path; int width = 0, height = 0; };
   RenderRequest render_request;  // offscreen render of the current view at a given size
   std::string state_file;  // where persisted state goes ("" = do not persist)
+  std::string autosaved_json;      // the state as last autosaved (ui_state_file.h autosave_state)
+  double autosaved_at_s = -1e9;    // when the autosave last looked
+  std::string last_session_dir;    // the session open when the state was saved (reopened at launch)
 
   // ---- the steps' states
   OutfitState outfit;       // Outfit step (code persisted)
+  EditHistory history;      // one undo/redo over pose, shape, code, mask, keypoints (ui/history.h)
+  SemanticSliderState semantic;  // Outfit step: longer / wider / looser / longer sleeves
+  WardrobeState wardrobe;   // Outfit step: outfits kept as assets (folder persisted)
   DatasetBrowser dataset;   // Dataset step (folder persisted)
   PhotoOverlays overlays;   // the image view: photo, mask and keypoints shown (overlay options persisted)
   SessionView session;      // the opened fit session (--session DIR, or the end of a fit)

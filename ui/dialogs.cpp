@@ -70,7 +70,8 @@ void draw_dialogs(AppState& s) {
         {"1 / 3 / 7", "front / side / top view"},
         {"B / P / K", "toggle body / points / skeleton"},
         {"L", "toggle the log"},      {"Ctrl+R", "reset the pose"},
-        {"Ctrl+O", "open a body model"}, {"Ctrl+S", "save settings (also saved on exit)"},
+        {"Ctrl+Z", "undo (pose, shape, outfit code, mask, keypoints)"}, {"Ctrl+Shift+Z / Ctrl+Y", "redo"},
+        {"Ctrl+O", "open a body model"}, {"Ctrl+S", "save settings (autosaved every 2 s and on exit)"},
         {"F12", "save the viewport to viewport.png"}, {"Ctrl+Q", "quit"},
     };
     if (ImGui::BeginTable("keys", 2)) {

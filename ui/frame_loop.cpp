@@ -124,8 +124,14 @@ void start_up(AppState& s, const GuiOptions& opt) {
   } else if (s.current_step == Step::Dataset && !s.dataset.folder.empty()) {
     open_dataset(s, s.dataset.folder);  // reopen the last dataset when the app starts on that step
   }
-  if (!opt.session_dir.empty())
+  if (!opt.session_dir.empty()) {
     guarded(s, "Opening the fit session " + opt.session_dir, [&] { open_session(s, opt.session_dir); });
+  } else if (!s.last_session_dir.empty()) {
+    // The session open when the app last saved its state (a relaunch after a crash included).
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(std::filesystem::path(s.last_session_dir) / "session.json", ec))
+      guarded(s, "Reopening the last fit session " + s.last_session_dir, [&] { open_session(s, s.last_session_dir); });
+  }
   if (!s.body_job.running() &&
       !guarded(s, "Loading the body model", [&] { request_body(s, s.body_path); }) && !s.body_path.empty())
     guarded(s, "Loading the default body", [&] { request_body(s, ""); });
@@ -242,6 +248,15 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
       layout = draw_layout(s);
       handle_shortcuts(s);
       viewport.handle_input(s, vr);
+      // One undo step per finished edit: nothing is recorded while a widget is held, a drag,
+      // stroke, GrabCut or fit is running.
+      const bool editing = ImGui::IsAnyItemActive() || ImGui::IsMouseDown(0) || s.keypoints_edit.dragging >= 0 ||
+                           s.mask_edit.stroking || s.mask_edit.box_dragging || s.mask_edit.grabcut_job.running() ||
+                           fit_running(s);
+      track_edits(s, editing);
+    });
+    guarded(s, "Autosaving the UI state", [&] {
+      autosave_state(s, std::chrono::duration<double>(clock::now().time_since_epoch()).count());
     });
     ImGui::Render();
 

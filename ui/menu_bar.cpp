@@ -24,6 +24,12 @@ void draw_menu_bar(AppState& s) {
     if (ImGui::MenuItem("Quit", "Ctrl+Q")) s.quit = true;
     ImGui::EndMenu();
   }
+  if (ImGui::BeginMenu("Edit")) {
+    if (ImGui::MenuItem("Undo", "Ctrl+Z", false, can_undo(s))) undo_edit(s);
+    if (ImGui::MenuItem("Redo", "Ctrl+Shift+Z", false, can_redo(s))) redo_edit(s);
+    ImGui::TextDisabled("%zu undo / %zu redo steps", s.history.undo.size(), s.history.redo.size());
+    ImGui::EndMenu();
+  }
   if (ImGui::BeginMenu("View")) {
     ImGui::MenuItem("Body", "B", &s.view.show_body);
     ImGui::MenuItem("Drape points", "P", &s.view.show_points);
@@ -56,6 +62,9 @@ void handle_shortcuts(AppState& s) {
     if (pressed(GLFW_KEY_Q)) s.quit = true;
     if (pressed(GLFW_KEY_O)) s.show_open_body = true;
     if (pressed(GLFW_KEY_R)) reset_pose(s);
+    // Pose, shape, outfit code, mask and keypoint edits (ui/history.h).
+    if (pressed(GLFW_KEY_Z)) guarded(s, io.KeyShift ? "Redo" : "Undo", [&] { io.KeyShift ? redo_edit(s) : undo_edit(s); });
+    if (pressed(GLFW_KEY_Y)) guarded(s, "Redo", [&] { redo_edit(s); });
     if (pressed(GLFW_KEY_S) && !s.state_file.empty())
       guarded(s, "Saving settings", [&] {
         save_state(s);

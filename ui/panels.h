@@ -27,6 +27,8 @@ void draw_shape_panel(AppState& s);  // panel_shape.cpp: betas
 void draw_view_panel(AppState& s);   // panel_view.cpp: layers, colouring, camera, frame time
 void draw_render_panel(AppState& s); // panel_render.cpp: save the view / render a PNG
 void draw_outfit_panel(AppState& s); // panel_outfit.cpp: outfit code sliders, random/training outfits, drape rate
+void draw_semantic_sliders_panel(AppState& s);  // panel_wardrobe.cpp: longer / wider / looser / longer sleeves
+void draw_wardrobe_panel(AppState& s);          // panel_wardrobe.cpp: keep, apply, blend, combine outfits
 void draw_dataset_panel(AppState& s); // panel_dataset.cpp: garment dataset browser
 void draw_session_panel(AppState& s); // panel_session.cpp: fit session (photo, mask, keypoints)
 void draw_fit_panel(AppState& s);     // panel_fit.cpp: fit a photo (body, then outfit) as a job

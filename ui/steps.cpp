@@ -15,7 +15,11 @@ const std::vector<WorkflowStep>& workflow_steps() {
       {Step::Keypoints, "Import (OpenPose JSON), drag or place 2D body keypoints", draw_keypoints_panel},
       {Step::Body, "The body model: the bundled default body or your own SMPL-format .npz", draw_body_panel},
       {Step::Outfit, "The outfit code: sliders, random and training outfits; re-draped live on the posed body",
-       draw_outfit_panel},
+       [](AppState& s) {
+         draw_outfit_panel(s);
+         draw_semantic_sliders_panel(s);
+         draw_wardrobe_panel(s);
+       }},
       {Step::Appearance, "Capture the outfit's appearance (neural point descriptors)", {}},
       {Step::PoseShape, "Pose the body (joint rotations, presets) and change its shape (betas)",
        [](AppState& s) {

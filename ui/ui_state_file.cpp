@@ -60,14 +60,16 @@ std::string state_to_json(const AppState& s) {
                {"background", v.background},
                {"show_outfit", v.show_outfit},
                {"image_view", v.image_view}};
-  j["outfit"] = {{"code", s.outfit.code}, {"model_path", s.outfit.model_path}, {"random_seed", s.outfit.random_seed}};
+  j["outfit"] = {{"code", s.outfit.code}, {"model_path", s.outfit.model_path}, {"random_seed", s.outfit.random_seed},
+                {"wardrobe", s.wardrobe.folder}};
   j["dataset"] = {{"folder", s.dataset.folder},
                   {"outfit", s.dataset.outfit},
                   {"pose", s.dataset.pose},
                   {"show_garment", s.dataset.show_garment},
                   {"show_points", s.dataset.show_points}};
   j["fit"] = {{"image", s.fit.image}, {"mask", s.fit.mask}, {"keypoints", s.fit.keypoints}, {"out_dir", s.fit.out_dir}};
-  j["session"] = {{"show_mask", s.overlays.show_mask},
+  j["session"] = {{"dir", s.session.dir},
+                  {"show_mask", s.overlays.show_mask},
                   {"mask_alpha", s.overlays.mask_alpha},
                   {"show_keypoints", s.overlays.show_keypoints}};
   const render::OrbitCamera& c = s.camera;
@@ -121,6 +123,7 @@ void state_from_json(AppState& s, const std::string& text) {
     read_key(o, "code", s.outfit.code, bad);
     read_key(o, "model_path", s.outfit.model_path, bad);
     read_key(o, "random_seed", s.outfit.random_seed, bad);
+    read_key(o, "wardrobe", s.wardrobe.folder, bad);
     for (float& c : s.outfit.code)
       if (!std::isfinite(c)) c = 0.0f;
   }
@@ -142,6 +145,7 @@ void state_from_json(AppState& s, const std::string& text) {
   }
   if (j.contains("session") && j["session"].is_object()) {
     const json& d = j["session"];
+    read_key(d, "dir", s.last_session_dir, bad);
     read_key(d, "show_mask", s.overlays.show_mask, bad);
     read_key(d, "mask_alpha", s.overlays.mask_alpha, bad);
     read_key(d, "show_keypoints", s.overlays.show_keypoints, bad);
@@ -167,6 +171,16 @@ void state_from_json(AppState& s, const std::string& text) {
   }
   sync_euler_from_params(s);
   s.pose_dirty = true;
+}
+
+bool autosave_state(AppState& s, double now_s) {
+  if (s.state_file.empty() || now_s - s.autosaved_at_s < kAutosavePeriodS) return false;
+  s.autosaved_at_s = now_s;
+  std::string text = state_to_json(s);
+  if (text == s.autosaved_json) return false;
+  write_file_atomic(s.state_file, text);
+  s.autosaved_json = std::move(text);
+  return true;
 }
 
 std::string default_state_file() { return (std::filesystem::path(state_dir()) / "ui_state.json").string(); }

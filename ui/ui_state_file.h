@@ -15,6 +15,12 @@ void state_from_json(AppState& s, const std::string& json_text);
 void save_state(const AppState& s);  // atomic; no-op when s.state_file is empty
 void load_state(AppState& s);        // missing file: defaults; bad file: defaults + warning
 
+// Autosave, once per frame: writes the state (atomically) when it differs from the last one
+// written, at most once per kAutosavePeriodS; a killed app loses at most that much. `now_s`:
+// a monotonic clock in seconds. Returns true when it wrote. No-op without a state file.
+constexpr double kAutosavePeriodS = 2.0;
+bool autosave_state(AppState& s, double now_s);
+
 std::string default_state_file();  // pd::state_dir()/ui_state.json
 
 }  // namespace pd::ui
