@@ -88,6 +88,7 @@ struct AppState {
   std::string state_file;  // where persisted state goes ("" = do not persist)
   std::string autosaved_json;      // the state as last autosaved (ui_state_file.h autosave_state)
   double autosaved_at_s = -1e9;    // when the autosave last looked
+  uint64_t recovery_hash = 0;      // the unsaved mask / keypoint edits as last written to recovery/
   std::string last_session_dir;    // the session open when the state was saved (reopened at launch)
 
   // ---- the steps' states

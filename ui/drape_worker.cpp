@@ -23,14 +23,16 @@ void DrapeWorker::ensure_thread() {
 void DrapeWorker::load_model(const std::string& model_path, const std::string& body_path) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    // "Loading" goes out before the worker can take the request, so its answer (published by
+    // the worker) always comes after it and is never overwritten.
+    DrapeModelInfo info;
+    info.status = DrapeModelInfo::Status::Loading;
+    info.model_path = model_path;
+    info.body_path = body_path;
+    model_info_.publish(std::move(info));
     pending_load_ = LoadRequest{model_path, body_path};
     ensure_thread();
   }
-  DrapeModelInfo info;
-  info.status = DrapeModelInfo::Status::Loading;
-  info.model_path = model_path;
-  info.body_path = body_path;
-  model_info_.publish(std::move(info));
   wake_.notify_all();
 }
 
@@ -118,11 +120,11 @@ void DrapeWorker::run() {
       }
       lock.lock();
       draper_ = d;
+      lock.unlock();
+      model_info_.publish(std::move(info));  // before busy() turns false: not busy = answered
+      lock.lock();
       working_ = false;
       previous_ended_with_work_waiting = false;
-      lock.unlock();
-      model_info_.publish(std::move(info));
-      lock.lock();
       continue;
     }
     Request req = std::move(*pending_);

@@ -11,6 +11,7 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "ui/app_state.h"
+#include "ui/ui_state_file.h"
 
 namespace pd::ui {
 namespace {
@@ -171,6 +172,7 @@ void load_photo_inputs(AppState& s) {
   if (!load_photo(s, image)) return;
   if (std::filesystem::exists(mask)) import_mask(s, mask);
   if (std::filesystem::exists(kps)) import_keypoints(s, kps);
+  restore_recovered_edits(s);  // a killed app's unsaved edits of this photo
 }
 
 void update_photo(AppState& s) {

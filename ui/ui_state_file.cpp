@@ -6,8 +6,13 @@
 #include <cmath>
 #include <filesystem>
 
+#include "core/io/keypoints.h"
+#include "core/io/mask.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "core/util/hash.h"
+#include "core/util/json.h"
+#include "core/util/log.h"
 #include "ui/app_state.h"
 #include "ui/pose.h"
 #include "ui/workflow.h"
@@ -173,14 +178,84 @@ void state_from_json(AppState& s, const std::string& text) {
   s.pose_dirty = true;
 }
 
+namespace {
+
+std::filesystem::path recovery_dir(const AppState& s) {
+  return std::filesystem::path(s.state_file).parent_path() / "recovery";
+}
+
+// Writes (or removes) the recovery files when the unsaved edits changed since the last time.
+void autosave_edits(AppState& s) {
+  const bool mask = s.mask_edit.mask_edited && !s.mask_edit.mask.empty();
+  const bool kps = s.keypoints_edit.keypoints_edited && !s.keypoints_edit.people.empty();
+  Hasher64 h;
+  h.add(mask).add(kps).add(s.photo.frame);
+  h.bytes(s.photo.source.data(), s.photo.source.size());
+  if (mask) h.bytes(s.mask_edit.mask.data.data(), s.mask_edit.mask.data.size()).add(s.mask_edit.mask.width);
+  if (kps)
+    for (const auto& p : s.keypoints_edit.people) h.bytes(p.points.data(), sizeof(p.points));
+  if (h.h == s.recovery_hash) return;
+  s.recovery_hash = h.h;
+  const std::filesystem::path dir = recovery_dir(s);
+  std::error_code ec;
+  if (!mask && !kps) {
+    std::filesystem::remove(dir / "recovery.json", ec);
+    return;
+  }
+  std::filesystem::create_directories(dir, ec);
+  if (mask) save_mask((dir / "edited_mask.png").string(), s.mask_edit.mask);
+  if (kps) write_openpose((dir / "edited_keypoints.json").string(), s.keypoints_edit.people);
+  json j = {{"version", 1}, {"image", s.photo.source}, {"frame", s.photo.frame}, {"mask", mask},
+            {"keypoints", kps}, {"person", s.keypoints_edit.person}};
+  write_file_atomic((dir / "recovery.json").string(), j.dump(1) + "\n");  // last: names what is whole
+}
+
+}  // namespace
+
 bool autosave_state(AppState& s, double now_s) {
   if (s.state_file.empty() || now_s - s.autosaved_at_s < kAutosavePeriodS) return false;
   s.autosaved_at_s = now_s;
+  autosave_edits(s);
   std::string text = state_to_json(s);
   if (text == s.autosaved_json) return false;
   write_file_atomic(s.state_file, text);
   s.autosaved_json = std::move(text);
   return true;
+}
+
+bool restore_recovered_edits(AppState& s) {
+  if (s.state_file.empty() || s.photo.source.empty()) return false;
+  const std::filesystem::path dir = recovery_dir(s);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(dir / "recovery.json", ec)) return false;
+  try {
+    const json j = parse_json(read_file((dir / "recovery.json").string()), (dir / "recovery.json").string());
+    if (j.value("image", std::string()) != s.photo.source || j.value("frame", 0) != s.photo.frame) return false;
+    bool restored = false;
+    if (j.value("mask", false)) {
+      MaskOptions opt;
+      opt.format = MaskFormat::Binary;
+      set_mask(s, load_cloth_mask((dir / "edited_mask.png").string(), opt, s.photo.width, s.photo.height));
+      s.mask_edit.mask_source.clear();
+      s.mask_edit.mask_edited = true;
+      restored = true;
+    }
+    if (j.value("keypoints", false)) {
+      KeypointsEdit& k = s.keypoints_edit;
+      k.people = read_openpose_people((dir / "edited_keypoints.json").string());
+      k.person = std::clamp(j.value("person", 0), 0, std::max(0, static_cast<int>(k.people.size()) - 1));
+      k.keypoints_source.clear();
+      k.keypoints_edited = true;
+      k.keypoint_undo.clear();
+      show_keypoints(s);
+      restored = !k.people.empty() || restored;
+    }
+    if (restored) log_info("restored the unsaved mask / keypoint edits of ", s.photo.source, " from the last run");
+    return restored;
+  } catch (const std::exception& e) {
+    log_warning("could not restore the last run's unsaved edits (", e.what(), "); the imported files are used");
+    return false;
+  }
 }
 
 std::string default_state_file() { return (std::filesystem::path(state_dir()) / "ui_state.json").string(); }

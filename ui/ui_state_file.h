@@ -18,8 +18,14 @@ void load_state(AppState& s);        // missing file: defaults; bad file: defaul
 // Autosave, once per frame: writes the state (atomically) when it differs from the last one
 // written, at most once per kAutosavePeriodS; a killed app loses at most that much. `now_s`:
 // a monotonic clock in seconds. Returns true when it wrote. No-op without a state file.
+// The autosave also keeps the photo's unsaved mask and keypoint edits (recovery/ beside the
+// state file: edited_mask.png, edited_keypoints.json, recovery.json naming the photo), removed
+// when there are none.
 constexpr double kAutosavePeriodS = 2.0;
 bool autosave_state(AppState& s, double now_s);
+// After the photo inputs loaded: the edits a killed app left for this photo (and frame) replace
+// the imported mask / keypoints (marked edited). Returns true when it restored something.
+bool restore_recovered_edits(AppState& s);
 
 std::string default_state_file();  // pd::state_dir()/ui_state.json
 

@@ -157,3 +157,51 @@ TEST(Autosave, ARelaunchAfterSigkillReopensTheAutosavedState) {
   EXPECT_EQ(s.params.pose, walk.pose);
   EXPECT_EQ(s.preset, "walk");
 }
+
+TEST(Autosave, UnsavedMaskAndKeypointEditsComeBackForTheSamePhotoOnly) {
+  TempDir tmp("autosave_edits");
+  AppState s;
+  s.state_file = (tmp.dir / "ui_state.json").string();
+  s.photo.source = (tmp.dir / "photo.png").string();
+  s.photo.width = 6;
+  s.photo.height = 4;
+  s.mask_edit.mask.width = 6;
+  s.mask_edit.mask.height = 4;
+  s.mask_edit.mask.data.assign(24, 0);
+  s.mask_edit.mask.data[7] = s.mask_edit.mask.data[8] = 1;
+  s.mask_edit.mask_edited = true;
+  s.keypoints_edit.people.resize(2);
+  s.keypoints_edit.people[1].points[4] = {3.5f, 2.25f, 0.8f};
+  s.keypoints_edit.person = 1;
+  s.keypoints_edit.keypoints_edited = true;
+  ASSERT_TRUE(autosave_state(s, 10.0));
+  EXPECT_TRUE(std::filesystem::is_regular_file(tmp.dir / "recovery" / "recovery.json"));
+
+  AppState back;  // the relaunch, after its photo inputs were imported
+  back.state_file = s.state_file;
+  back.photo.source = s.photo.source;
+  back.photo.width = 6;
+  back.photo.height = 4;
+  ASSERT_TRUE(restore_recovered_edits(back));
+  EXPECT_EQ(back.mask_edit.mask.data, s.mask_edit.mask.data);
+  EXPECT_TRUE(back.mask_edit.mask_edited);
+  ASSERT_EQ(back.keypoints_edit.people.size(), 2u);
+  EXPECT_EQ(back.keypoints_edit.person, 1);
+  EXPECT_FLOAT_EQ(back.keypoints_edit.people[1].points[4].x, 3.5f);
+  EXPECT_FLOAT_EQ(back.keypoints_edit.people[1].points[4].confidence, 0.8f);
+
+  AppState other;  // another photo: nothing restored
+  other.state_file = s.state_file;
+  other.photo.source = (tmp.dir / "another.png").string();
+  other.photo.width = 6;
+  other.photo.height = 4;
+  EXPECT_FALSE(restore_recovered_edits(other));
+  EXPECT_TRUE(other.mask_edit.mask.empty());
+
+  // The edits saved (no longer edited): the recovery is removed at the next autosave.
+  s.mask_edit.mask_edited = false;
+  s.keypoints_edit.keypoints_edited = false;
+  autosave_state(s, 10.0 + 2 * kAutosavePeriodS);
+  EXPECT_FALSE(std::filesystem::exists(tmp.dir / "recovery" / "recovery.json"));
+  EXPECT_FALSE(restore_recovered_edits(back));
+}
