@@ -94,6 +94,7 @@ struct AppState {
   PhotoInputs photo;        // Input step: the photo being fitted
   MaskEdit mask_edit;       // Mask step: its cloth mask being edited
   KeypointsEdit keypoints_edit;  // Keypoints step: its keypoints being edited
+  SequencePlayback sequence;  // Pose & Shape step: a pose sequence played on the body
   DrapeWorker drape_worker; // declared last: its thread stops before the state above goes
 
   AppState() = default;

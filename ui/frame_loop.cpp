@@ -140,6 +140,7 @@ bool ready_to_count(const AppState& s) {
 
 // Once per frame, before the UI: the steps take their workers' results.
 void update_steps(AppState& s) {
+  guarded(s, "Playing the pose sequence", [&] { update_sequence(s); });
   guarded(s, "Updating the body", [&] { update_body(s); });
   guarded(s, "Updating the fit", [&] { update_fit(s); });
   guarded(s, "Updating the photo inputs", [&] { update_photo(s); });
@@ -205,7 +206,7 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
     // Nothing animates: redraw on input, at least kIdleFps times a second. While only background
     // work runs (a fit, a drape) redraw kBackgroundFps times a second: fast enough to show every
     // result, and the CPU the UI would spend spinning goes to the work (this machine class has 2 cores).
-    const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f;
+    const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f || sequence_playing(s);
     const bool background = fit_running(s) || s.drape_worker.busy() ||
                             s.drape_worker.results().generation() != s.outfit.result_generation;
     bool waited = false;

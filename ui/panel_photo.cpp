@@ -20,19 +20,6 @@ void error_text(const std::string& e) {
   ImGui::PopStyleColor();
 }
 
-// A path field applied on Enter or with the button next to it.
-bool path_row(const char* id, const char* hint, std::string& value, const char* button, const char* tip) {
-  ImGui::PushID(id);
-  ImGui::SetNextItemWidth(ImGui::GetContentRegionAvail().x - ImGui::CalcTextSize(button).x -
-                          ImGui::GetStyle().FramePadding.x * 2 - ImGui::GetStyle().ItemSpacing.x);
-  const bool enter = ImGui::InputTextWithHint("##path", hint, &value, ImGuiInputTextFlags_EnterReturnsTrue);
-  tooltip(tip);
-  ImGui::SameLine();
-  const bool pressed = ImGui::Button(button);
-  ImGui::PopID();
-  return enter || pressed;
-}
-
 void overlay_controls(AppState& s, bool mask) {
   PhotoOverlays& v = s.overlays;
   ImGui::Checkbox("Image view", &s.view.image_view);
@@ -56,6 +43,18 @@ const char* const kParsingNames[20] = {"background", "hat",       "hair",      "
                                        "right-arm", "left-leg",   "right-leg", "left-shoe", "right-shoe"};
 
 }  // namespace
+
+bool path_row(const char* id, const char* hint, std::string& value, const char* button, const char* tip) {
+  ImGui::PushID(id);
+  ImGui::SetNextItemWidth(ImGui::GetContentRegionAvail().x - ImGui::CalcTextSize(button).x -
+                          ImGui::GetStyle().FramePadding.x * 2 - ImGui::GetStyle().ItemSpacing.x);
+  const bool enter = ImGui::InputTextWithHint("##path", hint, &value, ImGuiInputTextFlags_EnterReturnsTrue);
+  tooltip(tip);
+  ImGui::SameLine();
+  const bool pressed = ImGui::Button(button);
+  ImGui::PopID();
+  return enter || pressed;
+}
 
 void draw_photo_inputs(AppState& s) {
   PhotoInputs& p = s.photo;

@@ -41,5 +41,7 @@ void handle_shortcuts(AppState& s);  // menu_bar.cpp
 
 // Small helpers shared by panels.
 void tooltip(const char* text);  // tooltip on the last item when hovered
+// A path field applied on Enter or with the button next to it (panel_photo.cpp); true when applied.
+bool path_row(const char* id, const char* hint, std::string& value, const char* button, const char* tip);
 
 }  // namespace pd::ui
