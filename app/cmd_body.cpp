@@ -52,6 +52,7 @@ void add_body_commands(Commands& c) {
     s->add_flag("--json", *json, "Print one JSON object");
     s->callback([body, json] {
       nlohmann::json j = body_info(body->empty() ? default_body_path() : *body);
+      j["pointdrape_version"] = POINTDRAPE_VERSION_STRING;  // the build that read it (project VERSION)
       if (*json) {
         std::printf("%s\n", j.dump().c_str());
       } else {

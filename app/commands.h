@@ -17,6 +17,7 @@ void add_body_commands(Commands& c);     // make-body, body-info          (cmd_b
 void add_garment_commands(Commands& c);  // make-garments, check-data ... (cmd_garment.cpp)
 void add_drape_commands(Commands& c);    // train-drape, eval-drape, bench drape (cmd_drape.cpp)
 void add_fit_commands(Commands& c);      // fit-body, fit, retarget, eval-geometry (cmd_fit.cpp)
+void add_pose_commands(Commands& c);     // pose-sequence                 (cmd_pose.cpp)
 void add_appearance_commands(Commands& c);  // capture-appearance, render-outfit, eval-appearance (cmd_appearance.cpp)
 // GUI: options on the root (--screenshot, --frames, --session ...), `render`,
 // `bench viewport`. Returns what runs when no subcommand is given.

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <sstream>
 
@@ -51,7 +52,27 @@ struct GuiArgs {
   bool show_points = false;
   bool headless = false;
   std::string session, dataset;
+  std::string file;  // the positional argument (a desktop's "Open with": Exec=pointdrape %f)
+  bool play = false;  // start playing the pose sequence FILE
 };
+
+// `pointdrape FILE`: a fit session folder or its session.json opens as --session would; any other
+// file is read as a pose sequence (.npz, .json) in the Pose & Shape step: returns true for those.
+bool resolve_positional(GuiArgs& g) {
+  namespace fs = std::filesystem;
+  if (g.file.empty()) return false;
+  std::error_code ec;
+  if (!fs::exists(g.file, ec)) throw_error(g.file, "no such file or folder (expected a fit session or a pose sequence)");
+  const bool session = fs::is_directory(g.file, ec) || fs::path(g.file).filename() == "session.json";
+  if (session && !g.session.empty()) throw_error(g.file, "a session is already given with --session " + g.session);
+  if (fs::is_directory(g.file, ec)) {
+    g.session = g.file;
+  } else if (session) {
+    const fs::path parent = fs::path(g.file).parent_path();
+    g.session = parent.empty() ? "." : parent.string();
+  }
+  return !session;
+}
 
 struct RenderArgs {
   std::string preset = "t-pose", size = "800x800", out, body, betas;
@@ -82,6 +103,10 @@ std::function<int()> add_gui_commands(Commands& c) {
   c.root.add_option("--session", gui->session,
                     "GUI: open this fit session folder (written by `pointdrape fit --out DIR`): photo, mask, "
                     "keypoints, fitted body and outfit");
+  c.root.add_option("file", gui->file,
+                    "GUI: open this fit session folder or its session.json (as --session), or a pose sequence "
+                    "(.npz as AMASS writes it, or JSON) in the Pose & Shape step");
+  c.root.add_flag("--play", gui->play, "GUI: with a pose sequence FILE, start playing it");
   c.root.add_option("--dataset", gui->dataset,
                     "GUI: open this garment dataset folder (written by `pointdrape make-garments`) in the Dataset step");
 
@@ -207,6 +232,7 @@ std::function<int()> add_gui_commands(Commands& c) {
   });
 
   return [gui] {
+    const bool sequence = resolve_positional(*gui);
     ui::GuiOptions opt;
     opt.frames = gui->frames;
     opt.screenshot_path = gui->screenshot;
@@ -216,8 +242,14 @@ std::function<int()> add_gui_commands(Commands& c) {
     if (!gui->no_state) opt.state_file = ui::default_state_file();
     opt.session_dir = gui->session;
     opt.dataset_dir = gui->dataset;
-    opt.configure = [gui](ui::AppState& s) {
+    opt.configure = [gui, sequence](ui::AppState& s) {
       if (!gui->pose.empty()) ui::apply_preset(s, gui->pose);  // unknown name: pd::Error, exit 1
+      if (sequence) {  // a bad file: the error modal, the app stays open
+        s.current_step = ui::Step::PoseShape;
+        if (ui::guarded(s, "Loading the pose sequence " + gui->file, [&] { ui::load_sequence(s, gui->file); }) &&
+            gui->play)
+          s.sequence.play_when_ready = true;
+      }
       if (gui->show_points) s.view.show_points = true;
     };
     ui::run_gui(opt);

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   pd::app::add_garment_commands(cmds);
   pd::app::add_drape_commands(cmds);
   pd::app::add_fit_commands(cmds);
+  pd::app::add_pose_commands(cmds);
   pd::app::add_appearance_commands(cmds);
   std::function<int()> gui = pd::app::add_gui_commands(cmds);
 
