@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(PointDrape VERSION 0.1.0 LANGUAGES CXX)
+project(PointDrape VERSION 0.16.0 LANGUAGES CXX)
 
 # PointDrape: point-based clothing modelling (see docs/ARCHITECTURE.md).
 # POINTDRAPE_GUI=OFF builds only the libtorch training path (core/ + app),
@@ -68,8 +68,29 @@ include(GNUInstallDirs)
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pointdrape/assets)
 install(FILES packaging/pointdrape.desktop DESTINATION ${CMAKE_INSTALL_DATADIR}/applications OPTIONAL)
 install(FILES packaging/pointdrape.png DESTINATION ${CMAKE_INSTALL_DATADIR}/icons/hicolor/256x256/apps OPTIONAL)
+install(FILES packaging/pointdrape.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/mime/packages)
+
+# The Debian package: `cmake --build build --target package` (or `cd build && cpack -G DEB`) writes
+# build/pointdrape_<version>_<arch>.deb; `sudo apt install ./pointdrape_*.deb` installs it with its
+# dependencies. The version is the project's (above). Depends comes from dpkg-shlibdeps (the
+# libraries the binary links: libtorch1.13, libopencv-*406, libglfw3, ...) plus libgl1, which GLFW
+# opens at run time; Recommends what makes it work well: Mesa's EGL/GL drivers (headless render,
+# software GL), the GUI's font, an optimised BLAS, the MIME database. The binary finds its assets
+# beside itself (<prefix>/bin/../share/pointdrape/assets, core/util/files.cpp), so the package also
+# runs unpacked anywhere (`dpkg -x`). tests/packaging/test_deb.sh builds and checks it.
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME pointdrape)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_CONTACT "PointDrape maintainers")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Try outfits on avatars with point-based clothing models")
+set(CPACK_PACKAGE_DESCRIPTION "PointDrape fits a body and a point-cloud outfit to a photo, drapes outfits on any pose and shape with a neural draping network, and renders their appearance (Point-Based Modeling of Human Clothing, ICCV 2021). GUI and command line; CPU only.")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_STRIP_FILES ON)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION graphics)
+set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libgl1")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS
+    "libegl-mesa0, libgl1-mesa-dri, libglx-mesa0, fonts-dejavu-core, libopenblas0-openmp, shared-mime-info, desktop-file-utils")
 include(CPack)

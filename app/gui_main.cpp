@@ -62,7 +62,9 @@ bool resolve_positional(GuiArgs& g) {
   namespace fs = std::filesystem;
   if (g.file.empty()) return false;
   std::error_code ec;
-  if (!fs::exists(g.file, ec)) throw_error(g.file, "no such file or folder (expected a fit session or a pose sequence)");
+  if (!fs::exists(g.file, ec))
+    throw_error(g.file, "no such file or folder (expected a fit session folder, its session.json or a pose "
+                        "sequence; subcommands: --help)");
   const bool session = fs::is_directory(g.file, ec) || fs::path(g.file).filename() == "session.json";
   if (session && !g.session.empty()) throw_error(g.file, "a session is already given with --session " + g.session);
   if (fs::is_directory(g.file, ec)) {

@@ -45,3 +45,14 @@ if(POINTDRAPE_GUI)
   # GLVND may hang switching from EGL to GLX in one process.
   pd_test_folder(ui_headless pd_ui)
 endif()
+
+# The Debian package (tests/packaging/test_deb.sh): cpack, dpkg -x into a scratch root, the
+# unpacked binary's body-info and a headless render. Needs dpkg-deb and dpkg-shlibdeps (dpkg-dev).
+find_program(PD_DPKG_SHLIBDEPS dpkg-shlibdeps)
+if(PD_DPKG_SHLIBDEPS AND POINTDRAPE_GUI)
+  add_test(NAME Packaging.DebBuildsUnpacksAndRuns
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/packaging/test_deb.sh ${CMAKE_BINARY_DIR} ${PROJECT_VERSION}
+                   ${CMAKE_CPACK_COMMAND})
+  set_tests_properties(Packaging.DebBuildsUnpacksAndRuns PROPERTIES TIMEOUT 300 LABELS packaging
+                       ENVIRONMENT "OMP_NUM_THREADS=2")
+endif()
