@@ -18,6 +18,7 @@ void add_garment_commands(Commands& c);  // make-garments, check-data ... (cmd_g
 void add_drape_commands(Commands& c);    // train-drape, eval-drape, bench drape (cmd_drape.cpp)
 void add_fit_commands(Commands& c);      // fit-body, fit, retarget, eval-geometry (cmd_fit.cpp)
 void add_appearance_commands(Commands& c);  // capture-appearance, render-outfit, eval-appearance (cmd_appearance.cpp)
+void add_export_commands(Commands& c);      // export (cmd_export.cpp)
 // GUI: options on the root (--screenshot, --frames, --session ...), `render`,
 // `bench viewport`. Returns what runs when no subcommand is given.
 std::function<int()> add_gui_commands(Commands& c);  // gui_main.cpp, or nogui_main.cpp when POINTDRAPE_GUI=OFF

@@ -9,7 +9,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-openmp
   libglfw3-dev libimgui-dev libgl-dev libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
   libopencv-dev libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
-  libmatio-dev libnanoflann-dev libeigen3-dev
+  libmatio-dev libnanoflann-dev libeigen3-dev libcgal-dev
   libgtest-dev libgmock-dev
   xvfb xauth fonts-dejavu-core
 )
@@ -44,4 +44,16 @@ case "$blas" in
     $SUDO update-alternatives --set liblapack.so.3-x86_64-linux-gnu /usr/lib/x86_64-linux-gnu/openblas-openmp/liblapack.so.3 || true
     ;;
 esac
+# The Khronos glTF validator (tests of the .glb export; npm package gltf-validator) in a
+# project-local folder. Debian's npm only where there is no node at all (a node from elsewhere,
+# e.g. nodesource, brings its own npm and is left alone).
+if ! command -v node >/dev/null; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends nodejs npm || true
+fi
+NPM_DIR="${XDG_CACHE_HOME:-$HOME/.cache}/pointdrape/npm"
+if command -v node >/dev/null && command -v npm >/dev/null && [ ! -d "$NPM_DIR/node_modules/gltf-validator" ]; then
+  echo "setup-deps: installing gltf-validator into $NPM_DIR"
+  npm install --silent --no-audit --no-fund --prefix "$NPM_DIR" gltf-validator || echo "setup-deps: gltf-validator not installed (its test is skipped)" >&2
+fi
 echo "setup-deps: all dependencies present"
