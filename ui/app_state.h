@@ -16,6 +16,7 @@
 #include "ui/body.h"
 #include "ui/dataset.h"
 #include "ui/drape_worker.h"
+#include "ui/export.h"
 #include "ui/fit.h"
 #include "ui/keypoints_edit.h"
 #include "ui/log_buffer.h"
@@ -94,6 +95,7 @@ struct AppState {
   PhotoInputs photo;        // Input step: the photo being fitted
   MaskEdit mask_edit;       // Mask step: its cloth mask being edited
   KeypointsEdit keypoints_edit;  // Keypoints step: its keypoints being edited
+  ExportRun exporter;       // Export step
   DrapeWorker drape_worker; // declared last: its thread stops before the state above goes
 
   AppState() = default;

@@ -142,6 +142,7 @@ bool ready_to_count(const AppState& s) {
 void update_steps(AppState& s) {
   guarded(s, "Updating the body", [&] { update_body(s); });
   guarded(s, "Updating the fit", [&] { update_fit(s); });
+  guarded(s, "Updating the export", [&] { update_export(s); });
   guarded(s, "Updating the photo inputs", [&] { update_photo(s); });
   guarded(s, "Updating the outfit", [&] { update_outfit(s); });
   if (s.turntable_deg_per_s > 0.0f)

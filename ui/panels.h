@@ -30,6 +30,7 @@ void draw_outfit_panel(AppState& s); // panel_outfit.cpp: outfit code sliders, r
 void draw_dataset_panel(AppState& s); // panel_dataset.cpp: garment dataset browser
 void draw_session_panel(AppState& s); // panel_session.cpp: fit session (photo, mask, keypoints)
 void draw_fit_panel(AppState& s);     // panel_fit.cpp: fit a photo (body, then outfit) as a job
+void draw_export_panel(AppState& s);  // panel_export.cpp: the session's outfit to PLY / OBJ / glb as a job
 void draw_photo_inputs(AppState& s);  // panel_photo.cpp: photo (file/folder/video frame), mask and keypoints files
 void draw_mask_panel(AppState& s);      // panel_photo.cpp: mask import, overlay, GrabCut box + strokes, undo, save
 void draw_keypoints_panel(AppState& s); // panel_photo.cpp: OpenPose import, person, drag/missing/re-place, undo, save

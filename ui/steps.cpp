@@ -23,7 +23,8 @@ const std::vector<WorkflowStep>& workflow_steps() {
          draw_shape_panel(s);
        }},
       {Step::Render, "Render the view to an image file", draw_render_panel},
-      {Step::Export, "Export the point cloud (PLY), the scene (glTF) or renders", {}},
+      {Step::Export, "Export the outfit: points (PLY), a mesh (OBJ) or the skinned body and outfit (glTF .glb)",
+       draw_export_panel},
       {Step::Dataset, "Browse a garment dataset folder: outfits, poses, garment meshes and their sampled points",
        draw_dataset_panel},
   };

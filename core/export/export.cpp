@@ -91,12 +91,6 @@ std::vector<float> follow_points(const std::vector<float>& mesh_vertices, const 
 
 namespace {
 
-// sRGB byte -> linear [0,1].
-float linear_of(uint8_t c) {
-  const double x = c / 255.0;
-  return float(x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4));
-}
-
 void report(JobContext* ctx, long step, long total, const std::string& what) {
   if (!ctx) return;
   ctx->check_cancelled();
@@ -199,7 +193,7 @@ nlohmann::json export_session(const ExportOptions& o, JobContext* ctx) {
         g.outfit.mesh_vertices.push_back(follow_points(mesh.vertices, points[0], points[f]));
       // The mesh's material: the mean point colour.
       double mean[3] = {0, 0, 0};
-      for (size_t i = 0; i < rgb.size(); ++i) mean[i % 3] += linear_of(rgb[i]) / double(rgb.size() / 3);
+      for (size_t i = 0; i < rgb.size(); ++i) mean[i % 3] += srgb_to_linear(rgb[i]) / double(rgb.size() / 3);
       g.outfit.mesh_color = {float(mean[0]), float(mean[1]), float(mean[2])};
       write_glb(o.out, g);
       break;

@@ -14,6 +14,11 @@
 
 namespace pd {
 
+float srgb_to_linear(uint8_t c) {
+  const double x = c / 255.0;
+  return float(x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4));
+}
+
 void strongest_four_weights(const std::vector<float>& weights, std::vector<uint8_t>& joints4, std::vector<float>& weights4) {
   const size_t V = weights.size() / kNumJoints;
   joints4.assign(4 * V, 0);
@@ -156,6 +161,21 @@ void add_frame_targets(GlbBuilder& b, tinygltf::Primitive& prim, tinygltf::Mesh&
   if (frames.size() > 1) mesh.weights.assign(frames.size() - 1, 0.0);
 }
 
+// A mesh of one primitive, its per-frame morph targets (none for fewer than 2 frames) and a node
+// showing it; returns the node.
+int add_mesh_node(GlbBuilder& b, tinygltf::Primitive prim, const std::string& name,
+                    const std::vector<std::vector<float>>& frames) {
+  tinygltf::Mesh mesh;
+  mesh.name = name;
+  add_frame_targets(b, prim, mesh, frames);
+  mesh.primitives.push_back(prim);
+  b.m.meshes.push_back(mesh);
+  tinygltf::Node n;
+  n.name = name;
+  n.mesh = int(b.m.meshes.size()) - 1;
+  return b.node(n);
+}
+
 }  // namespace
 
 std::string glb_bytes(const GlbScene& s, const std::string& where) {
@@ -224,15 +244,7 @@ std::string glb_bytes(const GlbScene& s, const std::string& where) {
     prim.attributes["WEIGHTS_0"] = b.floats(w4, 4, TINYGLTF_TYPE_VEC4, kArray, false);
     prim.indices = b.indices(std::vector<uint32_t>(body.faces.begin(), body.faces.end()), uint32_t(V));
     prim.material = b.material("body", {0.75f, 0.72f, 0.70f}, false);
-    tinygltf::Mesh mesh;
-    mesh.name = "body";
-    mesh.primitives.push_back(prim);
-    m.meshes.push_back(mesh);
-    tinygltf::Node n;
-    n.name = "body";
-    n.mesh = int(m.meshes.size()) - 1;
-    n.skin = 0;
-    b.node(n);
+    m.nodes[add_mesh_node(b, prim, "body", {})].skin = 0;
   }
 
   std::vector<int> morph_nodes;
@@ -242,23 +254,11 @@ std::string glb_bytes(const GlbScene& s, const std::string& where) {
     prim.mode = TINYGLTF_MODE_POINTS;
     prim.attributes["POSITION"] = b.floats(o.points[0], 3, kVec3, kArray, true);
     if (!o.normals.empty()) prim.attributes["NORMAL"] = b.floats(o.normals, 3, kVec3, kArray, false);
-    std::vector<float> rgb(o.rgb.size());
-    for (size_t i = 0; i < rgb.size(); ++i) {
-      // sRGB bytes -> linear (COLOR_0 is linear).
-      const double c = o.rgb[i] / 255.0;
-      rgb[i] = float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
-    }
+    std::vector<float> rgb(o.rgb.size());  // COLOR_0 is linear
+    for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = srgb_to_linear(o.rgb[i]);
     prim.attributes["COLOR_0"] = b.floats(rgb, 3, kVec3, kArray, false);
     prim.material = b.material("outfit_points", {1.0f, 1.0f, 1.0f}, false);
-    tinygltf::Mesh mesh;
-    mesh.name = "outfit_points";
-    add_frame_targets(b, prim, mesh, o.points);
-    mesh.primitives.push_back(prim);
-    m.meshes.push_back(mesh);
-    tinygltf::Node n;
-    n.name = "outfit_points";
-    n.mesh = int(m.meshes.size()) - 1;
-    morph_nodes.push_back(b.node(n));
+    morph_nodes.push_back(add_mesh_node(b, prim, "outfit_points", o.points));
   }
   // Outfit mesh.
   if (with_mesh) {
@@ -268,15 +268,7 @@ std::string glb_bytes(const GlbScene& s, const std::string& where) {
     prim.indices = b.indices(std::vector<uint32_t>(o.mesh.faces.begin(), o.mesh.faces.end()),
                              uint32_t(o.mesh.num_vertices()));
     prim.material = b.material("outfit_mesh", o.mesh_color, true);
-    tinygltf::Mesh mesh;
-    mesh.name = "outfit_mesh";
-    add_frame_targets(b, prim, mesh, o.mesh_vertices);
-    mesh.primitives.push_back(prim);
-    m.meshes.push_back(mesh);
-    tinygltf::Node n;
-    n.name = "outfit_mesh";
-    n.mesh = int(m.meshes.size()) - 1;
-    morph_nodes.push_back(b.node(n));
+    morph_nodes.push_back(add_mesh_node(b, prim, "outfit_mesh", o.mesh_vertices));
   }
 
   // Animation.

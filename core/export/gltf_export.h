@@ -53,6 +53,9 @@ struct GlbScene {
 void strongest_four_weights(const std::vector<float>& weights, std::vector<uint8_t>& joints4,
                             std::vector<float>& weights4);
 
+// An sRGB byte as a linear value in [0, 1] (glTF colours are linear).
+float srgb_to_linear(uint8_t c);
+
 // Serialised .glb bytes; pd::Error naming `where` for inconsistent sizes.
 std::string glb_bytes(const GlbScene& scene, const std::string& where);
 // Atomic (temp + rename).

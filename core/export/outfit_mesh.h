@@ -14,7 +14,7 @@ namespace pd {
 struct OutfitMeshOptions {
   int normal_neighbours = 12;  // k of the PCA normals (point_normals.h)
   int spacing_neighbours = 6;  // k of the mean spacing
-  double trim_spacings = 2.5;  // density trim distance, in mean spacings
+  double trim_spacings = 1.5;  // density trim distance, in mean spacings (docs/BENCHMARKS.md "Export")
   // CGAL surface mesher criteria: minimum triangle angle (degrees), maximum triangle size and
   // maximum distance to the implicit surface, both in mean spacings.
   double mesher_angle_deg = 20.0;

@@ -25,6 +25,6 @@ TEST(Workflow, StepListIsInTheEnumsOrder) {
   for (int i = 0; i < kStepCount; ++i) EXPECT_EQ(static_cast<int>(steps[i].step), i);
   // Steps without controls yet are shown disabled.
   EXPECT_FALSE(workflow_step(Step::Appearance).draw);
-  EXPECT_FALSE(workflow_step(Step::Export).draw);
+  EXPECT_TRUE(workflow_step(Step::Export).draw);
   EXPECT_TRUE(workflow_step(Step::PoseShape).draw);
 }

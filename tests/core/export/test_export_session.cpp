@@ -148,11 +148,11 @@ TEST_F(ExportSession, ObjMeshLiesOnThePoints) {
   EXPECT_EQ(m.num_faces(), j["mesh_faces"].get<int>());
   EXPECT_GT(m.num_faces(), 1000);
   expect_person_sized(m.vertices);
-  // Every triangle is near the outfit points (the density trim: its centroid within 2.5 mean
-  // spacings), its vertices within a triangle's size of them.
+  // Every triangle is near the outfit points (the density trim: its centroid within
+  // trim_spacings mean spacings), its vertices within a triangle's size of them.
   const pd::FitSession s = pd::load_session(session_);
   pd::PointIndex index(s.points);
-  const float trim = float(2.5 * pd::mean_spacing(s.points, 6)) + 1e-4f;
+  const float trim = float(pd::OutfitMeshOptions{}.trim_spacings * pd::mean_spacing(s.points, 6)) + 1e-4f;
   EXPECT_LT(trim, 0.1f);
   for (int f = 0; f < m.num_faces(); ++f) {
     float c[3] = {0, 0, 0};
