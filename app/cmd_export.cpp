@@ -25,7 +25,7 @@ void add_export_commands(Commands& c) {
   s->add_option("--session", o->options.session, "Session folder written by `fit`")->required();
   s->add_option("--appearance", o->options.appearance, "Appearance file (.pt): point colours from its neural render");
   s->add_option("--pose", o->pose, "Pose preset name or pose .json (default: the fitted pose)");
-  s->add_option("--frames", o->frames, "glb: an animation of N frames from the rest pose to the pose")
+  s->add_option("--frames", o->frames, "glb: an animation of N frames from the rest pose to the pose (ply, obj: the pose)")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
   s->add_option("--fps", o->options.fps, "glb animation frames per second")->capture_default_str();
@@ -35,7 +35,8 @@ void add_export_commands(Commands& c) {
   s->callback([o] {
     ExportOptions& e = o->options;
     e.format = o->format.empty() ? export_format_of_path(e.out) : parse_export_format(o->format);
-    e.frames = export_pose_frames(load_session(e.session).body, o->pose, o->frames);
+    const int frames = e.format == ExportFormat::Glb ? o->frames : 1;
+    e.frames = export_pose_frames(load_session(e.session).body, o->pose, frames);
     nlohmann::json summary;
     run_with_progress_bar("export", [&](JobContext& ctx) { summary = export_session(e, &ctx); });
     std::printf("%s\n", summary.dump().c_str());

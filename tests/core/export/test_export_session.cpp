@@ -236,6 +236,8 @@ TEST_F(ExportSession, GlbAnimationReadsBackWithSkinAndMorphTargets) {
   if (ran) {
     const auto rep = nlohmann::json::parse(report.substr(report.find('{')));
     EXPECT_EQ(rep["issues"]["numErrors"], 0) << report;
+    EXPECT_EQ(rep["issues"]["numWarnings"], 0) << report;
+    EXPECT_EQ(rep["info"]["animationCount"], 1) << report;
   }
 }
 
