@@ -134,7 +134,7 @@ nlohmann::json export_session(const ExportOptions& o, JobContext* ctx) {
   report(ctx, ++step, total, o.appearance.empty() ? "class colour" : "colouring from the appearance");
   std::vector<uint8_t> rgb;
   std::string colors;
-  const std::string outfit_class = nearest_outfit_class(model.source, s.code);
+  const std::string outfit_class = outfit_class_in_model(model.source, s.code);
   const std::array<uint8_t, 3> class_rgb = outfit_class_color(outfit_class);
   if (!o.appearance.empty()) {
     AppearanceColors ac = appearance_point_colors(o.appearance, body.path(), model_path, frames[0], o.color_views);

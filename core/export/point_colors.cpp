@@ -27,7 +27,7 @@ std::array<uint8_t, 3> outfit_class_color(const std::string& c) {
   return {170, 170, 170};
 }
 
-std::string nearest_outfit_class(const std::string& model_path, const std::vector<float>& code) {
+std::string outfit_class_in_model(const std::string& model_path, const std::vector<float>& code) {
   const std::string path = model_path.empty() ? default_drape_model_path() : model_path;
   if (!std::filesystem::is_regular_file(path) || std::filesystem::path(path).extension() == ".json") return "";
   DrapeModel m = load_drape_model(path);

@@ -1,6 +1,6 @@
 // Colours of the exported outfit points (sRGB bytes, N*3).
 //  * By class: one colour per outfit class (outfit_class_color); the class of a fitted code is
-//    that of the nearest training code of the draping model (nearest_outfit_class).
+//    that of the nearest training code of the draping model (outfit_class_in_model).
 //  * From a captured appearance (core/appearance): the appearance is neurally rendered on the
 //    export pose from `views` cameras around the body (core/geom/camera.h orbit_view: yaw
 //    360 k / views, the posed body's bounding box filling 85% of the image); point i takes the
@@ -25,7 +25,7 @@ std::array<uint8_t, 3> outfit_class_color(const std::string& outfit_class);
 
 // The class of the draping model's training outfit whose code is nearest to `code` (L2); "" when
 // the model has no training codes (an untrained config) or no classes.
-std::string nearest_outfit_class(const std::string& model_path, const std::vector<float>& code);
+std::string outfit_class_in_model(const std::string& model_path, const std::vector<float>& code);
 
 struct AppearanceColors {
   std::vector<uint8_t> rgb;       // N*3 per point
