@@ -20,6 +20,7 @@ void add_fit_commands(Commands& c);      // fit-body, fit, retarget, eval-geomet
 void add_wardrobe_commands(Commands& c);    // wardrobe list / add / blend / remove (cmd_wardrobe.cpp)
 void add_pose_commands(Commands& c);     // pose-sequence                 (cmd_pose.cpp)
 void add_appearance_commands(Commands& c);  // capture-appearance, render-outfit, eval-appearance (cmd_appearance.cpp)
+void add_export_commands(Commands& c);      // export (cmd_export.cpp)
 // GUI: options on the root (--screenshot, --frames, --session ...), `render`,
 // `bench viewport`. Returns what runs when no subcommand is given.
 std::function<int()> add_gui_commands(Commands& c);  // gui_main.cpp, or nogui_main.cpp when POINTDRAPE_GUI=OFF

@@ -16,6 +16,7 @@
 #include "ui/body.h"
 #include "ui/dataset.h"
 #include "ui/drape_worker.h"
+#include "ui/export.h"
 #include "ui/fit.h"
 #include "ui/history.h"
 #include "ui/keypoints_edit.h"
@@ -104,6 +105,7 @@ struct AppState {
   MaskEdit mask_edit;       // Mask step: its cloth mask being edited
   KeypointsEdit keypoints_edit;  // Keypoints step: its keypoints being edited
   SequencePlayback sequence;  // Pose & Shape step: a pose sequence played on the body
+  ExportRun exporter;       // Export step
   DrapeWorker drape_worker; // declared last: its thread stops before the state above goes
 
   AppState() = default;
