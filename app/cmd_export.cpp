@@ -6,9 +6,11 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "core/body/pose_sequence.h"
 #include "core/export/export.h"
 #include "core/export/mesh_bench.h"
 #include "core/fit/fit_session.h"
+#include "core/util/error.h"
 #include "core/util/job.h"
 
 namespace pd::app {
@@ -16,7 +18,7 @@ namespace pd::app {
 void add_export_commands(Commands& c) {
   struct Opts {
     ExportOptions options;
-    std::string pose, format;
+    std::string pose, format, sequence;
     int frames = 1;
   };
   auto o = std::make_shared<Opts>();
@@ -29,6 +31,10 @@ void add_export_commands(Commands& c) {
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
   s->add_option("--fps", o->options.fps, "glb animation frames per second")->capture_default_str();
+  s->add_option("--sequence", o->sequence,
+                "glb: animate a pose sequence (AMASS .npz or the app's JSON: core/body/pose_sequence.h) on the fitted shape")
+      ->excludes("--pose")
+      ->excludes("--frames");
   s->add_option("--format", o->format, "ply | obj | glb (default: by the --out extension)");
   s->add_option("--model", o->options.model, "Draping model (default: the session's)");
   s->add_option("--out", o->options.out, "Output file")->required();
@@ -36,7 +42,19 @@ void add_export_commands(Commands& c) {
     ExportOptions& e = o->options;
     e.format = o->format.empty() ? export_format_of_path(e.out) : parse_export_format(o->format);
     const int frames = e.format == ExportFormat::Glb ? o->frames : 1;
-    e.frames = export_pose_frames(load_session(e.session).body, o->pose, frames);
+    if (!o->sequence.empty()) {
+      if (e.format != ExportFormat::Glb) throw_error("--sequence", "an animation needs --format glb");
+      const PoseSequence seq = load_pose_sequence(o->sequence);
+      if (seq.frames.size() > 10000)
+        throw_error(o->sequence, std::to_string(seq.frames.size()) +
+                                     " frames; a glb animation takes at most 10000 (subsample: pose-sequence --stride K)");
+      const BodyParams fitted = load_session(e.session).body;
+      e.frames = seq.frames;
+      for (BodyParams& f : e.frames) f.betas = fitted.betas;  // the fitted person's shape
+      e.fps = seq.fps;
+    } else {
+      e.frames = export_pose_frames(load_session(e.session).body, o->pose, frames);
+    }
     nlohmann::json summary;
     run_with_progress_bar("export", [&](JobContext& ctx) { summary = export_session(e, &ctx); });
     std::printf("%s\n", summary.dump().c_str());

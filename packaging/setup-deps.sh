@@ -11,7 +11,7 @@ PACKAGES=(
   libopencv-dev libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
   libmatio-dev libnanoflann-dev libeigen3-dev libcgal-dev
   libgtest-dev libgmock-dev
-  xvfb xauth fonts-dejavu-core
+  xvfb xauth fonts-dejavu-core shared-mime-info
 )
 
 missing=()

@@ -1,6 +1,8 @@
 // Outfit point colours (see point_colors.h).
 #include "core/export/point_colors.h"
 
+#include "core/drape/outfit_sliders.h"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -34,9 +36,9 @@ std::string outfit_class_in_model(const std::string& model_path, const std::vect
   if (!m.codes.defined() || m.codes.size(0) == 0 || m.outfit_classes.size() != size_t(m.codes.size(0)) ||
       m.codes.size(1) != int64_t(code.size()))
     return "";
-  auto c = torch::tensor(code).view({1, -1});
-  const int64_t best = (m.codes - c).pow(2).sum(1).argmin().item<int64_t>();
-  return m.outfit_classes[size_t(best)];
+  const torch::Tensor c = m.codes.contiguous().to(torch::kFloat32);
+  const std::vector<float> codes(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  return nearest_outfit_class(codes, m.outfit_classes, code);  // the one class lookup (k nearest)
 }
 
 AppearanceColors appearance_point_colors(const std::string& appearance_path, const std::string& body_path,
