@@ -26,6 +26,27 @@ find_package(nlohmann_json REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 
+# Sanitizer and fuzzing builds (docs/RELIABILITY.md, tests/fuzz/): set globally, before any
+# target, so every library, test and the shared precompiled torch header compile with the same
+# flags. Use their own build folder (e.g. build-fuzz). libtorch, OpenCV and OpenMP are not
+# instrumented: run with tests/sanitizers/env.sh (ASAN_OPTIONS and suppressions).
+option(POINTDRAPE_SANITIZE "Build everything with ASan + UBSan" OFF)
+option(POINTDRAPE_FUZZ "Build the libFuzzer targets (tests/fuzz; needs clang; implies POINTDRAPE_SANITIZE)" OFF)
+if(POINTDRAPE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "POINTDRAPE_FUZZ needs clang (libFuzzer): configure a new build folder with "
+                        "-DCMAKE_CXX_COMPILER=clang++ (Debian: clang-14, libclang-rt-14-dev)")
+  endif()
+  set(POINTDRAPE_SANITIZE ON CACHE BOOL "Build everything with ASan + UBSan" FORCE)
+  # Coverage instrumentation everywhere; the fuzz executables link libFuzzer's main (tests/fuzz).
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(POINTDRAPE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Where the executable finds assets/ when run from the build tree.
 set(POINTDRAPE_SOURCE_ASSETS "${CMAKE_SOURCE_DIR}/assets")
 set(POINTDRAPE_INSTALL_ASSETS "${CMAKE_INSTALL_PREFIX}/share/pointdrape/assets")
@@ -62,6 +83,10 @@ add_subdirectory(app)
 if(POINTDRAPE_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(POINTDRAPE_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()
 
 include(GNUInstallDirs)

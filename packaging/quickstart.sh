@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # quickstart.sh demo  - install dependencies, build, open the GUI on the bundled default
-# quickstart.sh test  - install dependencies, build, run the whole test suite (ctest)
+# quickstart.sh test  - install dependencies, build, run the whole test suite (ctest), then the
+#                       sanitizer build's core tests and short fuzz runs (POINTDRAPE_SKIP_SANITIZE=1: not)
 # Both are idempotent: a second run only rebuilds what changed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,9 +30,23 @@ case "$mode" in
     exec "$BUILD_DIR/app/pointdrape" "$@"
     ;;
   test)
-    cd "$BUILD_DIR"
     # The GUI tests need a display: xvfb-run gives them one; render tests use EGL surfaceless.
-    xvfb-run -a -s "-noreset -screen 0 1600x1000x24" ctest --output-on-failure -j"$JOBS" "$@"
+    (cd "$BUILD_DIR" && xvfb-run -a -s "-noreset -screen 0 1600x1000x24" ctest --output-on-failure -j"$JOBS" "$@")
+    # Then the sanitizer build (clang, ASan + UBSan, libFuzzer coverage; no GUI) of the core
+    # tests and a short run of every fuzz target (tests/fuzz). POINTDRAPE_SKIP_SANITIZE=1 skips it.
+    if [ "${POINTDRAPE_SKIP_SANITIZE:-0}" != 1 ]; then
+      SAN_DIR="${POINTDRAPE_SANITIZE_BUILD_DIR:-build-sanitize}"
+      if ! command -v clang++ >/dev/null; then
+        echo "quickstart: the sanitizer build needs clang (Debian: clang-14 libclang-rt-14-dev libomp-14-dev); POINTDRAPE_SKIP_SANITIZE=1 skips it" >&2
+        exit 1
+      fi
+      if [ ! -f "$SAN_DIR/CMakeCache.txt" ]; then
+        CC=clang CXX=clang++ cmake -S . -B "$SAN_DIR" -DCMAKE_BUILD_TYPE=Release -DPOINTDRAPE_GUI=OFF -DPOINTDRAPE_FUZZ=ON
+      fi
+      cmake --build "$SAN_DIR" -j"$JOBS"
+      # shellcheck source=../tests/sanitizers/env.sh
+      (. tests/sanitizers/env.sh && cd "$SAN_DIR" && ctest --output-on-failure -j"$JOBS" "$@")
+    fi
     ;;
   *)
     echo "usage: $0 demo|test" >&2; exit 2;;
