@@ -87,6 +87,15 @@ std::array<int64_t, 2> header_size(const std::string& b) {
   return {-1, -1};
 }
 
+// True when the bytes start like a format load_image reads (PNG, JPEG, BMP, TIFF, WebP): any
+// other bytes are refused before OpenCV probes its other decoders (some of them take seconds on
+// a few hundred bytes of garbage).
+bool known_image_signature(const std::string& b) {
+  auto starts = [&](const char* s, size_t n, size_t at = 0) { return b.size() >= at + n && b.compare(at, n, s, n) == 0; };
+  return starts("\x89PNG\r\n\x1a\n", 8) || starts("\xff\xd8\xff", 3) || starts("BM", 2) || starts("II*\0", 4) ||
+         starts("MM\0*", 4) || (starts("RIFF", 4) && starts("WEBP", 4, 8));
+}
+
 // Largest image load_image accepts (width x height pixels).
 constexpr int64_t kMaxImagePixels = 100'000'000;
 
@@ -103,6 +112,7 @@ ImageU8 load_image(const std::string& path, bool keep_channels) {
   if (!fs::exists(path)) throw_error(path, "file not found");
   std::string bytes = read_file(path);  // pd::Error for a directory
   if (bytes.empty()) throw_error(path, "the file is empty (0 bytes), expected an image");
+  if (!known_image_signature(bytes)) throw_error(path, "not a readable image (expected PNG, JPEG, BMP, TIFF or WebP)");
   const auto dims = header_size(bytes);
   if (dims[0] >= 0) {
     if (dims[0] == 0 || dims[1] == 0)

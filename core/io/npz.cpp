@@ -167,7 +167,10 @@ int64_t NpyArray::as_int(int64_t i) const {
 
 namespace {
 // Arrays built in code (not parsed) may carry fewer bytes than their shape says.
+// An array of objects (kept as raw bytes, itemsize 0) holds no numbers, whatever its shape.
 void check_array_bytes(const NpyArray& a) {
+  if (a.itemsize() <= 0)
+    throw_error("npy array " + a.shape_string() + " '" + a.dtype + "'", "not a numeric array (unsupported dtype)");
   int64_t n = 0, nbytes = 0;
   if (!checked_nbytes(a.shape, a.itemsize(), n, nbytes) || static_cast<uint64_t>(nbytes) > a.data.size())
     throw_error("npy array " + a.shape_string() + " '" + a.dtype + "'",
@@ -180,7 +183,7 @@ std::vector<float> NpyArray::to_floats() const {
   int64_t n = numel();
   std::vector<float> out(static_cast<size_t>(n));
   if (dtype == "<f4") {
-    std::memcpy(out.data(), data.data(), out.size() * 4);
+    if (!out.empty()) std::memcpy(out.data(), data.data(), out.size() * 4);  // (0,): no pointers to copy
   } else {
     for (int64_t i = 0; i < n; ++i) out[i] = static_cast<float>(as_double(i));
   }
