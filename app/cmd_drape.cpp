@@ -31,19 +31,6 @@ std::string command_line(const std::vector<std::string>& parts) {
   for (const auto& p : parts) s << ' ' << p;
   return s.str();
 }
-// The key path of the first null or non-finite number in `j` ("" when there is none).
-std::string first_non_finite(const nlohmann::json& j, const std::string& at = "") {
-  if (j.is_null()) return at.empty() ? "(the result)" : at;
-  if (j.is_number_float() && !std::isfinite(j.get<double>())) return at;
-  if (j.is_object())
-    for (const auto& [k, v] : j.items())
-      if (std::string b = first_non_finite(v, at.empty() ? k : at + "." + k); !b.empty()) return b;
-  if (j.is_array())
-    for (size_t i = 0; i < j.size(); ++i)
-      if (std::string b = first_non_finite(j[i], at + "[" + std::to_string(i) + "]"); !b.empty()) return b;
-  return "";
-}
-
 // A count option that must be at least 1.
 void require_positive(const char* option, int value) {
   if (value < 1) throw_error(option, "expected a positive count, got " + std::to_string(value));
@@ -160,11 +147,8 @@ void add_drape_commands(Commands& c) {
       eo.max_outfits = o->max_outfits;
       std::string result;
       run_with_progress_bar("eval-drape", [&](JobContext& ctx) { result = eval_drape(model, data, eo, &ctx); });
+      check_eval_drape_finite(result, model_path);
       nlohmann::json j = nlohmann::json::parse(result);
-      // NaN/inf metrics (written as null) come from a network whose output is not finite.
-      if (const std::string bad = first_non_finite(j); !bad.empty())
-        throw_error(model_path, "the draping network's output is not finite (NaN/inf; metric '" + bad +
-                                    "'): corrupt weights?");
       if (!o->no_floor) {
         const SamplingFloor fl = sampling_floor(o->data, o->fit_poses, o->max_outfits);
         j["sampling_floor_chamfer_m2"] = fl.chamfer_m2;

@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -14,6 +15,26 @@
 namespace pd {
 
 using nlohmann::json;
+
+namespace {
+// The key path of the first null or non-finite number in `j` ("" when there is none).
+std::string first_non_finite(const json& j, const std::string& at = "") {
+  if (j.is_null()) return at.empty() ? "(the result)" : at;
+  if (j.is_number_float() && !std::isfinite(j.get<double>())) return at;
+  if (j.is_object())
+    for (const auto& [k, v] : j.items())
+      if (std::string b = first_non_finite(v, at.empty() ? k : at + "." + k); !b.empty()) return b;
+  if (j.is_array())
+    for (size_t i = 0; i < j.size(); ++i)
+      if (std::string b = first_non_finite(j[i], at + "[" + std::to_string(i) + "]"); !b.empty()) return b;
+  return "";
+}
+}  // namespace
+
+void check_eval_drape_finite(const std::string& result_json, const std::string& model_path) {
+  if (const std::string bad = first_non_finite(json::parse(result_json)); !bad.empty())
+    throw_error(model_path, "the draping network's output is not finite (NaN/inf; metric '" + bad + "'): corrupt weights?");
+}
 
 std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeEvalOptions& opt, JobContext* ctx) {
   if (holdout.num_samples() == 0) throw_error("eval-drape", "the held-out data has no samples");

@@ -25,5 +25,8 @@ struct DrapeEvalOptions {
 // themselves (what the network can drape at all; the gap to chamfer_m2 is the new poses' share).
 std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeEvalOptions& opt,
                        JobContext* ctx = nullptr);
+// pd::Error naming `model_path` and the metric when eval_drape's result holds a NaN/inf metric
+// (written as null): a network whose output is not finite (eval-drape refuses such a result).
+void check_eval_drape_finite(const std::string& result_json, const std::string& model_path);
 
 }  // namespace pd

@@ -1,6 +1,7 @@
 // The single-image fitting pipeline (see fit_pipeline.h).
 #include "core/fit/fit_pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -90,6 +91,52 @@ FitInputs load_fit_inputs(const FitRequest& req, FitInputs in) {
   return in;
 }
 
+FitInputs resize_fit_inputs(const FitInputs& in, int new_width, int new_height) {
+  FitInputs out = in;
+  const int W = in.image.width, H = in.image.height;
+  out.image = resize_image(in.image, new_width, new_height);
+  for (auto [from, to] : {std::pair<const Mask*, Mask*>{&in.mask, &out.mask}, {&in.person_mask, &out.person_mask}})
+    if (!from->data.empty()) *to = resize_mask(*from, new_width, new_height, /*area=*/true);
+  const double fx = double(new_width) / W, fy = double(new_height) / H;
+  for (auto& p : out.keypoints.points) {
+    p.x = float((p.x + 0.5) * fx - 0.5);
+    p.y = float((p.y + 0.5) * fy - 0.5);
+  }
+  return out;
+}
+
+namespace {
+
+// A fit of `in` downscaled so that its longest side is kMaxFitImageSide, its session mapped back
+// to the photo's own pixels (crop, camera_original, image size, reprojection error, the edited
+// inputs as given).
+FitSession run_fit_downscaled(const FitRequest& req, const FitInputs& in, JobContext* ctx,
+                              Snapshot<BodyFitState>* body_snap, Snapshot<OutfitFitState>* outfit_snap) {
+  const int W = in.image.width, H = in.image.height;
+  const double f = double(kMaxFitImageSide) / std::max(W, H);
+  const int w = std::max(1, int(std::lround(W * f))), h = std::max(1, int(std::lround(H * f)));
+  log_warning(in.image_source.describe(), ": the photo is ", W, "x", H, ", above ", kMaxFitImageSide,
+              " px on its longest side: the photo, mask", in.person_mask.data.empty() ? "" : "s",
+              " and keypoints are fitted downscaled to ", w, "x", h);
+  FitSession s = run_fit(req, resize_fit_inputs(in, w, h), ctx, body_snap, outfit_snap);
+  // small px = (x + 0.5) * fx - 0.5, so crop px = scale * small + d = (scale fx) x + d + scale (fx/2 - 1/2)
+  // (one scale for both axes: w/W and h/H differ by under half a pixel over the photo).
+  const double fx = double(w) / W, fy = double(h) / H;
+  CropTransform c = s.crop;
+  s.crop.scale = c.scale * fx;
+  s.crop.dx = c.dx + c.scale * (0.5 * fx - 0.5);
+  s.crop.dy = c.dy + c.scale * (0.5 * fy - 0.5);
+  s.image_width = W;
+  s.image_height = H;
+  s.camera_original = s.camera.transformed(1.0 / s.crop.scale, -s.crop.dx / s.crop.scale, -s.crop.dy / s.crop.scale, W, H);
+  s.reproj_px = s.reproj_px_crop / s.crop.scale;
+  if (in.mask_source.edited) s.edited_mask = in.mask;
+  if (in.keypoints_source.edited) s.edited_keypoints = in.keypoints;
+  return s;
+}
+
+}  // namespace
+
 FitSession run_fit(const FitRequest& req, JobContext* ctx, Snapshot<BodyFitState>* body_snap,
                    Snapshot<OutfitFitState>* outfit_snap) {
   return run_fit(req, load_fit_inputs(req), ctx, body_snap, outfit_snap);
@@ -110,6 +157,8 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
       throw_error(src->describe(), "mask is " + std::to_string(m->width) + "x" + std::to_string(m->height) +
                                        ", expected the image's " + std::to_string(in.image.width) + "x" +
                                        std::to_string(in.image.height));
+  if (std::max(in.image.width, in.image.height) > kMaxFitImageSide)
+    return run_fit_downscaled(req, in, ctx, body_snap, outfit_snap);
   FitSession s;
   s.inputs = req;
   // The request's paths become the inputs' sources (absolute; "" for an edited input).

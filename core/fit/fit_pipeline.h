@@ -54,6 +54,16 @@ struct FitInputs {
 // names, with the request's frame, mask options and person. pd::Error naming what is missing.
 FitInputs load_fit_inputs(const FitRequest& request, FitInputs given = {});
 
+// Photos whose longest side is above kMaxFitImageSide px are fitted downscaled to it: the photo,
+// the masks and the keypoints together (run_fit logs the sizes); the session stays in the
+// photo's own pixels (its crop and camera_original map the original photo). The decoder's hard
+// limit (core/io/image.h, 100 megapixels) refuses larger files before any allocation.
+constexpr int kMaxFitImageSide = 4096;
+// The inputs resampled to new_width x new_height: the photo by area averaging, the masks by area
+// and a threshold at half (resize_mask), the keypoints so that each keeps its place on the photo
+// (pixel centres: x' = (x + 0.5) * new_width / width - 0.5; y likewise).
+FitInputs resize_fit_inputs(const FitInputs& in, int new_width, int new_height);
+
 // The smallest photo a person is fitted in, and the fewest detected keypoints that must lie
 // inside it (fit_body needs 4).
 constexpr int kMinFitImageSide = 32;

@@ -110,7 +110,7 @@ PointCache read_point_cache(const std::string& path) {
       pc.xyz[i] = half_to_float(h);
     }
   } else {
-    std::memcpy(pc.xyz.data(), d, n * 4);
+    if (n > 0) std::memcpy(pc.xyz.data(), d, n * 4);  // a cache of 0 frames has no pointers to copy
   }
   for (size_t i = 0; i < n; ++i)
     if (!std::isfinite(pc.xyz[i]))

@@ -111,7 +111,7 @@ inline std::string fix_zip_crcs(std::string b) {
     uint32_t crc = 0;
     if (method == 0) {
       crc = uint32_t(crc32_z(0, reinterpret_cast<const Bytef*>(b.data() + data), size_t(csize)));
-    } else if (method == 8 && usize <= (64u << 20)) {
+    } else if (method == 8 && usize <= 1032 * csize + 1024) {  // deflate's largest ratio: no huge buffers
       std::string out(size_t(usize), '\0');
       z_stream z{};
       if (inflateInit2(&z, -15) != Z_OK) break;

@@ -2,12 +2,14 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "core/drape/code_fit.h"
 #include "core/drape/train.h"
 #include "core/eval/eval_drape.h"
 #include "tests/core/drape/drape_test_data.h"
+#include "tests/test_util.h"
 
 TEST(EvalDrape, FitCodeRecoversATrainingOutfit) {
   pd::DrapeData data = tiny_data(2, 2, 256, 1);
@@ -45,4 +47,31 @@ TEST(EvalDrape, FitCodeRecoversATrainingOutfit) {
   EXPECT_LT(j["fit_chamfer_m2"].get<double>(), 5e-3);
   EXPECT_TRUE(j["per_class_fit_chamfer_m2"].contains("skirt"));
   EXPECT_EQ(j["per_outfit"][1]["id"].get<std::string>(), data.outfit_ids[1]);
+}
+
+// A model whose output is not finite (NaN weights, set in memory: the loader refuses them in a
+// file) gives NaN metrics, which eval-drape refuses with an error naming the model and a metric.
+TEST(EvalDrape, NonFiniteMetricsAreRefusedNamingTheModel) {
+  pd::DrapeData data = tiny_data(2, 2, 128, 1);
+  pd::DrapeModel model = pd::make_drape_model(tiny_config(), 2, 0.1, 7);
+  {
+    torch::NoGradGuard ng;
+    for (auto& p : model.net->parameters()) p.fill_(std::numeric_limits<float>::quiet_NaN());
+  }
+  pd::DrapeEvalOptions eo;
+  eo.fit_poses = 1;
+  eo.fit.steps = 2;
+  eo.fit.points = 128;
+  eo.emd = false;
+  std::string result;
+  const std::string run_error = pd_test::error_of([&] { result = pd::eval_drape(model, data, eo); });
+  if (run_error.empty()) {
+    const std::string e = pd_test::error_of([&] { pd::check_eval_drape_finite(result, "nan_model.pt"); });
+    EXPECT_NE(e.find("nan_model.pt: the draping network's output is not finite (NaN/inf; metric '"), std::string::npos)
+        << e << " (result " << result << ")";
+  } else {
+    EXPECT_NE(run_error.find("not finite"), std::string::npos) << run_error;
+  }
+  // A finite result passes.
+  EXPECT_EQ(pd_test::error_of([&] { pd::check_eval_drape_finite(R"({"chamfer_m2": 0.001, "per_class": {"a": 2}})", "m.pt"); }), "");
 }

@@ -24,6 +24,7 @@
 #include "core/io/session_io.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "core/util/log.h"
 #include "tests/temp_dir.h"
 #include "tests/test_util.h"
 
@@ -276,6 +277,68 @@ TEST(BodyFitConfig, CropIsReadAndUsedAndBadValuesAreErrors) {
   EXPECT_EQ(s.camera.width, 128);
   EXPECT_EQ(s.inputs.crop_size, 128);
   EXPECT_DOUBLE_EQ(s.inputs.crop_margin, 1.5);
+}
+
+// Resizing the fit inputs keeps the mask and the keypoints on the same place of the photo.
+TEST(FitLargePhoto, ResizedInputsKeepTheMaskAndKeypointsTogether) {
+  FitInputs in = grey_photo(5000, 600);
+  in.mask.width = 5000;
+  in.mask.height = 600;
+  in.mask.data.assign(size_t(5000) * 600, 0);
+  for (int y = 200; y < 400; ++y)
+    for (int x = 3000; x < 3400; ++x) in.mask.data[size_t(y) * 5000 + x] = 1;
+  in.keypoints.points[0] = {3199.5f, 299.5f, 0.9f};  // the square's centre
+  const FitInputs small = resize_fit_inputs(in, 2500, 300);
+  EXPECT_EQ(small.image.width, 2500);
+  EXPECT_EQ(small.mask.width, 2500);
+  EXPECT_EQ(small.mask.height, 300);
+  const auto b = small.mask.bbox();  // {x0, y0, x1, y1}
+  EXPECT_NEAR(0.5 * (b[0] + b[2]), small.keypoints.points[0].x, 1.0);
+  EXPECT_NEAR(0.5 * (b[1] + b[3]), small.keypoints.points[0].y, 1.0);
+  EXPECT_NEAR(small.mask.count(), 200 * 100, 200 + 100);
+}
+
+// A photo above kMaxFitImageSide on its longest side is fitted downscaled, with a message naming
+// both sizes; the session is in the photo's own pixels (its camera_original reprojects the body
+// onto the original keypoints as well as the fit did in the crop).
+TEST(FitLargePhoto, APhotoAboveTheSideLimitIsFittedDownscaledAndTheSessionKeepsItsPixels) {
+  const TempDir tmp("pd_fit_large_photo");
+  const std::string config = (tmp.dir / "fit_body.json").string();
+  write_file_atomic(config, R"({"crop_size": 128, "stage_iterations": [5, 5, 5, 5], "camera_iterations": 5,
+                                "pose_prior_samples": 200, "pose_prior_em_iterations": 3})");
+  Body body(default_body_path());
+  const int W = 5000, H = 600;
+  FitInputs in = grey_photo(W, H);
+  in.keypoints = projected_person(body, BodyParams{}, Camera::front_view(W, H, 5000, 30));
+  FitRequest req;
+  req.fit_outfit = false;
+  req.body_config = config;
+  std::vector<std::string> logged;
+  set_log_sink([&](LogLevel, const std::string& m) { logged.push_back(m); });
+  const FitSession s = run_fit(req, in);
+  set_log_sink(nullptr);
+  bool said = false;
+  for (const auto& m : logged) said = said || (has(m, "photo.png") && has(m, "5000x600") && has(m, "4096x492"));
+  EXPECT_TRUE(said) << "no message naming the sizes";
+  EXPECT_EQ(s.image_width, W);
+  EXPECT_EQ(s.image_height, H);
+  EXPECT_EQ(s.camera_original.width, W);
+  for (int k = 0; k < kBody25Count; ++k) {
+    if (in.keypoints.points[k].confidence <= 0) continue;
+    const auto c = s.crop.to_crop(in.keypoints.points[k].x, in.keypoints.points[k].y);
+    EXPECT_NEAR(c[0], s.keypoints_crop.points[k].x, 0.5) << k;
+    EXPECT_NEAR(c[1], s.keypoints_crop.points[k].y, 0.5) << k;
+  }
+  const auto proj = project_body_keypoints(body, s.body, s.camera_original);
+  double sum = 0;
+  int n = 0;
+  for (int k = 0; k < kBody25Count; ++k) {
+    if (in.keypoints.points[k].confidence <= 0 || !std::isfinite(proj[k][0])) continue;
+    sum += std::hypot(proj[k][0] - in.keypoints.points[k].x, proj[k][1] - in.keypoints.points[k].y);
+    ++n;
+  }
+  ASSERT_GT(n, 10);
+  EXPECT_NEAR(sum / n, s.reproj_px, 0.1 * s.reproj_px + 1.0);
 }
 
 TEST(BodyFitFinite, ANonFiniteLossStopsTheFitNamingTheStageAndKeepsTheLastGoodState) {

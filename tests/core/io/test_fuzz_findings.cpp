@@ -30,7 +30,7 @@ std::string npy_bytes(const std::string& descr, const std::string& shape, const 
 
 // An empty float32 array (shape (0,) or (0, 3)) converts to no floats (it used to memcpy from a
 // null pointer: undefined behaviour, reported by UBSan).
-TEST(FuzzFindings, EmptyFloatArrayConvertsToNoFloats) {
+TEST(IoFuzzFindings, EmptyFloatArrayConvertsToNoFloats) {
   for (const std::string shape : {"(0,)", "(0, 3)"}) {
     pd::NpyArray a = pd::parse_npy(npy_bytes("<f4", shape, ""), "empty.npy");
     EXPECT_EQ(a.numel(), 0) << shape;
@@ -41,7 +41,7 @@ TEST(FuzzFindings, EmptyFloatArrayConvertsToNoFloats) {
 
 // An array of objects (dtype '<O', kept as raw bytes) declaring 10^11 elements is not converted
 // to numbers: a clear error before any allocation (it used to allocate 10^11 floats first).
-TEST(FuzzFindings, ObjectArrayWithAHugeShapeIsNotConverted) {
+TEST(IoFuzzFindings, ObjectArrayWithAHugeShapeIsNotConverted) {
   pd::NpyArray a = pd::parse_npy(npy_bytes("<O", "(100000000000,)", "\x80\x02]q\x00."), "objects.npy");
   const std::string e = pd_test::error_of([&] { (void)a.to_floats(); });
   EXPECT_NE(e.find("not a numeric array"), std::string::npos) << e;
@@ -52,7 +52,7 @@ TEST(FuzzFindings, ObjectArrayWithAHugeShapeIsNotConverted) {
 // Bytes of a format load_image does not read (here a valid 2x2 PPM, a format OpenCV decodes) are
 // refused by their signature before OpenCV's decoders probe them (some took ~0.1 s CPU on a few
 // hundred bytes of garbage).
-TEST(FuzzFindings, ImagesOfOtherFormatsAreRefusedByTheirSignature) {
+TEST(IoFuzzFindings, ImagesOfOtherFormatsAreRefusedByTheirSignature) {
   const TempDir tmp("pd_fuzz_findings_image");
   const std::string path = (tmp.dir / "photo.png").string();
   pd::write_file_atomic(path, std::string("P6\n2 2\n255\n") + std::string(12, '\x7f'));
