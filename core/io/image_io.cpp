@@ -100,9 +100,10 @@ bool known_image_signature(const std::string& b) {
 constexpr int64_t kMaxImagePixels = 100'000'000;
 
 void check_pixel_limit(int64_t w, int64_t h, const std::string& path) {
-  if (w * h > kMaxImagePixels)
+  // Each side first: a header's 2^32 - 1 x 2^32 - 1 would overflow the product.
+  if (w > kMaxImagePixels || h > kMaxImagePixels || w * h > kMaxImagePixels)
     throw_error(path, "image is " + std::to_string(w) + "x" + std::to_string(h) + " (" +
-                          std::to_string((w * h + 500000) / 1000000) + " megapixels), above the limit of " +
+                          std::to_string(std::llround(double(w) * double(h) / 1e6)) + " megapixels), above the limit of " +
                           std::to_string(kMaxImagePixels / 1000000) + " megapixels: downscale it first");
 }
 

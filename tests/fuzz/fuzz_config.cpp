@@ -11,10 +11,7 @@
 #include "core/garment/templates.h"
 #include "tests/fuzz/fuzz_util.h"
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  pd_fuzz::quiet();
-  return 0;
-}
+PD_FUZZ_INITIALIZE((void)0)
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;

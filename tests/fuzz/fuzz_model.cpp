@@ -6,11 +6,7 @@
 #include "core/drape/model_file.h"
 #include "tests/fuzz/fuzz_util.h"
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  pd_fuzz::quiet();
-  torch::set_num_threads(1);
-  return 0;
-}
+PD_FUZZ_INITIALIZE(torch::set_num_threads(1))
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string bytes = pd_fuzz::fix_zip_crcs(std::string(reinterpret_cast<const char*>(data), size));

@@ -4,10 +4,7 @@
 #include "core/io/keypoints.h"
 #include "tests/fuzz/fuzz_util.h"
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  pd_fuzz::quiet();
-  return 0;
-}
+PD_FUZZ_INITIALIZE((void)0)
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string bytes(reinterpret_cast<const char*>(data), size);

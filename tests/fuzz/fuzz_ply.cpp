@@ -5,10 +5,7 @@
 #include "core/io/ply.h"
 #include "tests/fuzz/fuzz_util.h"
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  pd_fuzz::quiet();
-  return 0;
-}
+PD_FUZZ_INITIALIZE((void)0)
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = pd_fuzz::write_input("points.ply", std::string(reinterpret_cast<const char*>(data), size));

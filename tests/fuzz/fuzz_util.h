@@ -144,6 +144,14 @@ inline void quiet() { pd::set_log_level(pd::LogLevel::Error); pd::set_log_sink([
 
 }  // namespace pd_fuzz
 
+// Every target's LLVMFuzzerInitialize: quiet logs, then `extra` (e.g. torch::set_num_threads(1)).
+#define PD_FUZZ_INITIALIZE(extra)                            \
+  extern "C" int LLVMFuzzerInitialize(int*, char***) { \
+    pd_fuzz::quiet();                                        \
+    extra;                                                   \
+    return 0;                                                \
+  }
+
 // Runs `body`; a std::exception is the loader refusing the input (the expected outcome for
 // malformed input), so it is swallowed. Everything else propagates to libFuzzer.
 #define PD_FUZZ_TRY(body)              \

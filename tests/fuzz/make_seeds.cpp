@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
 
   {  // a coarse body model (a few hundred vertices) with every key a body file has
     pd::MakeBodyOptions o;
-    o.voxel = 0.08;
+    o.voxel = 0.05;  // the coarsest make-body accepts
     o.shape_samples = 12;
     o.num_betas = 4;
     o.relax_iterations = 2;

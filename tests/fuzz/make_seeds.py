@@ -12,21 +12,11 @@ def seed(target, name, data):
     with open(os.path.join(out, target, name), "wb") as f:
         f.write(data)
 
-def npy(descr, shape, fortran, payload):
-    shape_s = "(" + ", ".join(str(d) for d in shape) + ("," if len(shape) == 1 else "") + ")"
-    h = "{'descr': '%s', 'fortran_order': %s, 'shape': %s, }" % (descr, "True" if fortran else "False", shape_s)
-    pad = 64 - (10 + len(h) + 1) % 64
-    h = h + " " * (pad % 64) + "\n"
-    return b"\x93NUMPY\x01\x00" + struct.pack("<H", len(h)) + h.encode() + payload
-
-arrays = {
-    "f32": npy("<f4", (2, 3), False, struct.pack("<6f", 0, 1, 2, 3, 4, 5)),
-    "f64_fortran": npy("<f8", (2, 3), True, struct.pack("<6d", 0, 10, 1, 11, 2, 12)),
-    "i64": npy("<i8", (3,), False, struct.pack("<3q", -1, 0, 7)),
-    "u32_big": npy(">u4", (2, 2), False, struct.pack(">4I", 1, 2, 3, 4294967295)),
-    "bool": npy("|b1", (2,), False, b"\x01\x00"),
-    "scalar": npy("<i4", (), False, struct.pack("<i", 42)),
-}
+# The .npy arrays of the pinned numpy-style archive (tests/core/io/data/make_fixture.py: Fortran
+# order, big-endian, a scalar), and a float32 one made from its int32 array (same item size).
+with zipfile.ZipFile(os.path.join(src, "tests/core/io/data/numpy_style.npz")) as z:
+    arrays = {n[:-4]: z.read(n) for n in z.namelist()}
+arrays["f32"] = arrays["i32"].replace(b"'<i4'", b"'<f4'")
 for k, v in arrays.items():
     seed("npy", k + ".npy", v)
 for method, name in ((zipfile.ZIP_STORED, "stored.npz"), (zipfile.ZIP_DEFLATED, "deflated.npz")):

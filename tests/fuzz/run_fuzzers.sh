@@ -25,6 +25,9 @@ fuzz="$build/tests/fuzz"
 # shellcheck source=../sanitizers/env.sh
 . "$here/../sanitizers/env.sh"
 export OMP_NUM_THREADS=1
+# A smaller quarantine: ASan recycles it in smaller batches (a 25 MB batch took over 1 s on a loaded
+# machine, reported as a timeout); use-after-free is still caught for the last 32 MB freed.
+export ASAN_OPTIONS="$ASAN_OPTIONS:quarantine_size_mb=32"
 
 # (Re)written when missing, asked for, or when fuzz_make_seeds was built after the last write.
 if [ ! -d "$fuzz/seeds" ] || [ "$seeds_only" = 1 ] || { [ -x "$fuzz/fuzz_make_seeds" ] && [ ! -f "$fuzz/seeds/.all" ]; }; then
@@ -66,7 +69,8 @@ for t in $targets; do
     [ "$left" -ge 1 ] || break
     seg="$log.part"
     rc=0
-    "$bin" -max_total_time="$left" -timeout=1 -detect_leaks=1 -rss_limit_mb=4096 -print_final_stats=1 \
+    # (timeout: a sanitizer report that deadlocks under libFuzzer's alarm would otherwise never end)
+    timeout -k 10 $(( left + 120 )) "$bin" -max_total_time="$left" -timeout=1 -detect_leaks=1 -rss_limit_mb=4096 -print_final_stats=1 \
       -artifact_prefix="$fuzz/artifacts/${t}-" "$corpus" "$fuzz/seeds/$t" >"$seg" 2>&1 || rc=$?
     cat "$seg" >>"$log"
     n=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$seg" | grep -o '[0-9]*$' || true)
@@ -76,7 +80,8 @@ for t in $targets; do
     if grep -q 'ERROR: libFuzzer: timeout' "$seg" && [ -n "$artifact" ]; then
       slow=0
       for _ in 1 2 3; do
-        "$bin" -timeout=1 -runs=1 "$artifact" >/dev/null 2>&1 || slow=$((slow + 1))
+        # at the default priority (a niced run's own scheduling delays are what is being ruled out)
+        timeout -k 5 60 nice -n $(( -$(nice) )) "$bin" -timeout=1 -runs=1 "$artifact" >/dev/null 2>&1 || slow=$((slow + 1))
       done
       if [ "$slow" -lt 3 ]; then
         spurious=$((spurious + 1)); mv "$artifact" "$artifact.unconfirmed"; continue

@@ -59,4 +59,18 @@ TEST(IoFuzzFindings, ImagesOfOtherFormatsAreRefusedByTheirSignature) {
   const std::string e = pd_test::error_of([&] { (void)pd::load_image(path); });
   EXPECT_NE(e.find(path + ": not a readable image (expected PNG, JPEG, BMP, TIFF or WebP)"), std::string::npos) << e;
 }
+
+// A PNG header declaring 4294967295 x 4294967295 is refused by the pixel limit (its product
+// overflowed 64 bits: undefined behaviour, reported by UBSan).
+TEST(IoFuzzFindings, PngHeaderOfMaximalSidesIsRefusedWithoutOverflow) {
+  const TempDir tmp("pd_fuzz_findings_png");
+  const std::string path = (tmp.dir / "huge.png").string();
+  std::string b = "\x89PNG\r\n\x1a\n";
+  b += std::string("\0\0\0\x0dIHDR", 8) + std::string(8, '\xff') + std::string("\x08\x02\0\0\0", 5);
+  pd::write_file_atomic(path, b + std::string(64, '\0'));
+  const std::string e = pd_test::error_of([&] { (void)pd::load_image(path); });
+  EXPECT_NE(e.find(path + ": image is 4294967295x4294967295 (18446744065120 megapixels), above the limit"),
+            std::string::npos)
+      << e;
+}
 #endif
