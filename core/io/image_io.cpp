@@ -120,6 +120,12 @@ ImageU8 load_image(const std::string& path, bool keep_channels) {
       throw_error(path, "the image header declares a zero-size image (" + std::to_string(dims[0]) + "x" +
                             std::to_string(dims[1]) + ")");
     check_pixel_limit(dims[0], dims[1], path);
+    // A JPEG of one flat colour still needs about 0.01 byte per pixel: a header declaring over
+    // 1000 pixels per byte of file is a cut or corrupt file, which libjpeg would decode in full
+    // (grey where the data is missing), ~1 s for a 600-byte file declaring 15 megapixels.
+    if (static_cast<uint8_t>(bytes[0]) == 0xff && dims[0] * dims[1] > 1000 * static_cast<int64_t>(bytes.size()))
+      throw_error(path, "the JPEG header declares " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
+                            " pixels for a file of " + std::to_string(bytes.size()) + " bytes: truncated or corrupt");
   }
   std::vector<uchar> buf(bytes.begin(), bytes.end());
   cv::Mat m;

@@ -73,4 +73,18 @@ TEST(IoFuzzFindings, PngHeaderOfMaximalSidesIsRefusedWithoutOverflow) {
             std::string::npos)
       << e;
 }
+// A 600-byte JPEG whose header declares 65304 x 231 (15 megapixels) is refused as cut or corrupt
+// before decoding (libjpeg decoded it in full, grey where data is missing: over 1 s under ASan).
+TEST(IoFuzzFindings, TinyJpegDeclaringMegapixelsIsRefusedBeforeDecoding) {
+  const TempDir tmp("pd_fuzz_findings_jpeg");
+  const std::string path = (tmp.dir / "cut.jpg").string();
+  // SOI, APP0 (JFIF), SOF0: 8-bit, height 231, width 65304, 3 components; then filler.
+  std::string b = "\xff\xd8\xff\xe0";
+  b += std::string("\x00\x10JFIF\x00\x01\x01\x00\x00\x01\x00\x01\x00\x00", 16);
+  b += std::string("\xff\xc0\x00\x11\x08\x00\xe7\xff\x18\x03\x01\x22\x00\x02\x11\x01\x03\x11\x01", 19);
+  b += std::string(600 - b.size(), '\x0a');
+  pd::write_file_atomic(path, b);
+  const std::string e = pd_test::error_of([&] { (void)pd::load_image(path); });
+  EXPECT_NE(e.find(path + ": the JPEG header declares 65304x231 pixels for a file of 600 bytes"), std::string::npos) << e;
+}
 #endif
