@@ -203,6 +203,42 @@ std::string dims_string(const matvar_t* v) {
 }
 }  // namespace
 
+namespace {
+// The MATLAB v5 element tags at the top of the file (uncompressed arrays only; a compressed one is
+// bounded by its own size): each element fits in the file, and an array's first subelements (its
+// flags, its dims) fit in the array. matio allocates the dims it reads from a tag before reading
+// them, so a tag declaring 3 GB of dims took seconds to fail. "" when they fit, else what does not.
+std::string mat5_tags_problem(const std::string& b) {
+  auto u32 = [&](size_t at) {
+    uint32_t v;
+    std::memcpy(&v, b.data() + at, 4);
+    return v;
+  };
+  if (b.size() < 128 || u32(124) >> 16 != 0x4d49) return "";  // not v5 little-endian (matio decides)
+  for (size_t p = 128; p + 8 <= b.size();) {
+    const uint32_t type = u32(p), n = u32(p + 4);
+    if (type >> 16) return "";  // small data element: nothing to bound
+    if (n > b.size() - p - 8) return "element at byte " + std::to_string(p) + " declares " + std::to_string(n) + " bytes";
+    if (type == 14) {  // miMATRIX: array flags, then dims
+      size_t q = p + 8;
+      for (int k = 0; k < 2 && q + 8 <= p + 8 + n; ++k) {
+        const uint32_t t = u32(q), m = u32(q + 4);
+        if (t >> 16) {
+          q += 8;
+          continue;
+        }
+        if (m > p + 8 + n - q - 8)
+          return "array at byte " + std::to_string(p) + " declares a " + std::to_string(m) + "-byte subelement in " +
+                 std::to_string(n) + " bytes";
+        q += 8 + (m + 7) / 8 * 8;
+      }
+    }
+    p += 8 + n;
+  }
+  return "";
+}
+}  // namespace
+
 Cloth3dInfo read_cloth3d_info(const std::string& path) {
   if (!fs::exists(path)) throw_error(path, "file not found");
   if (fs::is_directory(path)) throw_error(path, "is a directory (expected a MATLAB .mat file)");
@@ -212,6 +248,8 @@ Cloth3dInfo read_cloth3d_info(const std::string& path) {
   if (size == 0) throw_error(path, "the file is empty (0 bytes; expected a MATLAB .mat file with poses, shape, trans, outfit)");
   // A MATLAB v5 file starts with a 128-byte header (v7.3 files are HDF5 with the same header).
   if (size < 128) throw_error(path, "not a readable MATLAB .mat file (" + std::to_string(size) + " bytes, shorter than the 128-byte header)");
+  if (const std::string bad = mat5_tags_problem(read_file(path)); !bad.empty())
+    throw_error(path, "corrupt MATLAB .mat file (" + bad + ", more than the file holds)");
   MatFile f;
   f.m = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
   if (!f.m) throw_error(path, "not a readable MATLAB .mat file");
