@@ -10,7 +10,7 @@ PACKAGES=(
   libglfw3-dev libimgui-dev libgl-dev libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
   libopencv-dev libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
   libmatio-dev libnanoflann-dev libeigen3-dev libcgal-dev
-  libgtest-dev libgmock-dev
+  libgtest-dev libgmock-dev clang-14 libclang-rt-14-dev libomp-14-dev
   xvfb xauth fonts-dejavu-core shared-mime-info
 )
 

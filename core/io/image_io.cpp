@@ -87,13 +87,23 @@ std::array<int64_t, 2> header_size(const std::string& b) {
   return {-1, -1};
 }
 
+// True when the bytes start like a format load_image reads (PNG, JPEG, BMP, TIFF, WebP): any
+// other bytes are refused before OpenCV probes its other decoders (some of them take seconds on
+// a few hundred bytes of garbage).
+bool known_image_signature(const std::string& b) {
+  auto starts = [&](const char* s, size_t n, size_t at = 0) { return b.size() >= at + n && b.compare(at, n, s, n) == 0; };
+  return starts("\x89PNG\r\n\x1a\n", 8) || starts("\xff\xd8\xff", 3) || starts("BM", 2) || starts("II*\0", 4) ||
+         starts("MM\0*", 4) || (starts("RIFF", 4) && starts("WEBP", 4, 8));
+}
+
 // Largest image load_image accepts (width x height pixels).
 constexpr int64_t kMaxImagePixels = 100'000'000;
 
 void check_pixel_limit(int64_t w, int64_t h, const std::string& path) {
-  if (w * h > kMaxImagePixels)
+  // Each side first: a header's 2^32 - 1 x 2^32 - 1 would overflow the product.
+  if (w > kMaxImagePixels || h > kMaxImagePixels || w * h > kMaxImagePixels)
     throw_error(path, "image is " + std::to_string(w) + "x" + std::to_string(h) + " (" +
-                          std::to_string((w * h + 500000) / 1000000) + " megapixels), above the limit of " +
+                          std::to_string(std::llround(double(w) * double(h) / 1e6)) + " megapixels), above the limit of " +
                           std::to_string(kMaxImagePixels / 1000000) + " megapixels: downscale it first");
 }
 
@@ -103,12 +113,19 @@ ImageU8 load_image(const std::string& path, bool keep_channels) {
   if (!fs::exists(path)) throw_error(path, "file not found");
   std::string bytes = read_file(path);  // pd::Error for a directory
   if (bytes.empty()) throw_error(path, "the file is empty (0 bytes), expected an image");
+  if (!known_image_signature(bytes)) throw_error(path, "not a readable image (expected PNG, JPEG, BMP, TIFF or WebP)");
   const auto dims = header_size(bytes);
   if (dims[0] >= 0) {
     if (dims[0] == 0 || dims[1] == 0)
       throw_error(path, "the image header declares a zero-size image (" + std::to_string(dims[0]) + "x" +
                             std::to_string(dims[1]) + ")");
     check_pixel_limit(dims[0], dims[1], path);
+    // A JPEG of one flat colour still needs about 0.01 byte per pixel: a header declaring over
+    // 1000 pixels per byte of file is a cut or corrupt file, which libjpeg would decode in full
+    // (grey where the data is missing), ~1 s for a 600-byte file declaring 15 megapixels.
+    if (static_cast<uint8_t>(bytes[0]) == 0xff && dims[0] * dims[1] > 1000 * static_cast<int64_t>(bytes.size()))
+      throw_error(path, "the JPEG header declares " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
+                            " pixels for a file of " + std::to_string(bytes.size()) + " bytes: truncated or corrupt");
   }
   std::vector<uchar> buf(bytes.begin(), bytes.end());
   cv::Mat m;
