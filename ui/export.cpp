@@ -32,7 +32,18 @@ void start_export(AppState& s) {
   o.format = ExportFormat(std::clamp(e.format, 0, 2));
   o.out = e.out;
   o.fps = e.fps;
-  o.frames = export_pose_frames(s.session.body, e.pose, o.format == ExportFormat::Glb ? std::max(e.frames, 1) : 1);
+  if (e.use_sequence && o.format == ExportFormat::Glb) {
+    const PoseSequence& seq = s.sequence.sequence;
+    if (s.sequence.loaded_path.empty() || seq.frames.empty())
+      throw_error("export", "load a pose sequence first (Pose & Shape step)");
+    if (seq.frames.size() > 10000)
+      throw_error("export", std::to_string(seq.frames.size()) + " frames; a glb animation takes at most 10000");
+    o.frames = seq.frames;
+    for (BodyParams& f : o.frames) f.betas = s.session.body.betas;  // the fitted person's shape
+    o.fps = seq.fps;
+  } else {
+    o.frames = export_pose_frames(s.session.body, e.pose, o.format == ExportFormat::Glb ? std::max(e.frames, 1) : 1);
+  }
   e.last_error.clear();
   e.reported = false;
   s.steps[Step::Export] = StepState::Running;

@@ -15,6 +15,7 @@ struct ExportRun {
   std::string pose;            // "" = the fitted pose, else a preset name or a pose .json
   int frames = 1;              // glb: frames of the animation from the rest pose to the pose
   float fps = 30.0f;
+  bool use_sequence = false;   // glb: animate the pose sequence loaded in Pose & Shape instead
   std::string appearance;      // "" = class colour
   std::string out = "outfit.glb";
   std::string last_summary;    // the last export: file, frames, points, colours, mesh size, time; or ""

@@ -31,9 +31,18 @@ void draw_export_panel(AppState& s) {
   }
   tooltip("The pose the outfit is re-draped on (the session's shape is kept)");
   if (e.format == 2) {
+    const bool have_sequence = !s.sequence.loaded_path.empty();
+    if (!have_sequence) e.use_sequence = false;
+    if (!have_sequence) ImGui::BeginDisabled();
+    ImGui::Checkbox("Animate the loaded pose sequence", &e.use_sequence);
+    if (!have_sequence) ImGui::EndDisabled();
+    tooltip("glb: the pose sequence of the Pose & Shape step, every frame (at its own frame rate) with the outfit "
+            "re-draped, on the fitted shape");
+    if (e.use_sequence) ImGui::BeginDisabled();
     ImGui::SliderInt("Frames", &e.frames, 1, 120);
     tooltip("glb: an animation from the rest pose to the pose, the outfit re-draped per frame");
     ImGui::SliderFloat("FPS", &e.fps, 1.0f, 60.0f, "%.0f");
+    if (e.use_sequence) ImGui::EndDisabled();
   }
   ImGui::InputText("Appearance", &e.appearance);
   tooltip("An appearance file (.pt from capture-appearance): point colours from its neural render. "

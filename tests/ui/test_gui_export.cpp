@@ -6,7 +6,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include <tiny_gltf.h>
+
 #include "core/body/body.h"
+#include "core/body/pose_sequence.h"
 #include "core/fit/fit_session.h"
 #include "core/io/image.h"
 #include "core/io/ply.h"
@@ -112,4 +115,42 @@ TEST(GuiExport, AFailingExportShowsTheErrorAndKeepsTheOldFile) {
   std::ifstream in(out);
   std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(s, "old");
+}
+
+TEST(GuiExport, AGlbAnimatesThePoseSequenceLoadedInPoseAndShape) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
+  TempDir tmp("pd_gui_export_seq");
+  write_session(tmp.dir / "session");
+  const std::string out = (tmp.dir / "walk.glb").string();
+  GuiOptions opt = window_options(8, 1000, 700);
+  opt.session_dir = (tmp.dir / "session").string();
+  opt.configure = [&](AppState& s) {
+    s.outfit.allow_other_body = true;
+    s.exporter.format = 2;
+    s.exporter.out = out;
+  };
+  std::string failure;
+  opt.on_frame = [&](AppState& s, int i) {
+    if (i == 0) {
+      s.current_step = Step::Export;
+      // Without a loaded sequence the option is refused with a message.
+      s.exporter.use_sequence = true;
+      if (guarded(s, "export", [&] { start_export(s); })) failure = "exported without a sequence";
+      s.modal_message.clear();
+      set_sequence(s, pd::pose_sequence_preset({"a-pose", "walk"}, 3, 10.0), "test");
+      if (!guarded(s, "export", [&] { start_export(s); })) failure = s.modal_message;
+    } else if (i == 2) {
+      s.exporter.job.wait();
+    }
+  };
+  run_gui(opt);
+  ASSERT_TRUE(failure.empty()) << failure;
+  tinygltf::Model m;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadBinaryFromFile(&m, &err, &warn, out)) << err;
+  ASSERT_EQ(m.animations.size(), 1u);
+  const tinygltf::Accessor& times = m.accessors.at(m.animations[0].samplers.at(0).input);
+  EXPECT_EQ(times.count, 3u);  // the sequence's 3 frames at its 10 fps
+  EXPECT_NEAR(times.maxValues.at(0), 0.2, 1e-6);
 }

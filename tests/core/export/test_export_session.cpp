@@ -12,6 +12,7 @@
 #include <tiny_gltf.h>
 
 #include "core/body/body.h"
+#include "core/body/pose_sequence.h"
 #include "core/drape/model_file.h"
 #include "core/export/export.h"
 #include "core/export/gltf_export.h"
@@ -300,6 +301,30 @@ TEST_F(ExportSession, CliExportsAndNamesBadInput) {
   EXPECT_EQ(rc, 1);
   EXPECT_TRUE(has(o, "no-such-pose")) << o;
   EXPECT_FALSE(fs::exists(out("x.ply")));
+}
+
+TEST_F(ExportSession, CliAnimatesAPoseSequenceFileInTheGlb) {
+  // A 3-frame JSON sequence at 12 fps: the glb's animation has 3 keys ending at 2/12 s, and the
+  // outfit 2 morph targets.
+  const std::string seq = out("walk.json");
+  pd::save_pose_sequence(seq, pd::pose_sequence_preset({"a-pose", "walk"}, 3, 12.0));
+  int rc = 0;
+  std::string o = pd_test::run_cli("export --session " + session_ + " --sequence " + seq + " --out " + out("seq.glb"), &rc);
+  ASSERT_EQ(rc, 0) << o;
+  tinygltf::Model m;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadBinaryFromFile(&m, &err, &warn, out("seq.glb"))) << err;
+  ASSERT_EQ(m.animations.size(), 1u);
+  const tinygltf::Accessor& times = m.accessors.at(m.animations[0].samplers.at(0).input);
+  EXPECT_EQ(times.count, 3u);
+  EXPECT_NEAR(times.maxValues.at(0), 2.0 / 12.0, 1e-6);
+  // A sequence is an animation: not for a PLY, and not with --pose.
+  o = pd_test::run_cli("export --session " + session_ + " --sequence " + seq + " --out " + out("seq.ply"), &rc);
+  EXPECT_EQ(rc, 1);
+  EXPECT_TRUE(has(o, "--format glb")) << o;
+  o = pd_test::run_cli("export --session " + session_ + " --sequence " + seq + " --pose walk --out " + out("x.glb"), &rc);
+  EXPECT_NE(rc, 0);
 }
 
 TEST(ExportFrames, RampGoesFromRestToThePose) {
