@@ -21,6 +21,7 @@ void add_wardrobe_commands(Commands& c);    // wardrobe list / add / blend / rem
 void add_pose_commands(Commands& c);     // pose-sequence                 (cmd_pose.cpp)
 void add_appearance_commands(Commands& c);  // capture-appearance, render-outfit, eval-appearance (cmd_appearance.cpp)
 void add_export_commands(Commands& c);      // export (cmd_export.cpp)
+void add_video_commands(Commands& c);       // fit-video, eval-video (cmd_video.cpp)
 // GUI: options on the root (--screenshot, --frames, --session ...), `render`,
 // `bench viewport`. Returns what runs when no subcommand is given.
 std::function<int()> add_gui_commands(Commands& c);  // gui_main.cpp, or nogui_main.cpp when POINTDRAPE_GUI=OFF

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   pd::app::add_pose_commands(cmds);
   pd::app::add_appearance_commands(cmds);
   pd::app::add_export_commands(cmds);
+  pd::app::add_video_commands(cmds);
   std::function<int()> gui = pd::app::add_gui_commands(cmds);
 
   try {

@@ -29,6 +29,7 @@
 #include "ui/pose_sliders.h"
 #include "ui/session.h"
 #include "ui/ui_state_file.h"
+#include "ui/video_timeline.h"
 #include "ui/wardrobe.h"
 #include "ui/workflow.h"
 
@@ -100,6 +101,7 @@ struct AppState {
   DatasetBrowser dataset;   // Dataset step (folder persisted)
   PhotoOverlays overlays;   // the image view: photo, mask and keypoints shown (overlay options persisted)
   SessionView session;      // the opened fit session (--session DIR, or the end of a fit)
+  VideoTimeline video;      // the opened session's video, when it is one (fit-video)
   FitRun fit;               // Input step: fit a photo
   PhotoInputs photo;        // Input step: the photo being fitted
   MaskEdit mask_edit;       // Mask step: its cloth mask being edited

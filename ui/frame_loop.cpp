@@ -14,6 +14,7 @@
 #include "render/gl.h"
 #include "ui/app_state.h"
 #include "ui/panels.h"
+#include "ui/video_timeline.h"
 #include "ui/viewport.h"
 
 namespace pd::ui {
@@ -147,6 +148,7 @@ bool ready_to_count(const AppState& s) {
 // Once per frame, before the UI: the steps take their workers' results.
 void update_steps(AppState& s) {
   guarded(s, "Playing the pose sequence", [&] { update_sequence(s); });
+  guarded(s, "Playing the video", [&] { update_video_timeline(s); });
   guarded(s, "Updating the body", [&] { update_body(s); });
   guarded(s, "Updating the fit", [&] { update_fit(s); });
   guarded(s, "Updating the export", [&] { update_export(s); });
@@ -213,7 +215,8 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
     // Nothing animates: redraw on input, at least kIdleFps times a second. While only background
     // work runs (a fit, a drape) redraw kBackgroundFps times a second: fast enough to show every
     // result, and the CPU the UI would spend spinning goes to the work (this machine class has 2 cores).
-    const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f || sequence_playing(s);
+    const bool animating =
+        s.body_job.running() || s.turntable_deg_per_s > 0.0f || sequence_playing(s) || video_playing(s);
     const bool background = fit_running(s) || s.drape_worker.busy() ||
                             s.drape_worker.results().generation() != s.outfit.result_generation;
     bool waited = false;
@@ -254,7 +257,7 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
       // stroke, GrabCut or fit is running.
       const bool editing = ImGui::IsAnyItemActive() || ImGui::IsMouseDown(0) || s.keypoints_edit.dragging >= 0 ||
                            s.mask_edit.stroking || s.mask_edit.box_dragging || s.mask_edit.grabcut_job.running() ||
-                           fit_running(s) || sequence_playing(s);
+                           fit_running(s) || sequence_playing(s) || video_playing(s);
       track_edits(s, editing);
     });
     guarded(s, "Autosaving the UI state", [&] {

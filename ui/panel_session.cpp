@@ -1,9 +1,49 @@
 #include <imgui.h>
 #include <imgui_stdlib.h>
 
+#include <cstdio>
+
 #include "ui/panels.h"
 
 namespace pd::ui {
+
+namespace {
+
+// A video session's frames: play/pause, step, scrub; each frame shows its image, mask, keypoints
+// and fitted body (ui/video_timeline.h).
+void draw_video_timeline(AppState& s) {
+  VideoTimeline& t = s.video;
+  if (!t.fit) return;
+  ImGui::Separator();
+  ImGui::TextUnformatted("Video");
+  PlaybackClock& c = t.clock;
+  ImGui::Text("%d frames, %d tracked; one shape; code fitted on %zu frames (mask IoU %.2f)", c.num_frames(),
+              t.fit->fitted_count(), t.fit->code_frames.size(), t.fit->code_mask_iou);
+  tooltip("pointdrape fit-video: the body tracked frame to frame, one shape for the video, one outfit code "
+          "fitted on several frames jointly");
+  if (ImGui::Button("|<##video")) c.seek(0);
+  tooltip("First frame");
+  ImGui::SameLine();
+  if (ImGui::Button("<##video")) c.step(-1);
+  tooltip("Previous frame");
+  ImGui::SameLine();
+  if (ImGui::Button(c.playing() ? "Pause##video" : "Play##video",
+                    ImVec2(ImGui::CalcTextSize("Pause").x + 2 * ImGui::GetStyle().FramePadding.x, 0)))
+    c.toggle();
+  tooltip("Play the video with its fitted bodies (the outfit re-drapes for the frames the network keeps up with)");
+  ImGui::SameLine();
+  if (ImGui::Button(">##video")) c.step(1);
+  tooltip("Next frame");
+  int frame = c.frame();
+  ImGui::SetNextItemWidth(-1);
+  char label[64];
+  std::snprintf(label, sizeof label, "frame %d / %d", frame + 1, c.num_frames());
+  if (ImGui::SliderInt("##videoscrub", &frame, 0, c.num_frames() - 1, label)) c.seek(frame);
+  tooltip("Scrub: drag to show any frame with its mask, keypoints and fitted body");
+  if (!t.message.empty()) ImGui::TextWrapped("%s", t.message.c_str());
+}
+
+}  // namespace
 
 void draw_session_panel(AppState& s) {
   SessionView& v = s.session;
@@ -48,6 +88,7 @@ void draw_session_panel(AppState& s) {
   tooltip("Opacity of the mask overlay");
   ImGui::Checkbox("Keypoints", &ov.show_keypoints);
   tooltip("The 2D keypoints the body was fitted to (magenta)");
+  draw_video_timeline(s);
   if (!v.code.empty() && ImGui::Button("Back to the fitted pose")) {
     s.params = v.body;
     s.preset.clear();

@@ -7,6 +7,9 @@
 #include <vector>
 
 #include "core/geom/camera.h"
+#include "core/io/image.h"
+#include "core/io/keypoints.h"
+#include "core/io/mask.h"
 
 namespace pd::ui {
 
@@ -25,5 +28,12 @@ struct PhotoOverlays {
   unsigned long version = 0;  // incremented when a session is opened or a photo loaded (everything re-uploads)
   unsigned long mask_version = 0, keypoints_version = 0;  // only the mask / the keypoints changed
 };
+
+// A fitted frame into `ov` (ui/session.cpp): the image, the cloth mask tinted green (none when
+// null), the keypoints (original-image pixels; confidence 0 left out) on their camera rays at the
+// camera's depth (its translation's z), so they project exactly onto their pixels, and `camera` as
+// the backdrop's camera. Bumps `version` (everything re-uploads).
+void set_overlay_frame(PhotoOverlays& ov, const ImageU8& image, const Mask* mask, const PersonKeypoints& keypoints,
+                       const Camera& camera);
 
 }  // namespace pd::ui

@@ -8,11 +8,12 @@
 #include "core/fit/fit_session.h"
 #include "core/util/error.h"
 #include "ui/app_state.h"
+#include "ui/video_timeline.h"
 
 namespace pd::ui {
 namespace {
 
-std::vector<uint8_t> to_rgba(const ImageU8& img) {
+std::vector<uint8_t> to_rgba(const ImageU8& img) {  // any channel count -> RGBA, opaque
   std::vector<uint8_t> out(size_t(img.width) * img.height * 4, 255);
   for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
     for (int c = 0; c < 3; ++c) out[i * 4 + c] = img.data[i * img.channels + (img.channels >= 3 ? c : 0)];
@@ -20,6 +21,33 @@ std::vector<uint8_t> to_rgba(const ImageU8& img) {
 }
 
 }  // namespace
+
+void set_overlay_frame(PhotoOverlays& ov, const ImageU8& image, const Mask* mask, const PersonKeypoints& keypoints,
+                       const Camera& camera) {
+  ov.camera = camera;
+  ov.image_width = image.width;
+  ov.image_height = image.height;
+  ov.image_rgba = to_rgba(image);
+  ov.mask_rgba.clear();
+  if (mask && mask->width == image.width && mask->height == image.height) {
+    ov.mask_rgba.assign(mask->data.size() * 4, 0);
+    for (size_t i = 0; i < mask->data.size(); ++i) {
+      uint8_t* p = &ov.mask_rgba[i * 4];
+      p[0] = 40, p[1] = 220, p[2] = 90, p[3] = mask->data[i] ? 255 : 0;
+    }
+  }
+  ov.keypoints_px.clear();
+  ov.keypoints_world.clear();
+  ov.keypoint_lines_world.clear();
+  const double depth = std::max(0.1, camera.t[2]);
+  for (const Keypoint& k : keypoints.points) {
+    if (k.confidence <= 0) continue;
+    ov.keypoints_px.insert(ov.keypoints_px.end(), {k.x, k.y, k.confidence});
+    const auto w = camera.unproject(k.x, k.y, depth);
+    ov.keypoints_world.insert(ov.keypoints_world.end(), {float(w[0]), float(w[1]), float(w[2])});
+  }
+  ++ov.version;
+}
 
 void open_session(AppState& s, const std::string& dir) {
   namespace fs = std::filesystem;
@@ -39,37 +67,30 @@ void open_session(AppState& s, const std::string& dir) {
                                            std::to_string(ov.image_height) + ") does not match camera_original (" +
                                            std::to_string(fs_.camera_original.width) + "x" +
                                            std::to_string(fs_.camera_original.height) + ")");
-  // The photo (the inputs are referenced by absolute path).
+  // The photo (the inputs are referenced by absolute path), the cloth mask (a missing mask file is
+  // only a warning) and the keypoints (stored in crop pixels).
   const std::string& image_path = fs_.inputs.image;
   const ImageU8 image = is_video_file(image_path) ? read_video_frame(image_path, fs_.inputs.frame) : load_image(image_path);
   if (image.width != ov.image_width || image.height != ov.image_height)
     throw_error(image_path, "image is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
                                 ", the session expects " + std::to_string(ov.image_width) + "x" +
                                 std::to_string(ov.image_height));
-  ov.image_rgba = to_rgba(image);
-  // The cloth mask as a tinted overlay (alpha = mask); a missing mask file is only a warning.
-  if (!fs_.inputs.mask.empty()) {
+  Mask mask;
+  const std::string& mask_path = fs_.inputs.mask;
+  if (!mask_path.empty()) {
     try {
-      const Mask m = load_cloth_mask(fs_.inputs.mask, fs_.inputs.mask_options, ov.image_width, ov.image_height);
-      ov.mask_rgba.assign(m.data.size() * 4, 0);
-      for (size_t i = 0; i < m.data.size(); ++i) {
-        uint8_t* p = &ov.mask_rgba[i * 4];
-        p[0] = 40, p[1] = 220, p[2] = 90, p[3] = m.data[i] ? 255 : 0;
-      }
+      mask = load_cloth_mask(mask_path, fs_.inputs.mask_options, ov.image_width, ov.image_height);
     } catch (const std::exception& e) {
       log_warning("session mask not shown: ", e.what());
     }
   }
-  // Keypoints: stored in crop pixels; shown in the original image on their camera rays at the
-  // body's depth (the camera translation's z), so they project exactly onto their pixels.
-  const double depth = std::max(0.1, fs_.camera_original.t[2]);
-  for (const Keypoint& k : fs_.keypoints_crop.points) {
-    if (k.confidence <= 0) continue;
+  PersonKeypoints kp = fs_.keypoints_crop;
+  for (Keypoint& k : kp.points) {
     const auto uv = fs_.crop.to_original(k.x, k.y);
-    ov.keypoints_px.insert(ov.keypoints_px.end(), {float(uv[0]), float(uv[1]), k.confidence});
-    const auto w = ov.camera.unproject(uv[0], uv[1], depth);
-    ov.keypoints_world.insert(ov.keypoints_world.end(), {float(w[0]), float(w[1]), float(w[2])});
+    k.x = float(uv[0]);
+    k.y = float(uv[1]);
   }
+  set_overlay_frame(ov, image, mask.data.empty() ? nullptr : &mask, kp, fs_.camera_original);
   v.fitted_points = fs_.points;
   v.code = fs_.code;
   v.body = fs_.body;
@@ -109,6 +130,8 @@ void open_session(AppState& s, const std::string& dir) {
   s.session = std::move(v);
   s.session.error.clear();
   s.overlays = std::move(ov);
+  // A video's session: the timeline over every frame (the session shows its reference frame).
+  guarded(s, "Opening the video of the session", [&] { open_video_timeline(s, fs_.video); });
   s.view.image_view = true;
   s.view.show_outfit = true;
   s.steps[Step::Input] = StepState::Done;

@@ -19,7 +19,9 @@
 #include "core/geom/camera.h"
 #include "core/geom/raster.h"
 #include "core/geom/rotation.h"
+#include "core/garment/garment_mesh.h"
 #include "core/io/image.h"
+#include "core/io/ply.h"
 #include "core/io/keypoints.h"
 #include "core/io/mask.h"
 #include "core/util/error.h"
@@ -43,6 +45,7 @@ constexpr double kHeldoutElevationDeg = 20.0, kHeldoutDistanceScale = 1.25;
 constexpr int kSwayKeys = 6;              // A-pose sway keyframes over the turn (a loop)
 constexpr int kSlowStep = 4;              // slow split: frames per keyframe step
 constexpr double kSlowYawDeg = 30.0;      // slow split: the body turned a little to the camera's left
+constexpr int kTruthGarmentPoints = 8192;   // truth_garment/*.ply: surface points of the simulated garment
 
 uint64_t mix(uint64_t x) {
   x += 0x9e3779b97f4a7c15ull;
@@ -572,6 +575,20 @@ nlohmann::json make_capture(const MakeCaptureOptions& o, JobContext* ctx) {
     f["trans"] = std::vector<float>(params[i].trans.begin(), params[i].trans.end());
     f["camera"] = camera_to_json(*plan[i].camera);
     truth["frames"][plan[i].name] = f;
+  }
+  // The true garment of some frames as surface points (what a fitted outfit code is scored
+  // against): every held-out pose and four frames of the turn.
+  std::filesystem::create_directories(o.out + "/truth_garment");
+  truth["garment_points"] = nlohmann::json::object();
+  for (size_t i = 0; i < N; ++i) {
+    const bool turn_key = plan[i].split == "train" && o.frames >= 4 && int(i) % std::max(1, o.frames / 4) == 0;
+    if (plan[i].split != "heldout_pose" && !turn_key) continue;
+    std::string file = plan[i].name;
+    std::replace(file.begin(), file.end(), '/', '_');
+    file = "truth_garment/" + file + ".ply";
+    write_points_ply(o.out + "/" + file,
+                     sample_surface(plan[i].drape.garment, outfit.rest.faces, kTruthGarmentPoints, o.seed * 7919 + i));
+    truth["garment_points"][plan[i].name] = file;
   }
   write_file_atomic(o.out + "/truth.json", truth.dump(1) + "\n");
 

@@ -337,7 +337,8 @@ std::array<std::array<double, 2>, kBody25Count> project_body_keypoints(const Bod
 }
 
 BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, int height, const BodyFitOptions& opt,
-                       JobContext* ctx, Snapshot<BodyFitState>* snapshot, const Mask* person_mask) {
+                       JobContext* ctx, Snapshot<BodyFitState>* snapshot, const Mask* person_mask,
+                       const BodyFitStart* start) {
   auto t0 = std::chrono::steady_clock::now();
   if (width <= 0 || height <= 0) throw_error("fit_body", "image size must be positive");
   if (kp.num_detected(float(opt.min_confidence)) < 4)
@@ -440,28 +441,47 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
     return run_lbfgs({p.global, p.cam_t}, opt.camera_iterations, loss_fn, p, 0);
   };
 
-  FitTensors best = make_init(0.0);
-  long done_before = done;
-  double best_loss = camera_stage(best);
+  FitTensors best;
   bool flipped = false;
+  double best_loss = 0;
   const auto& P = kp.points;
-  if (P[2].confidence >= opt.min_confidence && P[5].confidence >= opt.min_confidence &&
-      std::hypot(P[2].x - P[5].x, P[2].y - P[5].y) < opt.flip_shoulder_px) {
-    long d = done;
-    done = done_before;
-    FitTensors alt = make_init(M_PI);
-    double l = camera_stage(alt);
-    done = d;
-    if (l < best_loss) {
-      best = alt;
-      best_loss = l;
-      flipped = true;
+  if (start) {
+    for (double v : start->params.pose)
+      if (!std::isfinite(v)) throw_error("body fit", "the start pose is not finite");
+    for (double v : start->cam_t)
+      if (!std::isfinite(v)) throw_error("body fit", "the start camera translation is not finite");
+    best.global = torch::tensor(std::vector<float>(start->params.pose.begin(), start->params.pose.begin() + 3)).view({1, 3});
+    best.body_pose = torch::tensor(std::vector<float>(start->params.pose.begin() + 3, start->params.pose.end())).view({1, 69});
+    best.betas = torch::zeros({1, F.num_betas_});
+    for (int i = 0; i < std::min(F.num_betas_, 10); ++i) best.betas[0][i] = start->params.betas[i];
+    best.cam_t = torch::tensor({float(start->cam_t[0]), float(start->cam_t[1]), float(start->cam_t[2])}).view({1, 3});
+    done += opt.camera_iterations;
+  } else {
+    best = make_init(0.0);
+    long done_before = done;
+    best_loss = camera_stage(best);
+    if (P[2].confidence >= opt.min_confidence && P[5].confidence >= opt.min_confidence &&
+        std::hypot(P[2].x - P[5].x, P[2].y - P[5].y) < opt.flip_shoulder_px) {
+      long d = done;
+      done = done_before;
+      FitTensors alt = make_init(M_PI);
+      double l = camera_stage(alt);
+      done = d;
+      if (l < best_loss) {
+        best = alt;
+        best_loss = l;
+        flipped = true;
+      }
     }
   }
+  torch::Tensor start_pose;  // (1,72) the temporal term's anchor
+  const double wt = start ? start->temporal_weight : 0.0;
+  if (start && wt > 0) start_pose = torch::cat({best.global, best.body_pose}, 1).detach().clone();
 
-  // Four stages over everything.
+  // Four stages over everything (the betas held when the start says so).
   double loss = best_loss;
   for (int s = 0; s < 4; ++s) {
+    if (opt.stage_iterations[s] <= 0) continue;
     double wp = opt.pose_prior_weights[s], ws = opt.shape_weights[s], wb = opt.bending_weights[s];
     double wsil = opt.silhouette_weights[s];
     FitTensors& p = best;
@@ -470,9 +490,12 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
       auto l = F.data_term(rows, p.cam_t, F.w_);
       l = l + wp * wp * prior(p.body_pose).sum() + ws * ws * p.betas.pow(2).sum() + wb * wb * Fitter::bending(p.body_pose);
       if (F.has_sil_ && wsil > 0) l = l + wsil * F.silhouette_term(rows, p.cam_t);
+      if (start_pose.defined()) l = l + wt * (torch::cat({p.global, p.body_pose}, 1) - start_pose).pow(2).sum();
       return l;
     };
-    loss = run_lbfgs({p.global, p.body_pose, p.betas, p.cam_t}, opt.stage_iterations[s], loss_fn, p, s + 1);
+    std::vector<torch::Tensor> vars{p.global, p.body_pose, p.cam_t};
+    if (!(start && start->fix_shape)) vars.push_back(p.betas);
+    loss = run_lbfgs(vars, opt.stage_iterations[s], loss_fn, p, s + 1);
     log_debug("body fit stage ", s + 1, ": loss ", loss, " after ", evaluations, " evaluations, ",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), " s");
   }

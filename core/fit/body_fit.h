@@ -69,6 +69,19 @@ struct BodyFitResult {
   bool flipped = false;   // the flipped (back-facing) initial orientation won
 };
 
+// A fit that starts from a known body and camera (the previous frame of a tracked video)
+// instead of the rest pose: no camera stage and no flip test; the four stages run from `params`
+// and `cam_t` (the camera translation in this fit's image; the rotation is always front_view),
+// each stage with 0 iterations skipped. `fix_shape` holds the betas at params.betas.
+// `temporal_weight` adds temporal_weight * |theta - start theta|^2 over the 72 pose angles
+// (radians^2: global orientation and body pose), which keeps consecutive frames close.
+struct BodyFitStart {
+  BodyParams params;
+  std::array<double, 3> cam_t{0, 0, 0};
+  bool fix_shape = false;
+  double temporal_weight = 0;
+};
+
 // What a BODY_25 keypoint corresponds to on the body: a joint (0..23) or a
 // landmark vertex; -1 / -1 when the body has no counterpart (e.g. missing landmark).
 struct KeypointTarget {
@@ -82,9 +95,10 @@ std::array<std::array<double, 2>, kBody25Count> project_body_keypoints(const Bod
                                                                        const Camera& camera);
 
 // Fits the body to `keypoints` (pixels of an image width x height). `person_mask`
-// (same size, optional) adds the silhouette term. `ctx` / `snapshot` optional.
+// (same size, optional) adds the silhouette term. `ctx` / `snapshot` / `start` optional.
 BodyFitResult fit_body(const Body& body, const PersonKeypoints& keypoints, int width, int height,
                        const BodyFitOptions& options, JobContext* ctx = nullptr,
-                       Snapshot<BodyFitState>* snapshot = nullptr, const Mask* person_mask = nullptr);
+                       Snapshot<BodyFitState>* snapshot = nullptr, const Mask* person_mask = nullptr,
+                       const BodyFitStart* start = nullptr);
 
 }  // namespace pd

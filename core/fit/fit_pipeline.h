@@ -95,6 +95,7 @@ struct FitSession {
   double seconds_body = 0, seconds_outfit = 0, seconds = 0;
   int outfit_image_size = 256;
   ImageU8 overlay;                     // crop with body + points (written as overlay.png; not reloaded)
+  nlohmann::json video;                // a video's fit of every frame (null for one image; core/fit/video_fit.h)
 };
 
 // Runs everything on in-memory inputs (the request gives the options; its paths are not read);

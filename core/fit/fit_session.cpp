@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/fit/body_params_check.h"
+#include "core/fit/video_fit.h"
 #include "core/io/session_io.h"
 #include "core/util/error.h"
 
@@ -75,6 +76,7 @@ void save_session(const std::string& dir, const FitSession& s) {
   }
   f.keypoints = s.keypoints_crop;
   f.overlay = s.overlay;
+  f.video = s.video;
   write_session_folder(dir, f);
 }
 
@@ -156,6 +158,11 @@ FitSession load_session(const std::string& dir) {
   if (s.keypoints_source.edited && !s.inputs.keypoints.empty()) {
     s.inputs.keypoints = (fs::path(folder) / s.inputs.keypoints).string();
     if (fs::exists(s.inputs.keypoints)) s.edited_keypoints = read_openpose(s.inputs.keypoints, s.inputs.person);
+  }
+  // A video's fit: checked whole here, so a malformed video.json is an error on opening.
+  if (!f.video.is_null()) {
+    (void)video_fit_from_json(f.video, dir + "/" + kSessionVideo);
+    s.video = std::move(f.video);
   }
   return s;
 }

@@ -33,7 +33,7 @@ namespace {
 // The files a session writes (any other file in the folder is the user's and is kept).
 const std::vector<std::string>& session_file_names() {
   static const std::vector<std::string> names = {"session.json", kSessionPoints, "keypoints.json", "overlay.png",
-                                                 kSessionEditedMask, kSessionEditedKeypoints};
+                                                 kSessionEditedMask, kSessionEditedKeypoints, kSessionVideo};
   return names;
 }
 
@@ -111,6 +111,7 @@ void write_session_folder(const std::string& dir_in, const SessionFolder& f) {
     if (!f.overlay.empty()) save_image(st + "/overlay.png", f.overlay);
     if (!f.edited_mask.data.empty()) save_mask(st + "/" + kSessionEditedMask, f.edited_mask);
     if (!f.edited_keypoints.empty()) write_openpose(st + "/" + kSessionEditedKeypoints, f.edited_keypoints);
+    if (!f.video.is_null()) write_file_atomic(st + "/" + kSessionVideo, f.video.dump(1) + "\n");
     // What else the old folder holds (the user's files and folders) is kept: hard links into the
     // staging folder (copies where links fail), the old folder untouched until the swap.
     if (fs::is_directory(dir, ec))
@@ -191,6 +192,7 @@ SessionFolder read_session_folder(const std::string& dir) {
     f.keypoints = read_openpose(dir + "/keypoints.json", 0);
     f.has_keypoints = true;
   }
+  if (fs::exists(dir + "/" + kSessionVideo)) f.video = parse_json(read_file(dir + "/" + kSessionVideo), dir + "/" + kSessionVideo);
   return f;
 }
 

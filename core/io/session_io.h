@@ -7,6 +7,7 @@
 //   overlay.png            the crop with the fitted body and visible points (written, not read)
 //   edited_mask.png        the cloth mask when it was edited in the app (0/255, image pixels)
 //   edited_keypoints.json  the keypoints when they were edited in the app (image pixels)
+//   video.json             a video's fit, every frame (fit-video; core/fit/video_fit.h)
 // A save writes a staging folder beside the session and swaps it in whole (the old session stays
 // as it was when the save fails partway); session.json is written last and names every file.
 // Version 1 sessions (no manifest) are still read.
@@ -28,6 +29,7 @@ constexpr int kSessionVersion = 2;  // the version written; 1 and 2 are read
 constexpr const char* kSessionPoints = "outfit.ply";
 constexpr const char* kSessionEditedMask = "edited_mask.png";
 constexpr const char* kSessionEditedKeypoints = "edited_keypoints.json";
+constexpr const char* kSessionVideo = "video.json";
 // What session.json's "sources" records for an input edited in the app.
 constexpr const char* kEditedInApp = "edited in the app";
 
@@ -50,6 +52,7 @@ struct SessionFolder {
   ImageU8 overlay;                                 // overlay.png (written when not empty)
   Mask edited_mask;                                // edited_mask.png (written when not empty)
   std::vector<PersonKeypoints> edited_keypoints;   // edited_keypoints.json (written when not empty)
+  nlohmann::json video;                            // video.json (written when not null; read when present)
 };
 
 // pd::Error naming `dir` unless a session can be saved there: a new path, an empty folder or a fit
