@@ -11,7 +11,12 @@
 #include "app/commands.h"
 #include "core/appearance/capture.h"
 #include "core/appearance/capture_train.h"
-#include "core/appearance/neural_render.h"
+#include "core/appearance/neural_look.h"
+#include "core/appearance/render_video.h"
+#include "core/body/pose_sequence.h"
+#include "core/fit/fit_session.h"
+#include "core/fit/outfit_drape.h"
+#include "core/fit/soft_render.h"
 #include "core/eval/eval_appearance.h"
 #include "core/eval/neural_render_bench.h"
 #include "core/io/image.h"
@@ -107,36 +112,97 @@ void add_appearance_commands(Commands& c) {
   {
     struct Opts {
       std::vector<std::string> appearances;
-      std::string pose = "a-pose", pose_file, camera = "front", out, body, drape_model, capture, frame;
+      std::string pose = "a-pose", pose_file, camera = "front", out, body, drape_model, capture, frame, session, sequence;
       std::vector<float> betas;
-      int size = 512;
-      double elevation = 0;
+      int size = 512, frames = 0;
+      double elevation = 0, fps = 0;
+      bool turntable = false;
       std::vector<float> background{1, 1, 1};
     };
     auto o = std::make_shared<Opts>();
-    CLI::App* s = c.root.add_subcommand("render-outfit", "Neural render of a captured outfit on a new pose and shape");
-    s->add_option("--appearance", o->appearances, "Appearance file(s) (capture-appearance); several are drawn side by side")
-        ->required();
-    s->add_option("--pose", o->pose, "Pose preset")->capture_default_str();
+    CLI::App* s = c.root.add_subcommand(
+        "render-outfit",
+        "Render a captured outfit (neural) or a session's outfit points on a new pose and shape: a PNG, a turntable or "
+        "a pose-sequence video");
+    s->add_option("--appearance", o->appearances, "Appearance file(s) (capture-appearance); several are drawn side by side");
+    s->add_option("--session", o->session,
+                  "Fit session folder (pointdrape fit): without --appearance, its outfit points re-draped over the shaded "
+                  "body (CPU renderer); its fitted pose and shape are the default");
+    CLI::Option* pose_opt = s->add_option("--pose", o->pose, "Pose preset")->capture_default_str();
     s->add_option("--pose-file", o->pose_file, "Pose JSON {\"pose\":[72], \"trans\":[3], \"betas\":[..]} (overrides --pose)");
     s->add_option("--betas", o->betas, "Shape coefficients (up to 10; default: the captured body's)")->delimiter(',');
-    s->add_option("--camera", o->camera, "front, side, back or orbit:DEG")->capture_default_str();
+    s->add_option("--camera", o->camera, "front, side, back or orbit:DEG (a turntable starts there)")->capture_default_str();
     s->add_option("--elevation", o->elevation, "Camera elevation in degrees")->capture_default_str();
-    s->add_option("--size", o->size, "Image width in pixels (square unless --frame)")->capture_default_str();
+    s->add_option("--size", o->size, "Image width in pixels (square unless --frame; even for a video)")->capture_default_str();
     s->add_option("--background", o->background, "Background colour r,g,b in [0,1]")->delimiter(',')->expected(3);
     s->add_option("--capture", o->capture, "Capture folder: with --frame, render that frame's true body and camera");
     s->add_option("--frame", o->frame, "Frame name in --capture (e.g. heldout_pose/0003): the true frame comes first");
+    s->add_flag("--turntable", o->turntable, "A video of the camera circling the body once (--frames, --fps)");
+    s->add_option("--sequence", o->sequence,
+                  "A video of a pose sequence: a file (.npz AMASS or .json) or preset names separated by commas (a loop)");
+    s->add_option("--frames", o->frames, "Video frames (turntable: 60; preset loop: 60; a file: all of its frames)");
+    s->add_option("--fps", o->fps, "Video frame rate (default 30; a pose-sequence file: its own)");
     s->add_option("--body-model", o->body, "Body model .npz (default: the bundled body)");
-    s->add_option("--drape-model", o->drape_model, "Draping model (default: the shipped one)");
-    s->add_option("--out", o->out, "Output PNG")->required();
-    s->callback([o] {
+    s->add_option("--drape-model", o->drape_model, "Draping model (default: the shipped one, or the session's)");
+    s->add_option("--out", o->out, "Output: .png (a still) or .mp4 / .avi (--turntable, --sequence)")->required();
+    s->callback([o, pose_opt] {
       if (o->size < 32 || o->size > 4096) throw_error("--size", "expected 32..4096 pixels");
       if (o->capture.empty() != o->frame.empty()) throw_error("--frame", "--capture and --frame go together");
+      if (o->appearances.empty() && o->session.empty()) throw_error("render-outfit", "give --appearance or --session");
+      if (!o->appearances.empty() && !o->session.empty())
+        throw_error("--session", "draws a session's points; with --appearance leave it out");
+      const bool video = o->turntable || !o->sequence.empty();
+      if (o->turntable && !o->sequence.empty()) throw_error("--turntable", "choose --turntable or --sequence");
+      if (video && (o->appearances.size() > 1 || !o->frame.empty()))
+        throw_error("--turntable/--sequence", "a video takes one --appearance (or --session) and no --frame");
+      if (video && !VideoWriter::is_video_path(o->out)) throw_error("--out", "a video needs a .mp4 or .avi file");
+      if (!video && VideoWriter::is_video_path(o->out))
+        throw_error("--out", "a video file needs --turntable or --sequence (else write a .png)");
+      if (video && o->size % 2) throw_error("--size", "a video needs an even size");
+      if (o->frames < 0 || o->frames > 10000) throw_error("--frames", "expected 1..10000");
       const std::array<float, 3> bg{o->background[0], o->background[1], o->background[2]};
-      std::vector<ImageU8> panels;
-      BodyParams p;
-      Camera cam;
-      bool have_view = false;
+      const std::array<uint8_t, 3> bg8{uint8_t(std::lround(255 * std::clamp(bg[0], 0.f, 1.f))),
+                                       uint8_t(std::lround(255 * std::clamp(bg[1], 0.f, 1.f))),
+                                       uint8_t(std::lround(255 * std::clamp(bg[2], 0.f, 1.f)))};
+
+      // What draws a frame: the neural looks, or the session's points over the shaded body.
+      std::vector<std::unique_ptr<NeuralLook>> looks;
+      for (const std::string& path : o->appearances) {
+        looks.push_back(std::make_unique<NeuralLook>());
+        looks.back()->load(path, o->body, o->drape_model);
+      }
+      std::unique_ptr<FitSession> session;
+      std::unique_ptr<OutfitModel> model;
+      if (!o->session.empty()) {
+        session = std::make_unique<FitSession>(load_session(o->session));
+        if (session->code.empty()) throw_error(o->session, "the session has no fitted outfit code");
+        std::string mp = o->drape_model;
+        if (mp.empty()) mp = session->model_source.rfind("untrained:", 0) == 0 ? session->model_source.substr(10) : session->model_source;
+        model = std::make_unique<OutfitModel>(load_outfit_model(mp, o->body.empty() ? session->body_path : o->body));
+      }
+      const std::string body_path = !o->body.empty() ? o->body : session && !session->body_path.empty() ? session->body_path : default_body_path();
+      const Body body(body_path);
+      const std::vector<unsigned> faces = body.faces();
+
+      // The base pose and shape.
+      BodyParams p = o->pose_file.empty() ? pose_preset(o->pose) : load_pose_file(o->pose_file);
+      if (session && o->pose_file.empty() && pose_opt->count() == 0) p = session->body;
+      const bool file_betas =
+          !o->pose_file.empty() && std::any_of(p.betas.begin(), p.betas.end(), [](float b) { return b != 0; });
+      if (!o->betas.empty()) {
+        if (o->betas.size() > 10) throw_error("--betas", "at most 10 values");
+        p.betas.fill(0.0f);
+        std::copy(o->betas.begin(), o->betas.end(), p.betas.begin());
+      } else if (!file_betas && !looks.empty()) {
+        p.betas = looks[0]->betas();
+      }
+
+      // Every frame's pose and camera.
+      std::vector<BodyParams> poses;
+      std::vector<Camera> cams;
+      std::vector<ImageU8> truth;  // --capture --frame: the true frame first
+      double fps = o->fps > 0 ? o->fps : 30.0;
+      const double yaw0 = parse_camera_yaw(o->camera);
       if (!o->frame.empty()) {
         CaptureLoadOptions lo;
         lo.width = o->size;
@@ -147,45 +213,65 @@ void add_appearance_commands(Commands& c) {
           if (f.name == o->frame) fr = &f;
         if (!fr) throw_error(o->capture + "/capture.json", "no frame named '" + o->frame + "'");
         if (!fr->has_truth) throw_error(o->capture + "/truth.json", "no true body and camera for " + o->frame);
-        p = fr->body;
-        cam = fr->camera;
-        have_view = true;
-        ImageU8 truth = fr->rgb;
+        poses = {fr->body};
+        cams = {fr->camera};
+        ImageU8 t = fr->rgb;
         for (size_t i = 0; i < fr->person.data.size(); ++i)
           if (!fr->person.data[i])
-            for (int ch = 0; ch < 3; ++ch) truth.data[3 * i + ch] = uint8_t(std::lround(255.0f * bg[ch]));
-        panels.push_back(truth);
-      }
-      for (const std::string& path : o->appearances) {
-        AppearanceRenderer r(path, o->body, o->drape_model);
-        if (!have_view) {
-          p = o->pose_file.empty() ? pose_preset(o->pose) : load_pose_file(o->pose_file);
-          const bool file_betas =
-              !o->pose_file.empty() && std::any_of(p.betas.begin(), p.betas.end(), [](float b) { return b != 0; });
-          if (!o->betas.empty()) {
-            if (o->betas.size() > 10) throw_error("--betas", "at most 10 values");
-            p.betas.fill(0.0f);
-            std::copy(o->betas.begin(), o->betas.end(), p.betas.begin());
-          } else if (!file_betas) {
-            const auto& b = r.appearance().betas;
-            for (size_t i = 0; i < b.size() && i < p.betas.size(); ++i) p.betas[i] = b[i];
-          }
-          PosedBody posed = r.body().pose(p);
-          std::array<double, 3> lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
-          for (size_t i = 0; i < posed.vertices.size(); ++i) {
-            lo[i % 3] = std::min(lo[i % 3], double(posed.vertices[i]));
-            hi[i % 3] = std::max(hi[i % 3], double(posed.vertices[i]));
-          }
-          const std::array<double, 3> centre{0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
-          const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
-          cam = Camera::orbit_view(o->size, o->size, centre, extent, parse_camera_yaw(o->camera), o->elevation);
-          have_view = true;
+            for (int ch = 0; ch < 3; ++ch) t.data[3 * i + ch] = bg8[ch];
+        truth.push_back(t);
+      } else if (!o->sequence.empty()) {
+        const PoseSequence seq = render_pose_sequence(o->sequence, o->frames > 0 ? o->frames : 60, o->fps);
+        fps = seq.fps;
+        Bounds b;
+        const BodyParams& first = seq.frames[0];
+        for (const BodyParams& f : seq.frames) {
+          BodyParams q = f;
+          q.betas = p.betas;
+          q.trans = {0.0f, f.trans[1] - first.trans[1], 0.0f};  // in place
+          b.add(body.pose(q).vertices);
+          poses.push_back(q);
         }
-        panels.push_back(r.render(p, cam, bg).rgb);
+        cams.assign(poses.size(), framing_camera(b, o->size, o->size, yaw0, o->elevation));
+      } else {
+        Bounds b;
+        b.add(body.pose(p).vertices);
+        const int n = o->turntable ? (o->frames > 0 ? o->frames : 60) : 1;
+        for (int i = 0; i < n; ++i) {
+          poses.push_back(p);
+          cams.push_back(framing_camera(b, o->size, o->size, yaw0 + 360.0 * i / n, o->elevation));
+        }
       }
-      save_image(o->out, panels.size() == 1 ? panels[0] : concat_horizontal(panels, 4));
-      std::printf("%s\n", nlohmann::json({{"out", o->out}, {"panels", panels.size()}, {"width", cam.width},
-                                          {"height", cam.height}})
+
+      const auto frame = [&](int i) {
+        const BodyParams& q = poses[size_t(i)];
+        const Camera& cam = cams[size_t(i)];
+        std::vector<ImageU8> panels = truth;
+        for (const auto& look : looks) panels.push_back(composite_person(look->render(q, cam), bg8));
+        if (session) {
+          const PosedBody posed = body.pose(q);
+          const std::vector<float> pts = drape_outfit(*model, body, q, session->code);
+          SoftMesh mesh;
+          mesh.vertices = &posed.vertices;
+          mesh.faces = &faces;
+          mesh.color = {0.75f, 0.75f, 0.78f};
+          SoftPoints sp;
+          sp.points = &pts;
+          sp.radius_px = float(std::max(1.0, 1.2 * cam.width / 256.0));
+          panels.push_back(soft_render(cam, {mesh}, {sp}, nullptr, bg8).rgb);
+        }
+        return panels.size() == 1 ? panels[0] : concat_horizontal(panels, 4);
+      };
+      RenderOutput r;
+      run_with_progress_bar("render-outfit", [&](JobContext& ctx) { r = write_render(o->out, int(poses.size()), fps, frame, &ctx); });
+      std::printf("%s\n", nlohmann::json({{"out", r.out},
+                                          {"panels", truth.size() + looks.size() + (session ? 1 : 0)},
+                                          {"width", r.width},
+                                          {"height", r.height},
+                                          {"frames", r.frames},
+                                          {"fps", r.frames > 1 ? r.fps : 0.0},
+                                          {"codec", r.codec},
+                                          {"renderer", looks.empty() ? "points" : "neural"}})
                               .dump()
                               .c_str());
     });

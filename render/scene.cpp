@@ -30,6 +30,11 @@ void Scene::draw(const Camera& camera, int x, int y, int w, int h, bool clear) {
   points.draw(dc);
   outfit.draw(dc);
   garment_points.draw(dc);
+  if (!neural.empty() && neural.visible) {
+    glm::vec4 image_rect;
+    fit_to_viewport(neural.camera, w, h, &image_rect);
+    neural.draw(image_rect, w, h);
+  }
   overlay.draw(dc);
   keypoints.draw(dc);
   glDisable(GL_SCISSOR_TEST);
@@ -48,7 +53,7 @@ Hasher64& add_camera(Hasher64& k, const Camera& c) {
 uint64_t Scene::key(const Camera& camera, int w, int h) const {
   Hasher64 k;
   add_camera(k, camera).add(w).add(h).add(background);
-  for (const ImageLayer* l : {&backdrop, &mask}) add_camera(k.add(l->content_version()).add(l->visible).add(l->opacity), l->camera);
+  for (const ImageLayer* l : {&backdrop, &mask, &neural}) add_camera(k.add(l->content_version()).add(l->visible).add(l->opacity), l->camera);
   for (const MeshLayer* l : {&body, &garment})
     k.add(l->content_version()).add(l->visible).add(l->color_by_part).add(l->cull_back_faces).add(l->color);
   for (const PointLayer* l : {&points, &outfit, &garment_points})

@@ -1,6 +1,6 @@
 // A scene = the layers of one viewport, drawn in a fixed order:
 // backdrop image, mask image, body mesh, garment mesh, body points, outfit points,
-// garment sample points, skeleton overlay, keypoint overlay. Every view is a
+// garment sample points, neural image, skeleton overlay, keypoint overlay. Every view is a
 // pd::Camera (the program's one camera type, render/camera.h derives the GL matrices).
 #pragma once
 #include <glm/glm.hpp>
@@ -20,6 +20,7 @@ struct Scene {
   PointLayer points;        // the body's drape points
   PointLayer outfit;        // the draped outfit
   PointLayer garment_points;  // a dataset sample's points
+  ImageLayer neural;        // the neural render (RGBA) through its camera, over the 3D layers (ui/neural_view.h)
   OverlayLayer overlay;     // skeleton
   OverlayLayer keypoints;   // 2D keypoints (placed on their camera rays)
   glm::vec3 background{0.16f, 0.17f, 0.19f};

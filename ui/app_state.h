@@ -22,11 +22,13 @@
 #include "ui/keypoints_edit.h"
 #include "ui/log_buffer.h"
 #include "ui/mask_edit.h"
+#include "ui/neural_view.h"
 #include "ui/outfit.h"
 #include "ui/photo.h"
 #include "ui/photo_overlays.h"
 #include "ui/pose.h"
 #include "ui/pose_sliders.h"
+#include "ui/render_run.h"
 #include "ui/session.h"
 #include "ui/ui_state_file.h"
 #include "ui/wardrobe.h"
@@ -106,6 +108,8 @@ struct AppState {
   KeypointsEdit keypoints_edit;  // Keypoints step: its keypoints being edited
   SequencePlayback sequence;  // Pose & Shape step: a pose sequence played on the body
   ExportRun exporter;       // Export step
+  RenderRun render;         // Render step: still / turntable / pose-sequence render as a job
+  NeuralView neural;        // the live neural render of an appearance file (View panel, Render step)
   DrapeWorker drape_worker; // declared last: its thread stops before the state above goes
 
   AppState() = default;

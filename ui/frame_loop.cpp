@@ -150,6 +150,7 @@ void update_steps(AppState& s) {
   guarded(s, "Updating the body", [&] { update_body(s); });
   guarded(s, "Updating the fit", [&] { update_fit(s); });
   guarded(s, "Updating the export", [&] { update_export(s); });
+  guarded(s, "Updating the render", [&] { update_render(s); });
   guarded(s, "Updating the photo inputs", [&] { update_photo(s); });
   guarded(s, "Updating the outfit", [&] { update_outfit(s); });
   if (s.turntable_deg_per_s > 0.0f)
@@ -213,8 +214,9 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
     // Nothing animates: redraw on input, at least kIdleFps times a second. While only background
     // work runs (a fit, a drape) redraw kBackgroundFps times a second: fast enough to show every
     // result, and the CPU the UI would spend spinning goes to the work (this machine class has 2 cores).
-    const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f || sequence_playing(s);
-    const bool background = fit_running(s) || s.drape_worker.busy() ||
+    // A render job waits for the UI thread to draw each of its frames: no pacing while it runs.
+    const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f || sequence_playing(s) || render_running(s);
+    const bool background = fit_running(s) || s.drape_worker.busy() || s.neural.worker.busy() ||
                             s.drape_worker.results().generation() != s.outfit.result_generation;
     bool waited = false;
     if ((opt.frames == 0 || opt.app_pacing) && !animating) {
@@ -321,6 +323,8 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
   s.body_job.wait();
   s.fit.job.cancel();
   s.fit.job.wait();
+  s.render.job.cancel();  // its frames need this loop
+  s.render.job.wait();
   return result;
 }
 

@@ -106,8 +106,10 @@ void update_outfit(AppState& s) {
   o.sustained_drapes_per_s = sus > 0 ? 1000.0 / sus : 0.0;
 
   const bool inputs_changed = o.code_version != o.posted_code_version || s.pose_version != o.posted_pose_version;
-  // While a fit runs, its own outfit clouds are shown (ui/fit.cpp): no re-drape meanwhile.
+  // While a fit runs, its own outfit clouds are shown (ui/fit.cpp): no re-drape meanwhile; nor while
+  // the neural render replaces the points (ui/neural_view.h re-drapes its own outfit).
   if (o.model.status == DrapeModelInfo::Status::Ready && s.body && !s.drape_points.empty() && s.view.show_outfit &&
+      !neural_active(s) &&
       !fit_running(s) && inputs_changed && static_cast<int>(o.code.size()) == o.model.code_dim) {
     o.posted_code_version = o.code_version;
     o.posted_pose_version = s.pose_version;

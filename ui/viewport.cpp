@@ -3,6 +3,7 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "render/body_view.h"
@@ -77,6 +78,16 @@ void Viewport::sync(AppState& s, const Rect& r) {
     for (size_t i = 0; i < sv.keypoint_lines_world.size() / 3; ++i) line_rgb.insert(line_rgb.end(), {0.3f, 0.9f, 1.0f});
     sc.keypoints.set_lines(sv.keypoint_lines_world, line_rgb);
   }
+  // The live neural render (ui/neural_view.h): requested at the viewport's camera, shown over the body.
+  const Camera neural_view = view_camera(s, std::max(1, int(std::lround(r.w))), std::max(1, int(std::lround(r.h))));
+  update_neural(s, neural_view, std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count());
+  if (neural_version_ != s.neural.image_version) {
+    neural_version_ = s.neural.image_version;
+    if (!s.neural.image.empty() && s.neural.image.channels == 4) {
+      sc.neural.set_image(s.neural.image.width, s.neural.image.height, s.neural.image.data);
+      sc.neural.camera = s.neural.image_camera;
+    }
+  }
   const ViewOptions& v = s.view;
   const bool has_image = !s.overlays.image_rgba.empty();
   sc.backdrop.visible = has_image && s.overlays.show_image && image_view(s);
@@ -84,7 +95,9 @@ void Viewport::sync(AppState& s, const Rect& r) {
   sc.mask.opacity = s.overlays.mask_alpha;
   sc.keypoints.visible = has_image && s.overlays.show_keypoints && image_view(s);
   sc.keypoints.point_size_px = 7.0f;
-  sc.outfit.visible = v.show_outfit && !s.outfit.points.empty();
+  const bool neural = neural_active(s) && !s.neural.image.empty();
+  sc.neural.visible = neural;
+  sc.outfit.visible = v.show_outfit && !s.outfit.points.empty() && !neural_active(s);
   sc.outfit.size_px = v.point_size_px;
   sc.outfit.coloring = render::PointColoring::Uniform;
   sc.outfit.color = {0.95f, 0.55f, 0.15f};
@@ -97,7 +110,7 @@ void Viewport::sync(AppState& s, const Rect& r) {
   sc.garment_points.color = {0.10f, 0.30f, 0.55f};
   // Mask / Keypoints in the image view: the photo alone is edited (no body, outfit or skeleton over it).
   const bool editing = image_view(s) && (s.current_step == Step::Mask || s.current_step == Step::Keypoints);
-  if (editing) sc.outfit.visible = sc.garment.visible = sc.garment_points.visible = false;
+  if (editing) sc.outfit.visible = sc.garment.visible = sc.garment_points.visible = sc.neural.visible = false;
   sc.body.visible = v.show_body && body_ && !editing;
   sc.body.color_by_part = v.color_body_by_part;
   sc.points.visible = v.show_points && body_ && !editing;
@@ -201,7 +214,7 @@ PixelRect to_pixels(const Rect& r, float sx, float sy, int fb_height) {
 }  // namespace
 
 bool Viewport::unchanged(const AppState& s, const Rect& r, float sx, float sy, int fb_height) const {
-  if (!s.save_view_path.empty() || !s.render_request.path.empty()) return false;
+  if (!s.save_view_path.empty() || !s.render_request.path.empty() || s.render.exchange.waiting()) return false;
   const PixelRect p = to_pixels(r, sx, sy, fb_height);
   if (p.w <= 0 || p.h <= 0) return drawn_w_ <= 0 || drawn_h_ <= 0;
   if (p.x != drawn_x_ || p.y != drawn_y_ || p.w != drawn_w_ || p.h != drawn_h_) return false;
@@ -231,6 +244,54 @@ void Viewport::draw(AppState& s, const Rect& r, float sx, float sy, int fb_heigh
       log_info("rendered ", req.width, "x", req.height, " to ", req.path);
     });
     glBindFramebuffer(GL_FRAMEBUFFER, frame_target);
+  }
+  serve_render_frame(s);
+}
+
+void Viewport::serve_render_frame(AppState& s) {
+  RenderFrameRequest req;
+  if (!s.render.exchange.take(req)) return;
+  const GLuint frame_target = bound_framebuffer();
+  try {
+    render::Scene& rs = render_scene_;
+    if (s.body.get() != render_body_ && s.body) {
+      render_body_ = s.body.get();
+      rs.body.set_faces(s.body->faces());
+      rs.body.set_parts(s.body->parts());
+    }
+    rs.body.set_geometry(req.body_vertices, req.body_normals);
+    // The viewport's look: its colours, point size (scaled to the output height), background.
+    const render::Scene& sc = scene_;
+    rs.body.visible = s.view.show_body;
+    rs.body.color = sc.body.color;
+    rs.body.color_by_part = sc.body.color_by_part;
+    rs.outfit.visible = !req.outfit.empty();
+    if (!req.outfit.empty()) rs.outfit.set_points(req.outfit);
+    rs.outfit.coloring = sc.outfit.coloring;
+    rs.outfit.color = sc.outfit.color;
+    rs.outfit.size_px = sc.outfit.size_px * std::max(1.0f, float(req.camera.height) / std::max(1, drawn_h_));
+    rs.neural.visible = !req.neural.empty();
+    if (!req.neural.empty()) {
+      rs.neural.set_image(req.neural.width, req.neural.height, req.neural.data);
+      rs.neural.camera = req.camera;
+    }
+    rs.background = sc.background;
+    render::Framebuffer fb(req.camera.width, req.camera.height, 4);
+    fb.bind();
+    rs.draw(req.camera, 0, 0, req.camera.width, req.camera.height);
+    const render::RgbaImage img = fb.read();
+    glBindFramebuffer(GL_FRAMEBUFFER, frame_target);
+    ImageU8 rgb;
+    rgb.width = img.width;
+    rgb.height = img.height;
+    rgb.channels = 3;
+    rgb.data.resize(size_t(img.width) * img.height * 3);
+    for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
+      for (int c = 0; c < 3; ++c) rgb.data[3 * i + c] = img.rgba[4 * i + c];
+    s.render.exchange.answer(std::move(rgb));
+  } catch (const std::exception& e) {
+    glBindFramebuffer(GL_FRAMEBUFFER, frame_target);
+    s.render.exchange.fail(e.what());
   }
 }
 

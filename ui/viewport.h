@@ -40,6 +40,11 @@ class Viewport {
  private:
   render::Scene scene_;
   render::FrameCache frame_cache_;
+  render::Scene render_scene_;  // the Render step's frames (ui/render_run.h), drawn offscreen like scene_
+  const Body* render_body_ = nullptr;
+  unsigned long neural_version_ = ~0ul;
+  // Draws the frame the Render step's job waits for (if any) and hands its pixels back.
+  void serve_render_frame(AppState& s);
   const Body* body_ = nullptr;
   unsigned long pose_version_ = ~0ul;
   unsigned long outfit_version_ = ~0ul, dataset_version_ = ~0ul, session_version_ = ~0ul;

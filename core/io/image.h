@@ -7,6 +7,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -58,5 +59,32 @@ int video_frame_count(const std::string& path);
 // One frame (0-based) as RGB. Throws pd::Error for an unreadable file or a frame out of range.
 ImageU8 read_video_frame(const std::string& path, int index);
 bool is_video_file(const std::string& path);  // by extension: mp4, avi, mov, mkv, webm, m4v
+
+// Writes a video (implemented in core/io/image_video.cpp, OpenCV's FFmpeg backend), the one
+// video writer. By extension: .mp4 is H.264 ('avc1') where the FFmpeg build has an H.264
+// encoder (Debian 12: libx264), else MPEG-4 Part 2 ('mp4v'); .avi is Motion JPEG. Frames
+// go to a temporary file next to `path`, renamed over it by finish(): an unfinished writer
+// (an error, a cancelled render) removes the temporary file and leaves `path` as it was.
+// pd::Error naming the path: another extension, an odd width or height (4:2:0 video needs
+// even sizes), a size outside 16..8192, fps outside (0, 240], no codec that opens, a frame
+// of another size, a failed write or rename.
+class VideoWriter {
+ public:
+  VideoWriter(const std::string& path, int width, int height, double fps);
+  ~VideoWriter();  // without finish(): the temporary file is removed
+  VideoWriter(const VideoWriter&) = delete;
+  VideoWriter& operator=(const VideoWriter&) = delete;
+  // One frame: width x height, 3 channels (RGB), 4 (RGBA: alpha dropped) or 1 (grey).
+  void write(const ImageU8& frame);
+  // Closes the file and renames it over `path`. pd::Error when no frame was written.
+  void finish();
+  const std::string& codec() const;  // fourcc used: "avc1", "mp4v" or "MJPG"
+  int frames() const;                // frames written so far
+  static bool is_video_path(const std::string& path);  // .mp4 or .avi (what the writer writes)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace pd

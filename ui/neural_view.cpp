@@ -1,0 +1,266 @@
+// Live neural render in the viewport (see neural_view.h).
+#include "ui/neural_view.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "core/util/error.h"
+#include "core/util/hash.h"
+#include "core/util/log.h"
+#include "ui/app_state.h"
+
+namespace pd::ui {
+
+// ------------------------------------------------------------------ worker
+NeuralWorker::~NeuralWorker() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+    pending_.reset();
+    pending_load_.reset();
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void NeuralWorker::load(const std::string& path, const std::string& body_path) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    NeuralLookInfo info;
+    info.status = NeuralLookInfo::Status::Loading;
+    info.path = path;
+    info.body_path = body_path;
+    info_.publish(std::move(info));
+    pending_load_ = Load{path, body_path};
+    if (!thread_.joinable()) thread_ = std::thread([this] { run(); });
+  }
+  wake_.notify_all();
+}
+
+unsigned long NeuralWorker::request(const BodyParams& params, const Camera& camera, bool cloth, bool full) {
+  unsigned long id;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (pending_) ++superseded_;
+    id = next_id_++;
+    pending_ = Request{id, params, camera, cloth, full};
+    if (!thread_.joinable()) thread_ = std::thread([this] { run(); });
+  }
+  wake_.notify_all();
+  return id;
+}
+
+std::shared_ptr<const NeuralLook> NeuralWorker::look() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return look_;
+}
+bool NeuralWorker::busy() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return working_ || pending_ || pending_load_;
+}
+unsigned long NeuralWorker::completed() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return completed_;
+}
+unsigned long NeuralWorker::superseded() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return superseded_;
+}
+double NeuralWorker::renders_per_second(double window_s) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto now = clock::now();
+  long n = 0;
+  for (auto it = finished_at_.rbegin(); it != finished_at_.rend(); ++it) {
+    if (std::chrono::duration<double>(now - *it).count() > window_s) break;
+    ++n;
+  }
+  return window_s > 0 ? n / window_s : 0.0;
+}
+
+void NeuralWorker::run() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (true) {
+    wake_.wait(lock, [&] { return stop_ || pending_load_ || pending_; });
+    if (stop_) return;
+    working_ = true;
+    if (pending_load_) {
+      const Load load = *pending_load_;
+      pending_load_.reset();
+      lock.unlock();
+      NeuralLookInfo info;
+      info.path = load.path;
+      info.body_path = load.body_path;
+      std::shared_ptr<NeuralLook> look;
+      try {
+        look = std::make_shared<NeuralLook>();
+        look->load(load.path, load.body_path);
+        info.status = NeuralLookInfo::Status::Ready;
+        info.has_points = look->has_points();
+        info.betas = look->betas();
+        log_info("appearance ", load.path, " loaded", info.has_points ? "" : " (body descriptors only)");
+      } catch (const std::exception& e) {
+        look.reset();
+        info.status = NeuralLookInfo::Status::Failed;
+        info.error = e.what();
+        log_warning("appearance not loaded: ", info.error);
+      }
+      lock.lock();
+      look_ = look;
+      lock.unlock();
+      info_.publish(std::move(info));
+      lock.lock();
+      working_ = false;
+      continue;
+    }
+    Request req = std::move(*pending_);
+    pending_.reset();
+    std::shared_ptr<const NeuralLook> look = look_;
+    lock.unlock();
+    NeuralResult r;
+    r.request_id = req.id;
+    r.camera = req.camera;
+    r.full = req.full;
+    const auto t0 = clock::now();
+    try {
+      if (!look) throw_error("neural render", "no appearance loaded");
+      const NeuralLook::Frame f = look->render(req.params, req.camera);
+      r.rgba = neural_rgba(f, req.cloth);
+      r.drape_ms = f.drape_ms;
+      r.render_ms = f.render_ms;
+    } catch (const std::exception& e) {
+      r.rgba = {};
+      r.error = e.what();
+    }
+    const auto t1 = clock::now();
+    r.ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    results_.publish(std::move(r));
+    lock.lock();
+    ++completed_;
+    finished_at_.push_back(t1);
+    while (finished_at_.size() > 256) finished_at_.pop_front();
+    working_ = false;
+  }
+}
+
+// ------------------------------------------------------------------ resolution
+void NeuralResolution::observe(int long_side, double render_ms) {
+  if (long_side <= 0 || !(render_ms > 0)) return;
+  // Cost ~ pixels: the side that would take budget_ms, approached halfway (noise in timings).
+  const double ideal = long_side * std::sqrt(budget_ms / render_ms);
+  const double next = 0.5 * side + 0.5 * ideal;
+  side = std::clamp(int(std::lround(next / 16.0)) * 16, min_side, max_side);
+}
+
+Camera neural_camera(const Camera& view, int long_side) {
+  const int lw = std::max(view.width, view.height);
+  const double k = double(long_side) / std::max(1, lw);
+  const int w = std::max(8, int(std::lround(view.width * k))), h = std::max(8, int(std::lround(view.height * k)));
+  const double kx = double(w) / view.width, ky = double(h) / view.height;
+  Camera c = view;
+  c.fx *= kx;
+  c.fy *= ky;
+  c.cx = (view.cx + 0.5) * kx - 0.5;
+  c.cy = (view.cy + 0.5) * ky - 0.5;
+  c.width = w;
+  c.height = h;
+  return c;
+}
+
+// ------------------------------------------------------------------ state
+void open_appearance(AppState& s, const std::string& path) {
+  if (path.empty()) throw_error("appearance", "choose an appearance file (capture-appearance writes one)");
+  NeuralView& n = s.neural;
+  n.appearance_path = path;
+  n.error.clear();
+  n.image = {};
+  ++n.image_version;
+  n.requested_key = 0;
+  n.worker.load(path, s.loaded_body_path);
+}
+
+bool neural_active(const AppState& s) {
+  return s.neural.enabled && s.neural.info.status == NeuralLookInfo::Status::Ready;
+}
+
+namespace {
+uint64_t view_key(const BodyParams& p, const Camera& c, bool cloth) {
+  Hasher64 k;
+  k.add(p.pose).add(p.betas).add(p.trans).add(c.width).add(c.height).add(c.fx).add(c.fy).add(c.cx).add(c.cy).add(c.R).add(c.t).add(cloth);
+  return k.h;
+}
+}  // namespace
+
+void update_neural(AppState& s, const Camera& view, double now_s) {
+  NeuralView& n = s.neural;
+  NeuralLookInfo info;
+  if (n.worker.info().take_if_newer(n.info_generation, info)) {
+    n.info = info;
+    if (info.status == NeuralLookInfo::Status::Failed) {
+      n.error = info.error;
+      report_error(s, "Loading the appearance " + info.path, info.error);
+    } else if (info.status == NeuralLookInfo::Status::Ready) {
+      n.error.clear();
+      if (n.use_captured_shape) {
+        s.params.betas = info.betas;
+        s.pose_dirty = true;
+      }
+    }
+  }
+  NeuralResult r;
+  if (n.worker.results().take_if_newer(n.result_generation, r)) {
+    if (!r.error.empty()) {
+      if (n.error != r.error) log_warning("neural render: ", r.error);
+      n.error = r.error;
+    } else {
+      n.error.clear();
+      n.image = std::move(r.rgba);
+      n.image_camera = r.camera;
+      n.image_full = r.full;
+      ++n.image_version;
+      n.last_ms = r.ms;
+      n.last_render_ms = r.render_ms;
+      n.last_drape_ms = r.drape_ms;
+      if (!r.full) n.resolution.observe(std::max(r.camera.width, r.camera.height), r.ms);
+    }
+  }
+  n.rate = n.worker.renders_per_second(1.0);
+  if (!neural_active(s) || view.width <= 0 || view.height <= 0) return;
+  const uint64_t key = view_key(s.params, view, n.outfit_only);
+  if (key != n.last_key) {
+    n.last_key = key;
+    n.changed_at_s = now_s;
+  }
+  const bool settled = now_s - n.changed_at_s >= n.resolution.settle_s;
+  if (n.worker.busy()) return;  // one render in flight at a time: the next one sees the latest view
+  if (key != n.requested_key) {
+    const int side = settled ? std::min(std::max(view.width, view.height), n.resolution.full_max_side) : n.resolution.side;
+    n.last_request = n.worker.request(s.params, neural_camera(view, side), n.outfit_only, settled);
+    n.requested_key = key;
+    n.requested_full = settled;
+  } else if (settled && !n.requested_full) {
+    const int side = std::min(std::max(view.width, view.height), n.resolution.full_max_side);
+    n.last_request = n.worker.request(s.params, neural_camera(view, side), n.outfit_only, true);
+    n.requested_full = true;
+  }
+}
+
+std::string neural_status(const AppState& s) {
+  const NeuralView& n = s.neural;
+  switch (n.info.status) {
+    case NeuralLookInfo::Status::None: return "no appearance loaded";
+    case NeuralLookInfo::Status::Loading: return "loading " + n.info.path + " ...";
+    case NeuralLookInfo::Status::Failed: return "failed: " + n.info.error;
+    case NeuralLookInfo::Status::Ready: break;
+  }
+  if (!n.enabled) return "neural render off (points shown)";
+  if (!n.error.empty()) return "error: " + n.error;
+  if (n.image.empty()) return "rendering ...";
+  char line[200];
+  std::snprintf(line, sizeof line, "neural %.1f/s, %dx%d%s, %.0f ms (drape %.0f, render %.0f); moving: %d px", n.rate,
+                n.image_camera.width, n.image_camera.height, n.image_full ? " sharp" : "", n.last_ms, n.last_drape_ms,
+                n.last_render_ms, n.resolution.side);
+  return line;
+}
+
+}  // namespace pd::ui
