@@ -200,6 +200,36 @@ std::function<int()> add_gui_commands(Commands& c) {
     }
   });
 
+  auto nv = std::make_shared<BenchArgs>();
+  auto nv_look = std::make_shared<std::string>();
+  auto nv_side = std::make_shared<int>(256);
+  auto nv_cap = std::make_shared<double>(60.0);
+  CLI::App* neural = c.bench.add_subcommand(
+      "neural-view", "Live neural renders/s and frames/s while a pose slider moves in Pose & Shape (needs a display)");
+  neural->add_option("--size", nv->size, "Window size WIDTHxHEIGHT");
+  neural->add_option("--frames", nv->frames, "Timed frames")->check(CLI::PositiveNumber);
+  neural->add_option("--warmup", nv->warmup, "Untimed frames first (after the first neural image)")->check(CLI::NonNegativeNumber);
+  neural->add_option("--appearance", *nv_look, "Appearance file (default: a look made from the shipped renderer prior)");
+  neural->add_option("--side", *nv_side, "Fixed render long side in pixels (0: adaptive)")->capture_default_str();
+  neural->add_option("--fps-cap", *nv_cap, "Pace the frames at this rate (0 = unpaced)")->capture_default_str();
+  neural->add_flag("--json", nv->json, "Print one JSON object (default: a summary line)");
+  neural->callback([nv, nv_look, nv_side, nv_cap] {
+    int w = 0, h = 0;
+    parse_size("bench neural-view: --size", nv->size, w, h);
+    const std::string j = ui::bench_neural_view_json(w, h, nv->frames, nv->warmup, *nv_look, *nv_side, *nv_cap);
+    if (nv->json) {
+      std::printf("%s\n", j.c_str());
+    } else {
+      auto p = nlohmann::json::parse(j);
+      std::printf("neural view %dx%d: %.1f renders/s at %.0f px (%.1f ms: drape %.1f, render %.1f), median %.2f ms/frame "
+                  "(%.0f fps)\n",
+                  p["width"].get<int>(), p["height"].get<int>(), p["neural_renders_per_s"].get<double>(),
+                  p["render_long_side_median"].get<double>(), p["median_neural_ms"].get<double>(),
+                  p["median_drape_ms"].get<double>(), p["median_render_ms"].get<double>(),
+                  p["median_frame_ms"].get<double>(), p["fps_median"].get<double>());
+    }
+  });
+
   auto fl = std::make_shared<BenchArgs>();
   auto fl_cap = std::make_shared<double>(60.0);
   auto fl_cfg = std::make_shared<std::string>();

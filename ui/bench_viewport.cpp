@@ -7,7 +7,9 @@
 #include <thread>
 #include <numeric>
 
+#include "core/appearance/neural_look.h"
 #include "core/util/error.h"
+#include "core/util/files.h"
 #include "ui/app_state.h"
 #include "ui/gui_app.h"
 #include "ui/panels.h"
@@ -221,6 +223,93 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
                    {"refine_phase_updates", phase_updates[1]},
                    {"refine_phase_updates_per_s", phase_rate(1)},
                    {"fit_seconds", fit_seconds},
+                   {"load_average_1min", load[0]},
+                   {"renderer", r.renderer}};
+  return j.dump(2);
+}
+
+std::string bench_neural_view_json(int width, int height, int frames, int warmup, const std::string& appearance, int side,
+                                   double fps_cap) {
+  GuiOptions opt = bench_options("bench neural-view", width, height, 100000, 0);  // ends after the timed frames
+  std::string look = appearance;
+  if (look.empty()) {
+    look = state_dir() + "/bench_prior_look.pt";
+    write_prior_appearance(look, 1);
+  }
+  opt.configure = [&](AppState& s) {
+    s.current_step = Step::PoseShape;  // its sliders are drawn
+    s.view.show_body = true;
+    s.neural.outfit_only = true;
+    if (side > 0) s.neural.resolution.min_side = s.neural.resolution.max_side = s.neural.resolution.side = side;
+    open_appearance(s, look);
+  };
+  using clk = std::chrono::steady_clock;
+  clk::time_point frame_start{}, t0{}, t1{};
+  std::vector<double> frame_ms, render_ms, drape_ms, total_ms;
+  std::vector<int> sides;
+  unsigned long completed0 = 0, completed1 = 0, seen_version = 0;
+  int timed = -1;  // frames since the first neural image
+  std::string error;
+  opt.on_frame = [&](AppState& s, int i) {
+    if (fps_cap > 0 && i > 0) std::this_thread::sleep_until(frame_start + std::chrono::duration<double>(1.0 / fps_cap));
+    const clk::time_point now = clk::now();
+    NeuralView& n = s.neural;
+    if (n.info.status == NeuralLookInfo::Status::Failed) error = n.info.error, s.quit = true;
+    if (timed < 0 && !n.image.empty()) timed = 0;
+    if (timed >= 0) {
+      if (timed == warmup) completed0 = n.worker.completed(), t0 = now, seen_version = n.image_version;
+      if (timed > warmup) {
+        frame_ms.push_back(std::chrono::duration<double, std::milli>(now - frame_start).count());
+        if (n.image_version != seen_version) {
+          seen_version = n.image_version;
+          render_ms.push_back(n.last_render_ms);
+          drape_ms.push_back(n.last_drape_ms);
+          total_ms.push_back(n.last_ms);
+          sides.push_back(std::max(n.image_camera.width, n.image_camera.height));
+        }
+      }
+      if (timed == warmup + frames) {
+        completed1 = n.worker.completed();
+        t1 = now;
+        s.quit = true;
+      }
+      ++timed;
+    }
+    frame_start = now;
+    if (i > 20 * 60 * 5) error = "no neural image after 5 minutes", s.quit = true;
+    // The left shoulder's bend slider, a triangle wave over +-40 degrees.
+    const float phase = std::fmod(i * 0.02f, 2.0f);
+    const float deg = 40.0f * (phase < 1.0f ? -1.0f + 2.0f * phase : 3.0f - 2.0f * phase);
+    set_joint_euler(s, 16, {0.0f, 0.0f, -45.0f + deg});
+  };
+  const GuiResult r = run_gui(opt);
+  if (!r.body_loaded) throw_error("bench neural-view", "the body model did not load (see the log above)");
+  if (!error.empty()) throw_error("bench neural-view", error);
+  if (frame_ms.empty() || total_ms.empty()) throw_error("bench neural-view", "no neural renders were timed");
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  std::vector<double> side_d(sides.begin(), sides.end());
+  const double seconds = std::chrono::duration<double>(t1 - t0).count();
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) < 1) load[0] = -1;
+  nlohmann::json j{{"benchmark", "neural-view"},
+                   {"width", r.framebuffer_width},
+                   {"height", r.framebuffer_height},
+                   {"frames", frame_ms.size()},
+                   {"warmup_frames", warmup},
+                   {"fps_cap", fps_cap},
+                   {"median_frame_ms", median(frame_ms)},
+                   {"fps_median", 1000.0 / median(frame_ms)},
+                   {"neural_renders", completed1 - completed0},
+                   {"neural_renders_per_s", seconds > 0 ? (completed1 - completed0) / seconds : 0.0},
+                   {"render_long_side_median", median(side_d)},
+                   {"fixed_side", side},
+                   {"median_neural_ms", median(total_ms)},
+                   {"median_drape_ms", median(drape_ms)},
+                   {"median_render_ms", median(render_ms)},
+                   {"appearance", appearance.empty() ? "renderer prior, random descriptors" : appearance},
                    {"load_average_1min", load[0]},
                    {"renderer", r.renderer}};
   return j.dump(2);
