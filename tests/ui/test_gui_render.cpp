@@ -161,7 +161,9 @@ TEST(GuiRender, AnAppearanceIsRenderedNeurallyInTheViewportAndSharpensWhenStill)
   EXPECT_TRUE(layer_visible);
   EXPECT_NE(status.find("neural"), std::string::npos) << status;
   EXPECT_GT(sharp_side, 256);  // the viewport's size, not the interactive one
-  if (interactive_side > 0) EXPECT_LT(interactive_side, sharp_side);
+  if (interactive_side > 0) {
+    EXPECT_LT(interactive_side, sharp_side);
+  }
   EXPECT_NE(summary.find("neural"), std::string::npos) << summary;
   const pd::ImageU8 img = pd::load_image(still);
   EXPECT_EQ(img.width, 160);
