@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "core/appearance/neural_render.h"
+#include "core/drape/drape.h"
 #include "core/drape/model_file.h"
 #include "core/fit/outfit_drape.h"
 #include "core/util/error.h"
@@ -30,6 +31,10 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 struct NeuralLook::Impl {
   std::string path;
   std::unique_ptr<AppearanceRenderer> renderer;
+  // The outfit is draped here through pd::Draper on the plain C++ pose (body.h, equal to the
+  // torch LBS to 1e-4): the same network as AppearanceRenderer::scene without a second, torch,
+  // posing of the body - the live view re-drapes on every slider move.
+  Draper draper;
   mutable std::mutex mutex;
   mutable bool have_scene = false;
   mutable BodyParams scene_params;
@@ -44,8 +49,11 @@ NeuralLook& NeuralLook::operator=(NeuralLook&&) noexcept = default;
 void NeuralLook::load(const std::string& appearance_path, const std::string& body_path, const std::string& drape_model) {
   if (appearance_path.empty()) throw_error("appearance", "no appearance file given");
   auto r = std::make_unique<AppearanceRenderer>(appearance_path, body_path, drape_model);
+  Draper d;
+  if (r->appearance().point_descriptors.defined()) d.load(drape_model, body_path);
   std::lock_guard<std::mutex> lock(impl_->mutex);
   impl_->renderer = std::move(r);
+  impl_->draper = std::move(d);
   impl_->path = appearance_path;
   impl_->have_scene = false;
 }
@@ -79,7 +87,14 @@ NeuralLook::Frame NeuralLook::render(const BodyParams& params, const Camera& cam
   const bool same = impl_->have_scene && impl_->scene_params.pose == params.pose &&
                     impl_->scene_params.betas == params.betas && impl_->scene_params.trans == params.trans;
   if (!same) {
-    impl_->scene = impl_->renderer->scene(params);
+    const Body& body = impl_->renderer->body();
+    PosedBody posed = body.pose(params);
+    NeuralScene sc;
+    if (impl_->draper.loaded())
+      sc.points = impl_->draper.drape(impl_->renderer->appearance().code, body.drape_points(posed),
+                                      {params.pose[0], params.pose[1], params.pose[2]});
+    sc.body_vertices = std::move(posed.vertices);
+    impl_->scene = std::move(sc);
     impl_->scene_params = params;
     impl_->have_scene = true;
     f.drape_ms = ms_since(t0);
