@@ -51,7 +51,7 @@ struct GuiArgs {
   std::string pose;
   bool show_points = false;
   bool headless = false;
-  std::string session, dataset;
+  std::string session, dataset, appearance;
   std::string file;  // the positional argument (a desktop's "Open with": Exec=pointdrape %f)
   bool play = false;  // start playing the pose sequence FILE
 };
@@ -105,6 +105,8 @@ std::function<int()> add_gui_commands(Commands& c) {
   c.root.add_option("--session", gui->session,
                     "GUI: open this fit session folder (written by `pointdrape fit --out DIR`): photo, mask, "
                     "keypoints, fitted body and outfit");
+  c.root.add_option("--appearance", gui->appearance,
+                    "GUI: open this appearance file (capture-appearance): its neural render in the viewport (Render step)");
   c.root.add_option("file", gui->file,
                     "GUI: open this fit session folder or its session.json (as --session), or a pose sequence "
                     "(.npz as AMASS writes it, or JSON) in the Pose & Shape step");
@@ -274,6 +276,7 @@ std::function<int()> add_gui_commands(Commands& c) {
     if (!gui->no_state) opt.state_file = ui::default_state_file();
     opt.session_dir = gui->session;
     opt.dataset_dir = gui->dataset;
+    opt.appearance = gui->appearance;
     opt.configure = [gui, sequence](ui::AppState& s) {
       if (!gui->pose.empty()) ui::apply_preset(s, gui->pose);  // unknown name: pd::Error, exit 1
       if (sequence) {  // a bad file: the error modal, the app stays open

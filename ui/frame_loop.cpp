@@ -132,16 +132,23 @@ void start_up(AppState& s, const GuiOptions& opt) {
     if (std::filesystem::is_regular_file(std::filesystem::path(s.last_session_dir) / "session.json", ec))
       guarded(s, "Reopening the last fit session " + s.last_session_dir, [&] { open_session(s, s.last_session_dir); });
   }
+  if (!opt.appearance.empty()) {
+    s.current_step = Step::Render;
+    guarded(s, "Opening the appearance " + opt.appearance, [&] { open_appearance(s, opt.appearance); });
+  }
   if (!s.body_job.running() &&
       !guarded(s, "Loading the body model", [&] { request_body(s, s.body_path); }) && !s.body_path.empty())
     guarded(s, "Loading the default body", [&] { request_body(s, ""); });
 }
 
-// Frames mode counts frames once the body has loaded (or failed) and the outfit drape has caught up.
+// Frames mode counts frames once the body has loaded (or failed), the outfit drape has caught up and
+// an appearance being opened has loaded (or failed) and shown its sharp neural render.
 bool ready_to_count(const AppState& s) {
   const bool body_settled = !s.body_job.running() && s.body_slot.generation() == s.body_generation;
   const bool outfit_ready = !s.body || (!s.outfit.model_key.empty() && outfit_settled(s));
-  return body_settled && outfit_ready;
+  const bool neural_ready = s.neural.info.status != NeuralLookInfo::Status::Loading &&
+                            (!neural_active(s) || !s.body || s.neural.image_full);
+  return body_settled && outfit_ready && neural_ready;
 }
 
 // Once per frame, before the UI: the steps take their workers' results.

@@ -33,6 +33,7 @@ struct GuiOptions {
   double body_timeout_s = 120;  // frames mode: stop waiting for the body (and the first drape) after this
   std::string session_dir;      // open this fit session at start (`--session DIR`); errors go to the modal
   std::string dataset_dir;      // open this garment dataset in the Dataset step (`--dataset DIR`)
+  std::string appearance;       // open this appearance file (`--appearance FILE`): the live neural render
   // Called at the start of every counted frame (index from 0), before the UI (tests, benches: "drag" a slider).
   std::function<void(AppState&, int frame)> on_frame;
   // Called after the last frame with the final state and the viewport (tests inspect the scene layers).

@@ -176,6 +176,9 @@ void open_appearance(AppState& s, const std::string& path) {
   n.image = {};
   ++n.image_version;
   n.requested_key = 0;
+  n.info = NeuralLookInfo{};
+  n.info.status = NeuralLookInfo::Status::Loading;  // until the worker's answer is taken
+  n.info.path = path;
   n.worker.load(path, s.loaded_body_path);
 }
 
