@@ -133,16 +133,23 @@ void start_up(AppState& s, const GuiOptions& opt) {
     if (std::filesystem::is_regular_file(std::filesystem::path(s.last_session_dir) / "session.json", ec))
       guarded(s, "Reopening the last fit session " + s.last_session_dir, [&] { open_session(s, s.last_session_dir); });
   }
+  if (!opt.appearance.empty()) {
+    s.current_step = Step::Render;
+    guarded(s, "Opening the appearance " + opt.appearance, [&] { open_appearance(s, opt.appearance); });
+  }
   if (!s.body_job.running() &&
       !guarded(s, "Loading the body model", [&] { request_body(s, s.body_path); }) && !s.body_path.empty())
     guarded(s, "Loading the default body", [&] { request_body(s, ""); });
 }
 
-// Frames mode counts frames once the body has loaded (or failed) and the outfit drape has caught up.
+// Frames mode counts frames once the body has loaded (or failed), the outfit drape has caught up and
+// an appearance being opened has loaded (or failed) and shown its sharp neural render.
 bool ready_to_count(const AppState& s) {
   const bool body_settled = !s.body_job.running() && s.body_slot.generation() == s.body_generation;
   const bool outfit_ready = !s.body || (!s.outfit.model_key.empty() && outfit_settled(s));
-  return body_settled && outfit_ready;
+  const bool neural_ready = s.neural.info.status != NeuralLookInfo::Status::Loading &&
+                            (!neural_active(s) || !s.body || s.neural.image_full);
+  return body_settled && outfit_ready && neural_ready;
 }
 
 // Once per frame, before the UI: the steps take their workers' results.
@@ -152,6 +159,7 @@ void update_steps(AppState& s) {
   guarded(s, "Updating the body", [&] { update_body(s); });
   guarded(s, "Updating the fit", [&] { update_fit(s); });
   guarded(s, "Updating the export", [&] { update_export(s); });
+  guarded(s, "Updating the render", [&] { update_render(s); });
   guarded(s, "Updating the photo inputs", [&] { update_photo(s); });
   guarded(s, "Updating the outfit", [&] { update_outfit(s); });
   if (s.turntable_deg_per_s > 0.0f)
@@ -215,9 +223,10 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
     // Nothing animates: redraw on input, at least kIdleFps times a second. While only background
     // work runs (a fit, a drape) redraw kBackgroundFps times a second: fast enough to show every
     // result, and the CPU the UI would spend spinning goes to the work (this machine class has 2 cores).
-    const bool animating =
-        s.body_job.running() || s.turntable_deg_per_s > 0.0f || sequence_playing(s) || video_playing(s);
-    const bool background = fit_running(s) || s.drape_worker.busy() ||
+    // A render job waits for the UI thread to draw each of its frames: no pacing while it runs.
+    const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f || sequence_playing(s) ||
+                           video_playing(s) || render_running(s);
+    const bool background = fit_running(s) || s.drape_worker.busy() || s.neural.worker.busy() ||
                             s.drape_worker.results().generation() != s.outfit.result_generation;
     bool waited = false;
     if ((opt.frames == 0 || opt.app_pacing) && !animating) {
@@ -324,6 +333,8 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
   s.body_job.wait();
   s.fit.job.cancel();
   s.fit.job.wait();
+  s.render.job.cancel();  // its frames need this loop
+  s.render.job.wait();
   return result;
 }
 

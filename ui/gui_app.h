@@ -33,6 +33,7 @@ struct GuiOptions {
   double body_timeout_s = 120;  // frames mode: stop waiting for the body (and the first drape) after this
   std::string session_dir;      // open this fit session at start (`--session DIR`); errors go to the modal
   std::string dataset_dir;      // open this garment dataset in the Dataset step (`--dataset DIR`)
+  std::string appearance;       // open this appearance file (`--appearance FILE`): the live neural render
   // Called at the start of every counted frame (index from 0), before the UI (tests, benches: "drag" a slider).
   std::function<void(AppState&, int frame)> on_frame;
   // Called after the last frame with the final state and the viewport (tests inspect the scene layers).
@@ -91,5 +92,14 @@ std::string bench_outfit_panel_json(int width = 1280, int height = 720, int fram
 std::string bench_fit_live_json(int width = 1280, int height = 720, double fps_cap = 60.0,
                                 const std::string& outfit_config = "", bool app_pacing = false,
                                 bool skip_unchanged = true);
+
+// `pointdrape bench neural-view`: the live neural render (ui/neural_view.h) of `appearance` (""
+// = a look made from the shipped renderer prior, same cost) in the Pose & Shape step, the left
+// shoulder slider moved every frame (as a user dragging it: every frame re-drapes and re-renders).
+// `side` > 0 fixes the render's long side (no adaptation), 0 lets it adapt. Timed from the first
+// neural image on. Returns one JSON object: the frame statistics, neural renders finished per
+// second, their size and milliseconds (drape, render).
+std::string bench_neural_view_json(int width = 1280, int height = 720, int frames = 300, int warmup = 30,
+                                   const std::string& appearance = "", int side = 256, double fps_cap = 60.0);
 
 }  // namespace pd::ui
