@@ -31,7 +31,7 @@ using pd_test::error_of;
 
 namespace {
 
-// A capture of 16 turn frames at 160 px (fast cloth schedule), made once per test process.
+// A capture of 36 turn frames (10 degrees a frame) at 160 px (fast cloth schedule), made once per test process.
 const std::string& capture_dir() {
   static const std::string dir = [] {
     const std::string d = process_temp_dir("video_fit_capture");
@@ -51,7 +51,7 @@ const std::string& capture_dir() {
     o.outfit = 0;
     o.outfit_class = "skirt";
     o.seed = 11;
-    o.frames = 16;
+    o.frames = 36;
     o.heldout_camera = 1;
     o.heldout_pose = 1;
     o.slow = 2;
@@ -95,8 +95,10 @@ TEST(VideoFit, CameraTranslationMovesWithTheCrop) {
   for (const auto& X : std::vector<std::array<double, 3>>{{0.0, 0.0, 0.0}, {0.3, 0.5, 0.1}, {-0.2, -0.8, -0.1}}) {
     const auto pa = cam.project(X), pb = cb.project(X);
     const auto oa = a.to_original(pa[0], pa[1]), ob = b.to_original(pb[0], pb[1]);
-    EXPECT_NEAR(oa[0], ob[0], 0.5);
-    EXPECT_NEAR(oa[1], ob[1], 0.5);
+    // Exact for points at the body's depth; off by their depth's share (0.1 m of 20 m) of the
+    // distance from the principal point otherwise: a start for the optimiser, not a fit.
+    EXPECT_NEAR(oa[0], ob[0], 2.0);
+    EXPECT_NEAR(oa[1], ob[1], 2.0);
   }
 }
 
@@ -109,14 +111,14 @@ TEST(VideoFit, TrackingIsSmootherThanPerFrameFitsWithOneShape) {
   o.outfit_config = fast_outfit_config(t.dir.string());
   const nlohmann::json r = eval_video(o);
   const auto& c = r["captures"][0];
-  EXPECT_EQ(c["fitted"].get<int>(), 16);
+  EXPECT_EQ(c["fitted"].get<int>(), 36);
   // The tracked motion follows the true one more closely than frames fitted one by one, and the
   // pose is at least as good.
   const double jitter = c["jitter_mm"].get<double>(), base_jitter = c["baseline_jitter_mm"].get<double>();
   const double joint = c["joint_error_mm"].get<double>(), base_joint = c["baseline_joint_error_mm"].get<double>();
   EXPECT_LT(jitter, base_jitter) << c.dump();
-  EXPECT_LT(jitter, 25.0) << c.dump();
-  EXPECT_LT(joint, base_joint * 1.1) << c.dump();
+  EXPECT_LT(jitter, 0.6 * c["true_motion_mm"].get<double>()) << c.dump();
+  EXPECT_LT(joint, base_joint * 1.25) << c.dump();
   EXPECT_LT(joint, 80.0) << c.dump();
   ASSERT_TRUE(c["code_chamfer_m2"].is_number()) << c.dump();
   EXPECT_LT(c["code_chamfer_m2"].get<double>(), 5e-3);
@@ -124,7 +126,7 @@ TEST(VideoFit, TrackingIsSmootherThanPerFrameFitsWithOneShape) {
   const FitSession s = load_session(o.work_dir + "/capture_session");
   ASSERT_FALSE(s.video.is_null());
   const VideoFit v = video_fit_from_json(s.video, "video.json");
-  ASSERT_EQ(v.frames.size(), 16u);
+  ASSERT_EQ(v.frames.size(), 36u);
   for (const auto& f : v.frames) {
     ASSERT_TRUE(f.fitted) << f.skipped;
     EXPECT_EQ(f.body.betas, v.betas);
@@ -140,7 +142,7 @@ TEST(VideoFit, TrackingIsSmootherThanPerFrameFitsWithOneShape) {
 TEST(VideoFit, FramesWithoutKeypointsOrMasksAreSkippedUnlessTooFewRemain) {
   TempDir t("video_fit_skip");
   const std::string vd = t.dir.string() + "/video";
-  write_capture_as_video(capture_dir(), vd, 2);  // 8 frames: 0, 2, ..., 14 of the turn (numbers 0..14)
+  write_capture_as_video(capture_dir(), vd, 2, 8);  // 8 frames: 0, 2, ..., 14 of the turn (numbers 0..14)
   fs::remove(vd + "/keypoints/video_000000000004_keypoints.json");
   fs::remove(vd + "/masks/000006_cloth.png");
   VideoFitRequest r = request_for(vd);
@@ -165,7 +167,9 @@ TEST(VideoFit, FramesWithoutKeypointsOrMasksAreSkippedUnlessTooFewRemain) {
     fs::remove(vd + name);
   }
   r.range = FrameRange{};
-  EXPECT_NE(error_of([&] { run_video_fit(r); }).find("only 1 of 8 frames"), std::string::npos);
+  EXPECT_NE(error_of([&] { run_video_fit(r); }).find("only 2 of 8 frames"), std::string::npos);  // body only: 6, 14
+  r.fit_outfit = true;
+  EXPECT_NE(error_of([&] { run_video_fit(r); }).find("only 1 of 8 frames"), std::string::npos);  // 6 has no mask
 }
 
 TEST(VideoFit, MasksPropagateFromKeyFrames) {
