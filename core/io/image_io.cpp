@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <opencv2/core.hpp>
@@ -61,30 +62,73 @@ void check_image(const ImageU8& img, const std::string& where) {
     throw_error(where, "invalid image (expected width, height > 0, 1/3/4 channels and matching data size)");
 }
 
-// Width and height from a PNG (IHDR) or JPEG (SOFn) header, or {-1, -1} when the bytes
-// are neither (or the header is cut short): lets load_image refuse an oversized image
-// before decoding it.
-std::array<int64_t, 2> header_size(const std::string& b) {
+// What load_image checks before decoding: width and height from a PNG (IHDR) or JPEG (first
+// SOF) header, {-1, -1} when the bytes are neither or the header is cut short; for a JPEG, also
+// the number of scans and, when libjpeg would not find a frame header, why.
+struct HeaderInfo {
+  int64_t width = -1, height = -1;
+  bool jpeg = false;
+  int64_t scans = 0;    // JPEG start-of-scan markers before the end-of-image marker
+  std::string problem;  // JPEG: non-empty when there is no frame header libjpeg would read
+};
+
+// The JPEG markers are walked as libjpeg (jdmarker.c, next_marker / read_markers) walks them, so
+// that the size checked is the size libjpeg decodes: bytes before a marker are skipped, so are
+// 0xFF fill bytes and stuffed 0xFF 0x00 pairs; RSTn and TEM carry no length; a segment length
+// under 2 skips only the length field (APPn, COM); the first SOF0/1/2/9/10 gives the frame size.
+// After a start of scan, its entropy-coded data runs to the next marker other than RSTn.
+HeaderInfo header_info(const std::string& b) {
   auto u8 = [&](size_t i) { return static_cast<int64_t>(static_cast<uint8_t>(b[i])); };
-  if (b.size() >= 24 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && b.compare(12, 4, "IHDR") == 0)
-    return {(u8(16) << 24) | (u8(17) << 16) | (u8(18) << 8) | u8(19), (u8(20) << 24) | (u8(21) << 16) | (u8(22) << 8) | u8(23)};
-  if (b.size() >= 4 && u8(0) == 0xff && u8(1) == 0xd8) {
-    size_t p = 2;
-    while (p + 9 < b.size()) {
-      if (u8(p) != 0xff) return {-1, -1};
-      const int64_t marker = u8(p + 1);
-      if (marker == 0xff) {
-        ++p;
-        continue;
-      }
-      const size_t len = static_cast<size_t>((u8(p + 2) << 8) | u8(p + 3));
-      const bool sof = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
-      if (sof) return {(u8(p + 7) << 8) | u8(p + 8), (u8(p + 5) << 8) | u8(p + 6)};
-      if (len < 2) return {-1, -1};
-      p += 2 + len;
-    }
+  HeaderInfo info;
+  if (b.size() >= 24 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && b.compare(12, 4, "IHDR") == 0) {
+    info.width = (u8(16) << 24) | (u8(17) << 16) | (u8(18) << 8) | u8(19);
+    info.height = (u8(20) << 24) | (u8(21) << 16) | (u8(22) << 8) | u8(23);
+    return info;
   }
-  return {-1, -1};
+  if (b.size() < 3 || u8(0) != 0xff || u8(1) != 0xd8) return info;
+  info.jpeg = true;
+  const size_t n = b.size();
+  size_t p = 2;
+  for (;;) {
+    // next_marker: skip to an 0xFF, swallow the fill bytes; 0xFF 0x00 is data, not a marker.
+    while (p < n && u8(p) != 0xff) ++p;
+    while (p < n && u8(p) == 0xff) ++p;
+    if (p >= n) break;
+    const int64_t marker = u8(p++);
+    if (marker == 0x00) continue;
+    if ((marker >= 0xd0 && marker <= 0xd7) || marker == 0x01) continue;  // RSTn, TEM: no length
+    if (marker == 0xd9) break;                                            // EOI
+    const bool sof_read = marker == 0xc0 || marker == 0xc1 || marker == 0xc2 || marker == 0xc9 || marker == 0xca;
+    const bool sof_other = marker >= 0xc3 && marker <= 0xcf && marker != 0xc4 && marker != 0xcc && !sof_read;
+    const bool has_length = sof_read || marker == 0xc4 || marker == 0xcc || marker == 0xda || marker == 0xdb ||
+                            marker == 0xdc || marker == 0xdd || (marker >= 0xe0 && marker <= 0xef) || marker == 0xfe;
+    if (info.width < 0) {
+      // Before the frame header: whatever libjpeg stops at.
+      if (marker == 0xd8) info.problem = "a second start-of-image marker comes first";
+      else if (sof_other) info.problem = "the frame header is SOF" + std::to_string(marker - 0xc0) + ", a JPEG process libjpeg does not decode";
+      else if (marker == 0xda) info.problem = "image data (a start of scan) comes first";
+      else if (!has_length) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0xFF%02X", static_cast<unsigned>(marker));
+        info.problem = std::string("an unknown marker ") + hex + " comes first";
+      }
+      if (!info.problem.empty()) return info;
+    } else if (!has_length) {
+      break;  // libjpeg stops here (an error or a second SOI) after what came before
+    }
+    if (p + 2 > n) break;
+    const size_t len = static_cast<size_t>((u8(p) << 8) | u8(p + 1));
+    if (sof_read && info.width < 0) {
+      if (p + 7 > n) break;
+      info.height = (u8(p + 3) << 8) | u8(p + 4);
+      info.width = (u8(p + 5) << 8) | u8(p + 6);
+    }
+    if (marker == 0xda) ++info.scans;  // its entropy-coded data: skipped by the marker search
+    p += std::max<size_t>(len, 2);
+  }
+  if (info.width < 0 && info.problem.empty())
+    info.problem = "the file has none (truncated or corrupt)";
+  return info;
 }
 
 // True when the bytes start like a format load_image reads (PNG, JPEG, BMP, TIFF, WebP): any
@@ -98,6 +142,9 @@ bool known_image_signature(const std::string& b) {
 
 // Largest image load_image accepts (width x height pixels).
 constexpr int64_t kMaxImagePixels = 100'000'000;
+// Most scans a JPEG may have (libjpeg's default progressive script writes 10 for colour, 6 for
+// grey; a baseline JPEG has 1 to 4).
+constexpr int64_t kMaxJpegScans = 100;
 
 void check_pixel_limit(int64_t w, int64_t h, const std::string& path) {
   // Each side first: a header's 2^32 - 1 x 2^32 - 1 would overflow the product.
@@ -114,18 +161,28 @@ ImageU8 load_image(const std::string& path, bool keep_channels) {
   std::string bytes = read_file(path);  // pd::Error for a directory
   if (bytes.empty()) throw_error(path, "the file is empty (0 bytes), expected an image");
   if (!known_image_signature(bytes)) throw_error(path, "not a readable image (expected PNG, JPEG, BMP, TIFF or WebP)");
-  const auto dims = header_size(bytes);
-  if (dims[0] >= 0) {
-    if (dims[0] == 0 || dims[1] == 0)
-      throw_error(path, "the image header declares a zero-size image (" + std::to_string(dims[0]) + "x" +
-                            std::to_string(dims[1]) + ")");
-    check_pixel_limit(dims[0], dims[1], path);
+  const HeaderInfo header = header_info(bytes);
+  if (header.jpeg && !header.problem.empty())
+    throw_error(path, "not a readable JPEG (expected a frame header, SOF0/1/2/9/10, before the image data): " +
+                          header.problem);
+  if (header.width >= 0) {
+    if (header.width == 0 || header.height == 0)
+      throw_error(path, "the image header declares a zero-size image (" + std::to_string(header.width) + "x" +
+                            std::to_string(header.height) + ")");
+    check_pixel_limit(header.width, header.height, path);
+  }
+  if (header.jpeg) {
     // A JPEG of one flat colour still needs about 0.01 byte per pixel: a header declaring over
     // 1000 pixels per byte of file is a cut or corrupt file, which libjpeg would decode in full
     // (grey where the data is missing), ~1 s for a 600-byte file declaring 15 megapixels.
-    if (static_cast<uint8_t>(bytes[0]) == 0xff && dims[0] * dims[1] > 1000 * static_cast<int64_t>(bytes.size()))
-      throw_error(path, "the JPEG header declares " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
+    if (header.width * header.height > 1000 * static_cast<int64_t>(bytes.size()))
+      throw_error(path, "the JPEG header declares " + std::to_string(header.width) + "x" + std::to_string(header.height) +
                             " pixels for a file of " + std::to_string(bytes.size()) + " bytes: truncated or corrupt");
+    // libjpeg goes over the whole image's coefficients once per scan: a scan of 11 bytes costs
+    // ~0.3 ms per megapixel, so many tiny scans on a large frame would take minutes.
+    if (header.scans > kMaxJpegScans)
+      throw_error(path, "the JPEG has " + std::to_string(header.scans) + " scans, more than the limit of " +
+                            std::to_string(kMaxJpegScans) + " (encoders write about 10): corrupt or hostile file");
   }
   std::vector<uchar> buf(bytes.begin(), bytes.end());
   cv::Mat m;
