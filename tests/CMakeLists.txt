@@ -18,9 +18,22 @@ function(pd_test_folder dir)
     PD_TEST_BINARY="$<TARGET_FILE:pointdrape>"
     PD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(${_name} pointdrape)
-  gtest_discover_tests(${_name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=2;OMP_WAIT_POLICY=passive")
+  if(POINTDRAPE_SANITIZE)
+    # Under ASan + UBSan a test process takes seconds to start (libtorch's static initialisers
+    # through the sanitizer's allocator, docs/BENCHMARKS.md): the binary's tests run in
+    # POINTDRAPE_SANITIZE_SHARDS processes (gtest sharding) instead of one process per test.
+    foreach(_shard RANGE 1 ${POINTDRAPE_SANITIZE_SHARDS})
+      math(EXPR _index "${_shard} - 1")
+      add_test(NAME ${_name}.shard${_shard} COMMAND ${_name})
+      set_tests_properties(${_name}.shard${_shard} PROPERTIES TIMEOUT 3600 ENVIRONMENT
+        "OMP_NUM_THREADS=2;OMP_WAIT_POLICY=passive;GTEST_TOTAL_SHARDS=${POINTDRAPE_SANITIZE_SHARDS};GTEST_SHARD_INDEX=${_index}")
+    endforeach()
+  else()
+    gtest_discover_tests(${_name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+      PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=2;OMP_WAIT_POLICY=passive")
+  endif()
 endfunction()
+set(POINTDRAPE_SANITIZE_SHARDS 2 CACHE STRING "Processes per test binary in a POINTDRAPE_SANITIZE build")
 
 pd_test_folder(core/util pd_util)
 pd_test_folder(core/geom pd_geom)

@@ -310,6 +310,15 @@ void save_checkpoint(const std::string& path, int iteration, double seconds, con
 }
 
 // Returns the iteration to continue from (0 when there is no checkpoint).
+// True when every gradient the optimiser would apply is finite.
+bool gradients_finite(torch::optim::Adam& adam) {
+  std::vector<torch::Tensor> finite;
+  for (auto& group : adam.param_groups())
+    for (auto& p : group.params())
+      if (p.grad().defined()) finite.push_back(torch::isfinite(p.grad()).all());
+  return finite.empty() || torch::stack(finite).all().item<bool>();
+}
+
 int load_checkpoint(const std::string& path, std::vector<TrainCapture>& caps, NeuralRenderer& renderer,
                     torch::optim::Adam& adam, double& seconds, nlohmann::json& log) {
   if (!std::filesystem::exists(path)) return 0;
@@ -440,6 +449,8 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
   nlohmann::json log = nlohmann::json::array();
   double seconds_before = 0;
   int start = o.resume ? load_checkpoint(ckpt, caps, renderer, adam, seconds_before, log) : 0;
+  // The iteration the checkpoint on disk holds (-1: none of this run's).
+  int checkpoint_at = o.resume && std::filesystem::exists(ckpt) ? start : -1;
 
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   const int W = caps[0].prepared.capture.width, H = caps[0].prepared.capture.height;
@@ -519,16 +530,27 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
       if (im.mask.size(1) > 1) loss = loss + cfg.w_mask_bce * bce(im.mask.narrow(1, 1, 1), torch::stack(cloths, 0));
     }
     const double lv = loss.item<double>();
-    if (!std::isfinite(lv)) throw_error("capture-appearance", "the loss is not finite at iteration " + std::to_string(it));
     adam.zero_grad();
-    loss.backward();
+    if (std::isfinite(lv)) loss.backward();
+    // A finite loss can still give a NaN/inf gradient: both are checked before the step, so
+    // neither the weights nor a later checkpoint take a non-finite value.
+    if (!std::isfinite(lv) || !gradients_finite(adam))
+      throw_error("capture-appearance",
+                  "the loss or its gradient is not finite (loss " + std::to_string(lv) + ") at iteration " +
+                      std::to_string(it + 1) + " of " + std::to_string(cfg.iterations) +
+                      ": a diverging learning rate or loss weight (the config), or NaN/inf in the capture; " +
+                      (checkpoint_at >= 0 ? "the checkpoint " + ckpt + " keeps iteration " + std::to_string(checkpoint_at) +
+                                                " (--resume continues from it)"
+                                          : std::string("nothing is written")));
     adam.step();
     loss_avg = it == start ? lv : 0.95 * loss_avg + 0.05 * lv;
     loss_curve.push_back(lv);
     if (ctx) ctx->report(it + 1, cfg.iterations, loss_avg, "capture");
     if (cfg.eval_every > 0 && (it + 1) % cfg.eval_every == 0) evaluate(it + 1, loss_avg);
-    if (cfg.checkpoint_every > 0 && (it + 1) % cfg.checkpoint_every == 0 && it + 1 < cfg.iterations)
+    if (cfg.checkpoint_every > 0 && (it + 1) % cfg.checkpoint_every == 0 && it + 1 < cfg.iterations) {
       save_checkpoint(ckpt, it + 1, elapsed(), caps, renderer, adam, log);
+      checkpoint_at = it + 1;
+    }
   }
   if (log.empty() || log.back().value("iteration", -1) != it) evaluate(it, loss_avg);
   renderer->eval();

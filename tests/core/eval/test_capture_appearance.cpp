@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "core/appearance/appearance_file.h"
 #include "core/appearance/capture_train.h"
@@ -171,6 +174,64 @@ TEST(CaptureAppearance, ACancelledCaptureResumesFromItsCheckpoint) {
   } catch (const pd::Error& e) {
     EXPECT_NE(std::string(e.what()).find("nothing"), std::string::npos) << e.what();
   }
+  fs::remove_all(s.dir);
+}
+
+// A non-finite loss (here an l1 weight of 1e39: inf in float) stops the training with an error
+// naming the iteration, before any step: a fresh run writes nothing; a resumed run leaves its
+// checkpoint (the last good state) as it was, and --resume with a sane config continues from it.
+TEST(CaptureAppearance, ANonFiniteLossStopsTheTrainingAndKeepsTheLastCheckpoint) {
+  TinySetup s = tiny_setup("nonfinite");
+  const std::string bad_config = (s.dir / "inf_loss.json").string();
+  nlohmann::json cfg = nlohmann::json::parse(read_file(s.config));
+  cfg["loss"] = {{"l1", 1e39}};
+  write_file_atomic(bad_config, cfg.dump());
+  CaptureTrainOptions o = s.options("look.pt", 4);
+  const std::string ckpt = o.out + ".ckpt";
+  CaptureTrainOptions bad = o;
+  bad.config = bad_config;
+  auto error_of = [](const CaptureTrainOptions& opts) -> std::string {
+    try {
+      capture_appearance(opts);
+    } catch (const pd::Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  // A fresh run: the first loss is inf.
+  std::string e = error_of(bad);
+  EXPECT_NE(e.find("capture-appearance: the loss or its gradient is not finite (loss inf) at iteration 1 of 200"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("nothing is written"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(o.out));
+  EXPECT_FALSE(fs::exists(ckpt));
+  // A few good iterations, cancelled: a checkpoint.
+  {
+    Job job;
+    job.start("capture", [&](JobContext& ctx) { capture_appearance(o, &ctx); });
+    while (job.running()) {
+      if (job.progress().message == "capture" && job.progress().step >= 3) job.cancel();
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    job.wait();
+    ASSERT_EQ(job.state(), Job::State::Cancelled) << job.error();
+  }
+  ASSERT_TRUE(fs::exists(ckpt));
+  const std::string good = read_file(ckpt);
+  // Resumed with the inf weight: stops at once, naming the checkpoint, which stays as it was.
+  bad.resume = true;
+  e = error_of(bad);
+  EXPECT_NE(e.find("not finite (loss inf) at iteration "), std::string::npos) << e;
+  EXPECT_NE(e.find("the checkpoint " + ckpt + " keeps iteration "), std::string::npos) << e;
+  EXPECT_EQ(read_file(ckpt), good);
+  EXPECT_FALSE(fs::exists(o.out));
+  // The checkpoint is whole: the sane config resumes from it and finishes.
+  o.resume = true;
+  CaptureTrainResult r = capture_appearance(o);
+  EXPECT_LT(r.loss_curve.size(), 200u);
+  EXPECT_TRUE(fs::exists(o.out));
+  for (double l : r.loss_curve) EXPECT_TRUE(std::isfinite(l));
   fs::remove_all(s.dir);
 }
 
