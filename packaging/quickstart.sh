@@ -23,10 +23,13 @@ if [ "$free_mb" -lt 2048 ]; then
   echo "quickstart: only $free_mb MB free on the file system of $BUILD_DIR; building and testing need about 2 GB" >&2
   exit 1
 fi
-if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
-  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
+# (sanitize builds only its own tree)
+if [ "$mode" != sanitize ]; then
+  if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
+    cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
+  fi
+  cmake --build "$BUILD_DIR" -j"$JOBS"
 fi
-cmake --build "$BUILD_DIR" -j"$JOBS"
 
 SAN_DIR="${POINTDRAPE_SANITIZE_BUILD_DIR:-build-sanitize}"
 # The sanitizer stage: its own tree (clang, ASan + UBSan, libFuzzer coverage; no GUI), the core
