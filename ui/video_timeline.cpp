@@ -73,6 +73,7 @@ void show_video_frame(AppState& s, int index) {
     t.message = f.name + ": skipped: " + f.skipped;
   }
   t.shown = index;
+  if (t.clock.frame() != index) t.clock.seek(index);  // the clock shows what is shown (a direct call)
 }
 
 void update_video_timeline(AppState& s) {
