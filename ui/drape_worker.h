@@ -1,5 +1,5 @@
-// Live re-draping for the GUI: one background thread owns the draping network
-// (pd::Draper, torch-free facade) and drapes the latest request only. A request
+// Live re-draping for the GUI: one background thread (pd::LatestWorker) owns the draping
+// network (pd::Draper, torch-free facade) and drapes the latest request only. A request
 // that arrives while another is running REPLACES the pending one (latest request
 // wins; requests are never queued), so dragging a slider re-drapes as fast as the
 // network allows and the shown cloud is never more than one drape behind.
@@ -7,18 +7,14 @@
 // thread polls them once per frame.
 #pragma once
 #include <array>
-#include <chrono>
-#include <condition_variable>
-#include <deque>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "core/drape/drape.h"
 #include "core/util/job.h"
+#include "core/util/latest_worker.h"
 
 namespace pd::ui {
 
@@ -31,6 +27,8 @@ struct DrapeModelInfo {
   int code_dim = 8;
   std::vector<std::vector<float>> training_codes;  // GLO codes of the training outfits (may be empty)
   std::vector<std::string> training_classes;       // their garment classes ("" when unknown)
+  std::vector<float> training_codes_flat;          // the same codes, row-major (K * code_dim)
+  std::string codes_fingerprint;                   // outfit_codes_fingerprint of them ("" when none)
 };
 
 struct DrapeResult {
@@ -43,7 +41,7 @@ struct DrapeResult {
 class DrapeWorker {
  public:
   DrapeWorker() = default;
-  ~DrapeWorker();  // stops and joins the thread (an unfinished drape completes first)
+  // Destruction stops and joins the thread (an unfinished drape completes first).
   DrapeWorker(const DrapeWorker&) = delete;
   DrapeWorker& operator=(const DrapeWorker&) = delete;
 
@@ -70,32 +68,11 @@ class DrapeWorker {
   double sustained_ms() const;
 
  private:
-  using clock = std::chrono::steady_clock;
-  struct LoadRequest {
-    std::string model_path, body_path;
-  };
-  struct Request {
-    unsigned long id = 0;
-    std::vector<float> code, body_points;
-    std::array<float, 3> orient{};
-  };
-  void ensure_thread();  // with mutex_ held
-  void run();
-
-  mutable std::mutex mutex_;
-  std::condition_variable wake_;
-  std::optional<LoadRequest> pending_load_;
-  std::optional<Request> pending_;
-  bool working_ = false, stop_ = false;
-  unsigned long next_id_ = 1, completed_ = 0, superseded_ = 0;
-  std::deque<clock::time_point> finished_at_;  // last completions (bounded)
-  double back_to_back_ms_sum_ = 0.0;
-  long back_to_back_count_ = 0;
-  clock::time_point last_finish_{};
+  mutable std::mutex mutex_;  // guards draper_
   std::shared_ptr<const Draper> draper_;
   Snapshot<DrapeResult> results_;
   Snapshot<DrapeModelInfo> model_info_;
-  std::thread thread_;  // last: started after everything above exists, joined first
+  LatestWorker worker_;  // last: its thread stops before the members above go
 };
 
 }  // namespace pd::ui

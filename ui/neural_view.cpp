@@ -2,6 +2,7 @@
 #include "ui/neural_view.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -13,135 +14,69 @@
 namespace pd::ui {
 
 // ------------------------------------------------------------------ worker
-NeuralWorker::~NeuralWorker() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
-    pending_.reset();
-    pending_load_.reset();
-  }
-  wake_.notify_all();
-  if (thread_.joinable()) thread_.join();
-}
-
 void NeuralWorker::load(const std::string& path, const std::string& body_path) {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
+  NeuralLookInfo loading;  // out before the worker's answer, which never gets overwritten
+  loading.status = NeuralLookInfo::Status::Loading;
+  loading.path = path;
+  loading.body_path = body_path;
+  info_.publish(std::move(loading));
+  worker_.post_setup([this, path, body_path] {
     NeuralLookInfo info;
-    info.status = NeuralLookInfo::Status::Loading;
     info.path = path;
     info.body_path = body_path;
+    std::shared_ptr<NeuralLook> look;
+    try {
+      look = std::make_shared<NeuralLook>();
+      look->load(path, body_path);
+      info.status = NeuralLookInfo::Status::Ready;
+      info.has_points = look->has_points();
+      info.betas = look->betas();
+      log_info("appearance ", path, " loaded", info.has_points ? "" : " (body descriptors only)");
+    } catch (const std::exception& e) {
+      look.reset();
+      info.status = NeuralLookInfo::Status::Failed;
+      info.error = e.what();
+      log_warning("appearance not loaded: ", info.error);
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      look_ = look;
+    }
     info_.publish(std::move(info));
-    pending_load_ = Load{path, body_path};
-    if (!thread_.joinable()) thread_ = std::thread([this] { run(); });
-  }
-  wake_.notify_all();
+  });
 }
 
 unsigned long NeuralWorker::request(const BodyParams& params, const Camera& camera, bool cloth, bool full) {
-  unsigned long id;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (pending_) ++superseded_;
-    id = next_id_++;
-    pending_ = Request{id, params, camera, cloth, full};
-    if (!thread_.joinable()) thread_ = std::thread([this] { run(); });
-  }
-  wake_.notify_all();
-  return id;
-}
-
-std::shared_ptr<const NeuralLook> NeuralWorker::look() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return look_;
-}
-bool NeuralWorker::busy() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return working_ || pending_ || pending_load_;
-}
-unsigned long NeuralWorker::completed() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return completed_;
-}
-unsigned long NeuralWorker::superseded() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return superseded_;
-}
-double NeuralWorker::renders_per_second(double window_s) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const auto now = clock::now();
-  long n = 0;
-  for (auto it = finished_at_.rbegin(); it != finished_at_.rend(); ++it) {
-    if (std::chrono::duration<double>(now - *it).count() > window_s) break;
-    ++n;
-  }
-  return window_s > 0 ? n / window_s : 0.0;
-}
-
-void NeuralWorker::run() {
-  std::unique_lock<std::mutex> lock(mutex_);
-  while (true) {
-    wake_.wait(lock, [&] { return stop_ || pending_load_ || pending_; });
-    if (stop_) return;
-    working_ = true;
-    if (pending_load_) {
-      const Load load = *pending_load_;
-      pending_load_.reset();
-      lock.unlock();
-      NeuralLookInfo info;
-      info.path = load.path;
-      info.body_path = load.body_path;
-      std::shared_ptr<NeuralLook> look;
-      try {
-        look = std::make_shared<NeuralLook>();
-        look->load(load.path, load.body_path);
-        info.status = NeuralLookInfo::Status::Ready;
-        info.has_points = look->has_points();
-        info.betas = look->betas();
-        log_info("appearance ", load.path, " loaded", info.has_points ? "" : " (body descriptors only)");
-      } catch (const std::exception& e) {
-        look.reset();
-        info.status = NeuralLookInfo::Status::Failed;
-        info.error = e.what();
-        log_warning("appearance not loaded: ", info.error);
-      }
-      lock.lock();
-      look_ = look;
-      lock.unlock();
-      info_.publish(std::move(info));
-      lock.lock();
-      working_ = false;
-      continue;
-    }
-    Request req = std::move(*pending_);
-    pending_.reset();
-    std::shared_ptr<const NeuralLook> look = look_;
-    lock.unlock();
+  return worker_.post([this, params, camera, cloth, full](unsigned long id) {
+    const std::shared_ptr<const NeuralLook> l = look();
     NeuralResult r;
-    r.request_id = req.id;
-    r.camera = req.camera;
-    r.full = req.full;
-    const auto t0 = clock::now();
+    r.request_id = id;
+    r.camera = camera;
+    r.full = full;
+    const auto t0 = std::chrono::steady_clock::now();
     try {
-      if (!look) throw_error("neural render", "no appearance loaded");
-      const NeuralLook::Frame f = look->render(req.params, req.camera);
-      r.rgba = neural_rgba(f, req.cloth);
+      if (!l) throw_error("neural render", "no appearance loaded");
+      const NeuralLook::Frame f = l->render(params, camera);
+      r.rgba = neural_rgba(f, cloth);
       r.drape_ms = f.drape_ms;
       r.render_ms = f.render_ms;
     } catch (const std::exception& e) {
       r.rgba = {};
       r.error = e.what();
     }
-    const auto t1 = clock::now();
-    r.ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     results_.publish(std::move(r));
-    lock.lock();
-    ++completed_;
-    finished_at_.push_back(t1);
-    while (finished_at_.size() > 256) finished_at_.pop_front();
-    working_ = false;
-  }
+  });
 }
+
+std::shared_ptr<const NeuralLook> NeuralWorker::look() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return look_;
+}
+bool NeuralWorker::busy() const { return worker_.busy(); }
+unsigned long NeuralWorker::completed() const { return worker_.completed(); }
+unsigned long NeuralWorker::superseded() const { return worker_.superseded(); }
+double NeuralWorker::renders_per_second(double window_s) const { return worker_.per_second(window_s); }
 
 // ------------------------------------------------------------------ resolution
 void NeuralResolution::observe(int long_side, double render_ms) {

@@ -1,23 +1,19 @@
 // Live neural render in the viewport (ui/neural_view.cpp): the captured outfit of an
 // appearance file (core/appearance/neural_look.h, torch-free) rendered at the viewport
 // camera on the Pose & Shape step's pose and shape, drawn over the shaded body through the
-// scene's neural image layer. One worker thread owns the look; like ui/drape_worker.h the
+// scene's neural image layer. One worker thread (pd::LatestWorker) owns the look: the
 // latest request replaces a waiting one and results come through Snapshots. The render size
 // adapts to hold the rate while the pose or the view moves, and a full-size render follows
 // once they stop.
 #pragma once
 #include <array>
-#include <chrono>
-#include <condition_variable>
-#include <deque>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <string>
-#include <thread>
 
 #include "core/appearance/neural_look.h"
 #include "core/util/job.h"
+#include "core/util/latest_worker.h"
 
 namespace pd::ui {
 
@@ -44,7 +40,7 @@ struct NeuralResult {
 class NeuralWorker {
  public:
   NeuralWorker() = default;
-  ~NeuralWorker();  // stops and joins (an unfinished render completes first)
+  // Destruction stops and joins the thread (an unfinished render completes first).
   NeuralWorker(const NeuralWorker&) = delete;
   NeuralWorker& operator=(const NeuralWorker&) = delete;
 
@@ -61,28 +57,11 @@ class NeuralWorker {
   double renders_per_second(double window_s = 1.0) const;
 
  private:
-  using clock = std::chrono::steady_clock;
-  struct Request {
-    unsigned long id = 0;
-    BodyParams params;
-    Camera camera;
-    bool cloth = true, full = false;
-  };
-  struct Load {
-    std::string path, body_path;
-  };
-  void run();
-  mutable std::mutex mutex_;
-  std::condition_variable wake_;
-  std::optional<Load> pending_load_;
-  std::optional<Request> pending_;
-  bool working_ = false, stop_ = false;
-  unsigned long next_id_ = 1, completed_ = 0, superseded_ = 0;
-  std::deque<clock::time_point> finished_at_;
+  mutable std::mutex mutex_;  // guards look_
   std::shared_ptr<const NeuralLook> look_;
   Snapshot<NeuralResult> results_;
   Snapshot<NeuralLookInfo> info_;
-  std::thread thread_;
+  LatestWorker worker_;  // last: its thread stops before the members above go
 };
 
 // The adaptive render size (torch-, GL- and ImGui-free). While the pose or view moves a

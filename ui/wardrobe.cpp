@@ -12,12 +12,6 @@ namespace pd::ui {
 
 namespace {
 
-std::vector<float> flat_training_codes(const DrapeModelInfo& m) {
-  std::vector<float> flat;
-  for (const auto& c : m.training_codes) flat.insert(flat.end(), c.begin(), c.end());
-  return flat;
-}
-
 bool model_ready(const AppState& s) { return s.outfit.model.status == DrapeModelInfo::Status::Ready; }
 
 // The code the sliders start from: the current one when something else changed it.
@@ -30,7 +24,7 @@ void sync_semantic_base(AppState& s) {
   const DrapeModelInfo& m = s.outfit.model;
   sem.outfit_class = m.training_codes.empty() || sem.base.empty()
                          ? std::string()
-                         : nearest_outfit_class(flat_training_codes(m), m.training_classes, sem.base);
+                         : nearest_outfit_class(m.training_codes_flat, m.training_classes, sem.base);
 }
 
 void ensure_sliders(AppState& s) {
@@ -42,7 +36,7 @@ void ensure_sliders(AppState& s) {
     sem.error = model_ready(s) ? "the draping model lists no training outfits" : "no draping model loaded";
     return;
   }
-  const std::string fp = outfit_codes_fingerprint(flat_training_codes(m));
+  const std::string& fp = m.codes_fingerprint;  // computed once when the model loaded
   if (sem.loaded_for == fp) return;
   sem.loaded_for = fp;
   sem.sliders = {};
@@ -65,7 +59,7 @@ const WardrobeItem& item_at(const AppState& s, int index, const char* what) {
 }
 
 void check_same_model(const AppState& s, const WardrobeItem& it) {
-  const std::string fp = outfit_codes_fingerprint(flat_training_codes(s.outfit.model));
+  const std::string& fp = s.outfit.model.codes_fingerprint;
   if (!it.model_codes.empty() && !s.outfit.model.training_codes.empty() && it.model_codes != fp)
     throw_error("wardrobe outfit '" + it.name + "'",
                 "was kept with another draping model (codes " + it.model_codes + ", the loaded model's " + fp + ")");

@@ -72,6 +72,18 @@ std::string Draper::training_class(int i) const {
   return i >= 0 && i < static_cast<int>(cls.size()) ? cls[i] : std::string();
 }
 
+std::vector<float> Draper::training_codes() const {
+  if (num_training_codes() == 0) return {};
+  const torch::Tensor c = impl_->model.codes.contiguous().to(torch::kFloat32);
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+std::vector<std::string> Draper::training_classes() const {
+  std::vector<std::string> out(static_cast<size_t>(num_training_codes()));
+  for (int i = 0; i < num_training_codes(); ++i) out[static_cast<size_t>(i)] = training_class(i);
+  return out;
+}
+
 std::vector<float> Draper::random_code(unsigned long seed) const {
   std::mt19937_64 rng(seed);
   if (num_training_codes() > 0) {

@@ -31,6 +31,9 @@ class Draper {
   int num_training_codes() const;
   std::vector<float> training_code(int i) const;
   std::string training_class(int i) const;
+  // All of them: num_training_codes() x code_dim numbers, row-major, and their classes.
+  std::vector<float> training_codes() const;
+  std::vector<std::string> training_classes() const;
   // A random training outfit's code (seeded), or a random code in the ball when the model has none.
   std::vector<float> random_code(unsigned long seed) const;
 

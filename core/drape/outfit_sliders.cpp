@@ -234,11 +234,13 @@ std::vector<float> apply_outfit_slider(const std::vector<float>& code, const Out
                                                           " numbers, the slider " + std::to_string(slider.direction.size()));
   if (!std::isfinite(amount)) throw_error("outfit slider '" + slider.name + "'", "amount must be finite");
   std::vector<float> z(code.size());
+  for (size_t k = 0; k < z.size(); ++k) z[k] = static_cast<float>(code[k] + amount * slider.direction[k]);
+  return project_to_unit_ball(std::move(z));
+}
+
+std::vector<float> project_to_unit_ball(std::vector<float> z) {
   double n2 = 0;
-  for (size_t k = 0; k < z.size(); ++k) {
-    z[k] = static_cast<float>(code[k] + amount * slider.direction[k]);
-    n2 += static_cast<double>(z[k]) * z[k];
-  }
+  for (float v : z) n2 += static_cast<double>(v) * v;
   if (n2 > 1.0) {
     const float s = static_cast<float>(1.0 / std::sqrt(n2));
     for (float& v : z) v *= s;

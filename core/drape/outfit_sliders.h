@@ -48,6 +48,10 @@ OutfitSliders fit_outfit_sliders(const std::vector<float>& codes, int code_dim, 
                                  const std::vector<nlohmann::json>& params, const nlohmann::json& garment_config,
                                  int min_samples = 20, double min_r2_heldout = 0.3, double ridge = 1e-3);
 
+// `code` scaled into the unit ball (|z| <= 1): the torch-free twin of the network's
+// project_to_unit_ball (core/drape/network.h), for single codes on the UI and wardrobe side.
+std::vector<float> project_to_unit_ball(std::vector<float> code);
+
 // code + amount * slider.direction, projected into the unit ball (|z| <= 1).
 std::vector<float> apply_outfit_slider(const std::vector<float>& code, const OutfitSlider& slider, double amount);
 

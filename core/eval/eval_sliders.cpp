@@ -279,11 +279,7 @@ nlohmann::json eval_outfit_sliders(const EvalSlidersOptions& opt, JobContext* ct
   Body body(body_path);
   Draper draper;
   draper.load(opt.model, body_path);
-  std::vector<float> codes;
-  for (int i = 0; i < draper.num_training_codes(); ++i) {
-    const std::vector<float> z = draper.training_code(i);
-    codes.insert(codes.end(), z.begin(), z.end());
-  }
+  const std::vector<float> codes = draper.training_codes();
   const std::string sliders_path = opt.sliders.empty() ? default_outfit_sliders_path() : opt.sliders;
   const OutfitSliders sliders = load_outfit_sliders(sliders_path, outfit_codes_fingerprint(codes));
   std::vector<const OutfitSlider*> todo;

@@ -45,6 +45,26 @@ void check_keypoints_in_image(const PersonKeypoints& kp, const std::string& wher
                            std::to_string(kMinKeypointsInImage) + ": keypoints of another image?");
 }
 
+CropTransform scaled_crop(const CropTransform& crop, int size) {
+  const double f = double(size) / crop.size;
+  CropTransform o = crop;
+  o.scale *= f;
+  o.dx *= f;
+  o.dy *= f;
+  o.size = size;
+  return o;
+}
+
+PersonKeypoints keypoints_in_crop(const PersonKeypoints& keypoints, const CropTransform& crop) {
+  PersonKeypoints out = keypoints;
+  for (auto& p : out.points) {
+    const auto c = crop.to_crop(p.x, p.y);
+    p.x = float(c[0]);
+    p.y = float(c[1]);
+  }
+  return out;
+}
+
 CropTransform working_crop(const PersonKeypoints* kp, const Mask* mask, int size, double margin) {
   std::array<double, 4> box{1e30, 1e30, -1e30, -1e30};
   auto add = [&](double x0, double y0, double x1, double y1) {
@@ -185,12 +205,7 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
   s.inputs.crop_size = S;
   s.inputs.crop_margin = margin;
   s.crop = working_crop(&kp, mask.data.empty() ? nullptr : &mask, S, margin);
-  s.keypoints_crop = kp;
-  for (auto& p : s.keypoints_crop.points) {
-    auto c = s.crop.to_crop(p.x, p.y);
-    p.x = float(c[0]);
-    p.y = float(c[1]);
-  }
+  s.keypoints_crop = keypoints_in_crop(kp, s.crop);
   ImageU8 crop_image = apply_crop(image, s.crop);
   Mask person_crop_mask;
   if (!person_mask.data.empty()) person_crop_mask = crop_mask(person_mask, s.crop);
@@ -217,12 +232,7 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
     s.model_source = model.source;
     const int So = oopt.image_size;
     s.outfit_image_size = So;
-    CropTransform crop_o = s.crop;
-    crop_o.scale *= double(So) / S;
-    crop_o.dx *= double(So) / S;
-    crop_o.dy *= double(So) / S;
-    crop_o.size = So;
-    Mask mask_o = crop_mask(mask, crop_o);
+    Mask mask_o = crop_mask(mask, scaled_crop(s.crop, So));
     if (mask_o.count() == 0) throw_error(in.mask_source.describe(), "the cloth mask is empty inside the person crop");
     Camera cam_o = s.camera.transformed(double(So) / S, 0, 0, So, So);
     PosedBody posed = body.pose(s.body);

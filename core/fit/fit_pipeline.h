@@ -108,5 +108,9 @@ FitSession run_fit(const FitRequest& request, JobContext* ctx = nullptr, Snapsho
 
 // The crop of FACTS for an image of size w x h from keypoints and/or a mask.
 CropTransform working_crop(const PersonKeypoints* keypoints, const Mask* mask, int size, double margin);
+// The same crop resampled to `size` x `size` (e.g. the body fit's crop at the outfit fit's size).
+CropTransform scaled_crop(const CropTransform& crop, int size);
+// The keypoints in crop pixels.
+PersonKeypoints keypoints_in_crop(const PersonKeypoints& keypoints, const CropTransform& crop);
 
 }  // namespace pd

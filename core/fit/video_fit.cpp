@@ -88,6 +88,7 @@ std::array<int, 4> mask_box(const Mask& m) {
 
 // One frame as the tracker sees it.
 struct Work {
+  int frame = 0;             // index into VideoFit::frames
   int position = 0;
   PersonKeypoints kp;        // original px
   std::string mask_path;
@@ -318,37 +319,40 @@ VideoFit video_fit_from_json(const nlohmann::json& j, const std::string& where) 
   return v;
 }
 
-FitSession run_video_fit(const VideoFitRequest& req, JobContext* ctx, Snapshot<BodyFitState>* body_snap,
-                         Snapshot<OutfitFitState>* outfit_snap) {
-  const auto t0 = Clock::now();
-  const VideoFitOptions vo = load_video_fit_options(req.video_config);
-  BodyFitOptions bopt = load_body_fit_options(req.body_config);
-  if (req.keypoints.empty()) throw_error("fit-video", "--keypoints: a folder of OpenPose keypoint files is required");
-  if (req.fit_outfit && req.masks.empty()) throw_error("fit-video", "--masks: a folder of cloth masks is required to fit the outfit");
-  FrameSequence seq(req.video);
-  const std::vector<int> positions = seq.select(req.range, "--frames");
-  const auto kp_files = openpose_folder(req.keypoints, req.keypoints_name);
-  std::map<int, std::string> mask_files;
-  if (!req.masks.empty()) mask_files = numbered_images(req.masks);
-  const int S = bopt.crop_size;
+namespace {
 
-  // ---- Which frames: keypoints and (unless propagated) a mask by frame number.
-  VideoFit v;
-  v.video = absolute(req.video);
-  v.masks = absolute(req.masks);
-  v.keypoints = absolute(req.keypoints);
-  v.crop_size = S;
+// The job's progress: `done` of `total` steps.
+struct Progress {
+  JobContext* ctx = nullptr;
+  long done = 0, total = 0;
+  void operator()(double loss, const std::string& what) const {
+    if (ctx) {
+      ctx->report(done, total, loss, what);
+      ctx->check_cancelled();
+    }
+  }
+};
+
+void skip(VideoFit& v, const Work& w, const std::string& why) {
+  VideoFrameFit& f = v.frames[size_t(w.frame)];
+  f.skipped = why;
+  log_info("fit-video: ", f.name, " skipped: ", why);
+}
+
+// Every selected frame into v.frames; the ones with keypoints (and a mask file, unless masks are
+// propagated) and a person in them into the work list.
+std::vector<Work> select_frames(const VideoFitRequest& req, const FrameSequence& seq, const std::vector<int>& positions,
+                                const std::map<int, std::string>& kp_files,
+                                const std::map<int, std::string>& mask_files, VideoFit& v) {
   std::vector<Work> work;
-  std::vector<int> work_of(positions.size(), -1);  // frame index -> work index
   const PersonKeypoints* previous = nullptr;
-  PersonKeypoints previous_kp;
-  for (size_t i = 0; i < positions.size(); ++i) {
+  for (int position : positions) {
     VideoFrameFit f;
-    f.position = positions[i];
-    f.number = seq.number(positions[i]);
-    f.name = seq.name(positions[i]);
-    auto kp_it = kp_files.find(f.number);
-    auto mask_it = mask_files.find(f.number);
+    f.position = position;
+    f.number = seq.number(position);
+    f.name = seq.name(position);
+    const auto kp_it = kp_files.find(f.number);
+    const auto mask_it = mask_files.find(f.number);
     if (kp_it == kp_files.end()) {
       f.skipped = "no keypoint file for frame number " + std::to_string(f.number);
     } else if (req.fit_outfit && mask_it == mask_files.end() && !req.propagate_masks) {
@@ -356,13 +360,12 @@ FitSession run_video_fit(const VideoFitRequest& req, JobContext* ctx, Snapshot<B
     } else {
       try {
         Work w;
-        w.position = positions[i];
+        w.frame = int(v.frames.size());
+        w.position = position;
         w.kp = pick_person(read_openpose_people(kp_it->second), previous, req.person, kp_it->second);
         if (mask_it != mask_files.end()) w.mask_path = mask_it->second;
-        previous_kp = w.kp;
-        previous = &previous_kp;
-        work_of[i] = int(work.size());
         work.push_back(std::move(w));
+        previous = &work.back().kp;
       } catch (const Error& e) {
         f.skipped = e.what();
       }
@@ -370,176 +373,148 @@ FitSession run_video_fit(const VideoFitRequest& req, JobContext* ctx, Snapshot<B
     if (!f.skipped.empty()) log_info("fit-video: ", f.name, " skipped: ", f.skipped);
     v.frames.push_back(std::move(f));
   }
-  if (int(work.size()) < vo.min_frames)
-    throw_error(req.video, "only " + std::to_string(work.size()) + " of " + std::to_string(positions.size()) +
-                               " frames have keypoints" + (req.fit_outfit ? " and a cloth mask" : std::string()) +
-                               ", expected at least " + std::to_string(vo.min_frames) + " (the frames' messages say why)");
+  return work;
+}
 
-  // ---- Frame size, masks (loaded; propagated where missing), keypoint checks.
-  {
-    ImageU8 first = seq.read(work.front().position);
-    v.image_width = first.width;
-    v.image_height = first.height;
-  }
-  const long total = long(work.size()) * 2 + (req.fit_outfit ? long(vo.code_frames) : 0);
-  long done = 0;
-  auto report = [&](double loss, const std::string& what) {
-    if (ctx) {
-      ctx->report(done, total, loss, what);
-      ctx->check_cancelled();
+// Loads the mask files; runs of frames without one get the mask before them (first half) or
+// after them (second half) propagated; frames a mask cannot reach are dropped.
+void load_masks(std::vector<Work>& work, const VideoFitRequest& req, FrameSequence& seq,
+                const VideoFitOptions& vo, VideoFit& v, const Progress& report) {
+  for (auto& w : work)
+    if (!w.mask_path.empty()) {
+      MaskOptions mo = req.mask_options;
+      mo.allow_empty = true;
+      w.mask = load_cloth_mask(w.mask_path, mo, v.image_width, v.image_height);
     }
+  if (std::none_of(work.begin(), work.end(), [](const Work& w) { return !w.mask.data.empty(); }))
+    throw_error(req.masks, "no cloth mask matches a usable frame (mask files are matched by the frame number in their name)");
+  const int n = int(work.size());
+  std::vector<int> has(static_cast<size_t>(n), 0);
+  for (int i = 0; i < n; ++i) has[size_t(i)] = !work[size_t(i)].mask.data.empty();
+  auto propagate = [&](int from, int to) {
+    const Work& src = work[size_t(from)];
+    Work& dst = work[size_t(to)];
+    if (std::abs(seq.number(dst.position) - seq.number(src.position)) > vo.max_propagation_gap || src.mask.data.empty())
+      return;
+    report(0.0, "propagating the mask to " + seq.name(dst.position));
+    dst.mask = propagate_cloth_mask(src.mask, src.kp, dst.kp, seq.read(dst.position));
+    dst.propagated = true;
   };
-  if (req.fit_outfit) {
-    for (auto& w : work)
-      if (!w.mask_path.empty()) {
-        MaskOptions mo = req.mask_options;
-        mo.allow_empty = true;
-        w.mask = load_cloth_mask(w.mask_path, mo, v.image_width, v.image_height);
-      }
-    if (std::none_of(work.begin(), work.end(), [](const Work& w) { return !w.mask.data.empty(); }))
-      throw_error(req.masks, "no cloth mask matches a usable frame (mask files are matched by the frame number in their name)");
-    // Runs of frames without a mask: the first half from the mask before, the second from the one after.
-    const int n = int(work.size());
-    std::vector<int> has(static_cast<size_t>(n), 0);
-    for (int i = 0; i < n; ++i) has[size_t(i)] = !work[size_t(i)].mask.data.empty();
-    int i = 0;
-    while (i < n) {
-      if (has[size_t(i)]) {
-        ++i;
-        continue;
-      }
-      int j = i;
-      while (j < n && !has[size_t(j)]) ++j;  // [i, j) without masks
-      const int before = i - 1, after = j < n ? j : -1;
-      const int mid = before < 0 ? i : after < 0 ? j : (i + j) / 2;
-      auto propagate = [&](int from, int to) {
-        Work& src = work[size_t(from)];
-        Work& dst = work[size_t(to)];
-        if (std::abs(seq.number(dst.position) - seq.number(src.position)) > vo.max_propagation_gap ||
-            src.mask.data.empty())
-          return;
-        report(0.0, "propagating the mask to " + seq.name(dst.position));
-        dst.mask = propagate_cloth_mask(src.mask, src.kp, dst.kp, seq.read(dst.position));
-        dst.propagated = true;
-      };
-      for (int k = i; k < mid; ++k) propagate(k - 1, k);
-      for (int k = j - 1; k >= mid; --k)
-        if (after >= 0) propagate(k + 1, k);
-      i = j;
+  int i = 0;
+  while (i < n) {
+    if (has[size_t(i)]) {
+      ++i;
+      continue;
     }
-    // Frames a mask could not reach are skipped.
-    std::vector<Work> kept;
-    for (auto& w : work) {
-      const size_t fi = size_t(std::find(positions.begin(), positions.end(), w.position) - positions.begin());
-      if (w.mask.data.empty() || w.mask.count() == 0) {
-        v.frames[fi].skipped = w.mask.data.empty() ? "no mask within " + std::to_string(vo.max_propagation_gap) +
-                                                         " frames to propagate from"
-                                                   : "the cloth mask is empty";
-        log_info("fit-video: ", v.frames[fi].name, " skipped: ", v.frames[fi].skipped);
-        continue;
-      }
-      kept.push_back(std::move(w));
-    }
-    work = std::move(kept);
+    int j = i;
+    while (j < n && !has[size_t(j)]) ++j;  // [i, j) without masks
+    const int before = i - 1, after = j < n ? j : -1;
+    const int mid = before < 0 ? i : after < 0 ? j : (i + j) / 2;
+    for (int k = i; k < mid; ++k) propagate(k - 1, k);
+    for (int k = j - 1; k >= mid; --k)
+      if (after >= 0) propagate(k + 1, k);
+    i = j;
   }
-  {
-    std::vector<Work> kept;
-    for (auto& w : work) {
-      const size_t fi = size_t(std::find(positions.begin(), positions.end(), w.position) - positions.begin());
-      try {
-        check_keypoints_in_image(w.kp, v.frames[fi].name, v.image_width, v.image_height);
-      } catch (const Error& e) {
-        v.frames[fi].skipped = e.what();
-        log_info("fit-video: ", v.frames[fi].name, " skipped: ", v.frames[fi].skipped);
-        continue;
-      }
-      w.crop = working_crop(&w.kp, w.mask.data.empty() ? nullptr : &w.mask, S, bopt.crop_margin);
-      w.kp_crop = w.kp;
-      for (auto& p : w.kp_crop.points) {
-        const auto c = w.crop.to_crop(p.x, p.y);
-        p.x = float(c[0]);
-        p.y = float(c[1]);
-      }
-      kept.push_back(std::move(w));
+  std::vector<Work> kept;
+  for (auto& w : work) {
+    if (w.mask.data.empty() || w.mask.count() == 0) {
+      skip(v, w, w.mask.data.empty() ? "no mask within " + std::to_string(vo.max_propagation_gap) + " frames to propagate from"
+                                     : "the cloth mask is empty");
+      continue;
     }
-    work = std::move(kept);
+    kept.push_back(std::move(w));
   }
-  if (int(work.size()) < vo.min_frames)
-    throw_error(req.video, "only " + std::to_string(work.size()) + " frames are left to fit, expected at least " +
-                               std::to_string(vo.min_frames) + " (the frames' messages say why)");
+  work = std::move(kept);
+}
 
-  // ---- The two tracking passes.
-  const std::string body_path = req.body_path.empty() ? default_body_path() : absolute(req.body_path);
-  Body body(body_path);
+// Each frame's crop and its keypoints in it; frames whose keypoints leave the image are dropped.
+void crop_frames(std::vector<Work>& work, VideoFit& v, int size, double margin) {
+  std::vector<Work> kept;
+  for (auto& w : work) {
+    try {
+      check_keypoints_in_image(w.kp, v.frames[size_t(w.frame)].name, v.image_width, v.image_height);
+    } catch (const Error& e) {
+      skip(v, w, e.what());
+      continue;
+    }
+    w.crop = working_crop(&w.kp, w.mask.data.empty() ? nullptr : &w.mask, size, margin);
+    w.kp_crop = keypoints_in_crop(w.kp, w.crop);
+    kept.push_back(std::move(w));
+  }
+  work = std::move(kept);
+}
+
+// One tracking pass: each frame from the previous one's fit (the first from scratch in pass 1,
+// from its pass-1 fit in pass 2), a lost frame re-acquired; `shape` held when given.
+void track_pass(std::vector<Work>& work, int pass, const std::array<float, 10>* shape, const Body& body,
+                const BodyFitOptions& bopt, const VideoFitOptions& vo, int S, const FrameSequence& seq,
+                Snapshot<BodyFitState>* body_snap, Progress& report) {
   BodyFitOptions track = bopt;
   track.stage_iterations = vo.track_stage_iterations;
-  const auto tb = Clock::now();
-  auto track_pass = [&](int pass, const std::array<float, 10>* shape) {
-    for (size_t i = 0; i < work.size(); ++i) {
-      Work& w = work[i];
-      const auto tf = Clock::now();
-      BodyFitResult& out = pass == 1 ? w.pass1 : w.pass2;
-      const BodyFitResult* prev = i == 0 ? nullptr : (pass == 1 ? &work[i - 1].pass1 : &work[i - 1].pass2);
-      BodyFitStart start;
-      bool have_start = false;
-      if (prev) {
-        start.params = prev->params;
-        start.cam_t = camera_t_for_crop(prev->camera.t, work[i - 1].crop, w.crop, prev->camera);
-        start.temporal_weight = vo.temporal_weight;
-        have_start = true;
-      } else if (pass == 2) {
-        start.params = w.pass1.params;  // the first frame: its own pass-1 fit, the shape set
-        start.cam_t = w.pass1.camera.t;
-        have_start = true;
-      }
-      if (shape) {
-        start.params.betas = *shape;
-        start.fix_shape = true;
-      }
-      if (have_start) {
-        out = fit_body(body, w.kp_crop, S, S, track, nullptr, body_snap, nullptr, &start);
-        if (out.reproj_px > vo.reacquire_px) {
-          // Lost: fit the frame from scratch too and keep the better.
-          BodyFitResult fresh = fit_body(body, w.kp_crop, S, S, bopt, nullptr, body_snap);
-          if (shape) {
-            BodyFitStart again;
-            again.params = fresh.params;
-            again.params.betas = *shape;
-            again.cam_t = fresh.camera.t;
-            again.fix_shape = true;
-            fresh = fit_body(body, w.kp_crop, S, S, track, nullptr, body_snap, nullptr, &again);
-          }
-          if (fresh.reproj_px < out.reproj_px) {
-            out = fresh;
-            w.reacquired = true;
-          }
-        }
-      } else {
-        out = fit_body(body, w.kp_crop, S, S, bopt, nullptr, body_snap);
-      }
-      w.seconds += seconds_since(tf);
-      ++done;
-      report(out.reproj_px, "pass " + std::to_string(pass) + "/2: " + seq.name(w.position));
-    }
-  };
-  track_pass(1, nullptr);
-  // One shape: the per-coefficient median over the frames.
-  for (int b = 0; b < 10; ++b) {
-    std::vector<float> vals;
-    for (const auto& w : work) vals.push_back(w.pass1.params.betas[size_t(b)]);
-    std::nth_element(vals.begin(), vals.begin() + vals.size() / 2, vals.end());
-    v.betas[size_t(b)] = vals[vals.size() / 2];
-  }
-  track_pass(2, &v.betas);
-  v.seconds_body = seconds_since(tb);
-
-  // ---- Frames back into the result.
-  std::vector<int> frame_of(work.size());
   for (size_t i = 0; i < work.size(); ++i) {
-    const Work& w = work[i];
-    const int fi = int(std::find(positions.begin(), positions.end(), w.position) - positions.begin());
-    frame_of[i] = fi;
-    VideoFrameFit& f = v.frames[size_t(fi)];
+    Work& w = work[i];
+    const auto tf = Clock::now();
+    BodyFitResult& out = pass == 1 ? w.pass1 : w.pass2;
+    const BodyFitResult* prev = i == 0 ? nullptr : (pass == 1 ? &work[i - 1].pass1 : &work[i - 1].pass2);
+    BodyFitStart start;
+    bool have_start = false;
+    if (prev) {
+      start.params = prev->params;
+      start.cam_t = camera_t_for_crop(prev->camera.t, work[i - 1].crop, w.crop, prev->camera);
+      start.temporal_weight = vo.temporal_weight;
+      have_start = true;
+    } else if (pass == 2) {
+      start.params = w.pass1.params;  // the first frame: its own pass-1 fit, the shape set
+      start.cam_t = w.pass1.camera.t;
+      have_start = true;
+    }
+    if (shape) {
+      start.params.betas = *shape;
+      start.fix_shape = true;
+    }
+    if (have_start) {
+      out = fit_body(body, w.kp_crop, S, S, track, nullptr, body_snap, nullptr, &start);
+      if (out.reproj_px > vo.reacquire_px) {
+        // Lost: fit the frame from scratch too and keep the better.
+        BodyFitResult fresh = fit_body(body, w.kp_crop, S, S, bopt, nullptr, body_snap);
+        if (shape) {
+          BodyFitStart again;
+          again.params = fresh.params;
+          again.params.betas = *shape;
+          again.cam_t = fresh.camera.t;
+          again.fix_shape = true;
+          fresh = fit_body(body, w.kp_crop, S, S, track, nullptr, body_snap, nullptr, &again);
+        }
+        if (fresh.reproj_px < out.reproj_px) {
+          out = fresh;
+          w.reacquired = true;
+        }
+      }
+    } else {
+      out = fit_body(body, w.kp_crop, S, S, bopt, nullptr, body_snap);
+    }
+    w.seconds += seconds_since(tf);
+    ++report.done;
+    report(out.reproj_px, "pass " + std::to_string(pass) + "/2: " + seq.name(w.position));
+  }
+}
+
+// The per-coefficient median of the pass-1 shapes.
+std::array<float, 10> median_shape(const std::vector<Work>& work) {
+  std::array<float, 10> betas{};
+  for (size_t b = 0; b < betas.size(); ++b) {
+    std::vector<float> vals;
+    for (const auto& w : work) vals.push_back(w.pass1.params.betas[b]);
+    std::nth_element(vals.begin(), vals.begin() + vals.size() / 2, vals.end());
+    betas[b] = vals[vals.size() / 2];
+  }
+  return betas;
+}
+
+// The pass-2 fits into v.frames.
+void store_frames(const std::vector<Work>& work, VideoFit& v) {
+  for (const Work& w : work) {
+    VideoFrameFit& f = v.frames[size_t(w.frame)];
     f.fitted = true;
     f.mask_propagated = w.propagated;
     f.reacquired = w.reacquired;
@@ -554,68 +529,126 @@ FitSession run_video_fit(const VideoFitRequest& req, JobContext* ctx, Snapshot<B
     f.reproj_px = w.pass2.reproj_px / w.crop.scale;
     f.seconds = w.seconds;
   }
+}
+
+// The frames the code is fitted on: `count` spread evenly over the work list.
+std::vector<size_t> spread_frames(size_t n, int count) {
+  std::vector<size_t> out;
+  const int nc = std::min<int>(count, int(n));
+  for (int k = 0; k < nc; ++k) out.push_back(size_t((2 * k + 1) * n / (2 * size_t(nc))));
+  return out;
+}
+
+// The outfit code fitted jointly on the code frames (v.code, v.code_frames, v.code_mask_iou);
+// returns the fit's loss.
+double fit_code(const std::vector<Work>& work, const std::vector<size_t>& code_work, const OutfitModel& model,
+              const Body& body, const OutfitFitOptions& oopt, const VideoFitOptions& vo, int S,
+              const std::string& masks_dir, VideoFit& v, JobContext* ctx) {
+  const int So = oopt.image_size;
+  std::vector<OutfitView> views;
+  for (size_t k : code_work) {
+    const Work& w = work[k];
+    const BodyParams& params = v.frames[size_t(w.frame)].body;
+    OutfitView view;
+    view.drape = make_drape_function(model, body, params);
+    view.camera = w.pass2.camera.transformed(double(So) / S, 0, 0, So, So);
+    view.mask = crop_mask(w.mask, scaled_crop(w.crop, So));
+    if (view.mask.count() == 0) continue;
+    view.depth = rasterize_depth(body.pose(params).vertices, body.faces(), view.camera);
+    views.push_back(std::move(view));
+    v.code_frames.push_back(w.frame);
+  }
+  if (views.empty()) throw_error(masks_dir, "no code frame's cloth mask covers anything inside the person crop");
+  const OutfitFitResult r = fit_outfit_code_views(views, model.code_dim, oopt,
+                                                  std::min<int>(vo.code_seed_views, int(views.size())),
+                                                  vo.code_joint_iterations, ctx);
+  for (float c : r.code)
+    if (!std::isfinite(c)) throw_error("fit-video", "the outfit fit's code is not finite (NaN/inf)");
+  v.code = r.code;
+  v.code_mask_iou = r.mask_iou;
+  return r.loss;
+}
+
+}  // namespace
+
+FitSession run_video_fit(const VideoFitRequest& req, JobContext* ctx, Snapshot<BodyFitState>* body_snap,
+                         Snapshot<OutfitFitState>* outfit_snap) {
+  (void)outfit_snap;
+  const auto t0 = Clock::now();
+  const VideoFitOptions vo = load_video_fit_options(req.video_config);
+  const BodyFitOptions bopt = load_body_fit_options(req.body_config);
+  if (req.keypoints.empty()) throw_error("fit-video", "--keypoints: a folder of OpenPose keypoint files is required");
+  if (req.fit_outfit && req.masks.empty()) throw_error("fit-video", "--masks: a folder of cloth masks is required to fit the outfit");
+  FrameSequence seq(req.video);
+  const std::vector<int> positions = seq.select(req.range, "--frames");
+  const auto kp_files = openpose_folder(req.keypoints, req.keypoints_name);
+  std::map<int, std::string> mask_files;
+  if (!req.masks.empty()) mask_files = numbered_images(req.masks);
+  const int S = bopt.crop_size;
+
+  VideoFit v;
+  v.video = absolute(req.video);
+  v.masks = absolute(req.masks);
+  v.keypoints = absolute(req.keypoints);
+  v.crop_size = S;
+  std::vector<Work> work = select_frames(req, seq, positions, kp_files, mask_files, v);
+  if (int(work.size()) < vo.min_frames)
+    throw_error(req.video, "only " + std::to_string(work.size()) + " of " + std::to_string(positions.size()) +
+                               " frames have keypoints" + (req.fit_outfit ? " and a cloth mask" : std::string()) +
+                               ", expected at least " + std::to_string(vo.min_frames) + " (the frames' messages say why)");
+  {
+    const ImageU8 first = seq.read(work.front().position);
+    v.image_width = first.width;
+    v.image_height = first.height;
+  }
+  Progress report{ctx, 0, long(work.size()) * 2 + (req.fit_outfit ? long(vo.code_frames) : 0)};
+  if (req.fit_outfit) load_masks(work, req, seq, vo, v, report);
+  crop_frames(work, v, S, bopt.crop_margin);
+  if (int(work.size()) < vo.min_frames)
+    throw_error(req.video, "only " + std::to_string(work.size()) + " frames are left to fit, expected at least " +
+                               std::to_string(vo.min_frames) + " (the frames' messages say why)");
+
+  // ---- The two tracking passes: the shape free, then the median shape held.
+  const std::string body_path = req.body_path.empty() ? default_body_path() : absolute(req.body_path);
+  Body body(body_path);
+  const auto tb = Clock::now();
+  track_pass(work, 1, nullptr, body, bopt, vo, S, seq, body_snap, report);
+  v.betas = median_shape(work);
+  track_pass(work, 2, &v.betas, body, bopt, vo, S, seq, body_snap, report);
+  v.seconds_body = seconds_since(tb);
+  store_frames(work, v);
   log_info("fit-video: ", work.size(), " frames tracked in ", v.seconds_body, " s (",
            v.seconds_body / double(work.size()), " s per frame)");
 
-  // ---- The outfit code on several frames jointly.
-  std::vector<size_t> code_work;
-  const int nc = std::min<int>(vo.code_frames, int(work.size()));
-  for (int k = 0; k < nc; ++k) code_work.push_back(size_t((2 * k + 1) * work.size() / (2 * size_t(nc))));
-  // The session's frame: the code frame with a mask file (not propagated) and the lowest error.
+  // ---- The outfit code on several frames jointly; the session's frame: the code frame with a
+  // mask file (not propagated) and the lowest error.
+  const std::vector<size_t> code_work = spread_frames(work.size(), vo.code_frames);
   size_t ref = code_work.front();
   for (size_t k : code_work)
     if ((work[k].propagated < work[ref].propagated) ||
         (work[k].propagated == work[ref].propagated && work[k].pass2.reproj_px < work[ref].pass2.reproj_px))
       ref = k;
-  v.reference = frame_of[ref];
-
-  FitSession s;
-  OutfitFitResult code_fit;
+  v.reference = work[ref].frame;
   OutfitModel model;
   OutfitFitOptions oopt = load_outfit_fit_options(req.outfit_config);
   const int So = oopt.image_size;
-  auto outfit_crop = [&](const CropTransform& c) {
-    CropTransform o = c;
-    o.scale *= double(So) / S;
-    o.dx *= double(So) / S;
-    o.dy *= double(So) / S;
-    o.size = So;
-    return o;
-  };
   if (req.fit_outfit) {
     const auto to = Clock::now();
     model = load_outfit_model(req.model_path, body_path);
-    s.model_source = model.source;
     oopt.start_candidates = model.codes;
     oopt.start_pool = std::max(oopt.start_pool, oopt.starts);
-    std::vector<OutfitView> views;
-    for (size_t k : code_work) {
-      const Work& w = work[k];
-      OutfitView view;
-      view.drape = make_drape_function(model, body, v.frames[size_t(frame_of[k])].body);
-      view.camera = w.pass2.camera.transformed(double(So) / S, 0, 0, So, So);
-      view.mask = crop_mask(w.mask, outfit_crop(w.crop));
-      if (view.mask.count() == 0) continue;
-      view.depth = rasterize_depth(body.pose(v.frames[size_t(frame_of[k])].body).vertices, body.faces(), view.camera);
-      views.push_back(std::move(view));
-      v.code_frames.push_back(frame_of[k]);
-    }
-    if (views.empty()) throw_error(req.masks, "no code frame's cloth mask covers anything inside the person crop");
-    report(0.0, "outfit code on " + std::to_string(views.size()) + " frames");
-    code_fit = fit_outfit_code_views(views, model.code_dim, oopt, std::min<int>(vo.code_seed_views, int(views.size())),
-                                     vo.code_joint_iterations, ctx);
-    for (float c : code_fit.code)
-      if (!std::isfinite(c)) throw_error("fit-video", "the outfit fit's code is not finite (NaN/inf)");
-    v.code = code_fit.code;
-    v.code_mask_iou = code_fit.mask_iou;
+    report(0.0, "outfit code on " + std::to_string(code_work.size()) + " frames");
+    const double loss = fit_code(work, code_work, model, body, oopt, vo, S, req.masks, v, ctx);
     v.seconds_outfit = seconds_since(to);
-    done = total;
-    report(code_fit.loss, "outfit code fitted");
-    log_info("fit-video: outfit code on ", views.size(), " frames, mean mask IoU ", code_fit.mask_iou, ", ",
+    report.done = report.total;
+    report(loss, "outfit code fitted");
+    log_info("fit-video: outfit code on ", v.code_frames.size(), " frames, mean mask IoU ", v.code_mask_iou, ", ",
              v.seconds_outfit, " s");
   }
 
   // ---- The session of the reference frame.
+  FitSession s;
+  s.model_source = model.source;
   const Work& rw = work[ref];
   const VideoFrameFit& rf = v.frames[size_t(v.reference)];
   s.inputs.image = seq.is_video() ? v.video : absolute((fs::path(req.video) / rf.name).string());
@@ -657,7 +690,7 @@ FitSession run_video_fit(const VideoFitRequest& req, JobContext* ctx, Snapshot<B
     s.visible = visible_points(s.points, rasterize_depth(posed.vertices, body.faces(), cam_o), cam_o,
                                oopt.visibility_tolerance);
     s.mask_iou = mask_iou(splat_points_mask(s.points, s.visible, cam_o, oopt.splat_radius_px * So / 256.0),
-                          crop_mask(rw.mask, outfit_crop(rw.crop)));
+                          crop_mask(rw.mask, scaled_crop(rw.crop, So)));
     s.seconds_outfit = v.seconds_outfit;
   }
   {

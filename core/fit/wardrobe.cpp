@@ -35,16 +35,6 @@ std::string utc_now_iso() {
   return buf;
 }
 
-std::vector<float> project_unit_ball(std::vector<float> z) {
-  double n2 = 0;
-  for (float v : z) n2 += static_cast<double>(v) * v;
-  if (n2 > 1.0) {
-    const float s = static_cast<float>(1.0 / std::sqrt(n2));
-    for (float& v : z) v *= s;
-  }
-  return z;
-}
-
 constexpr const char* kItemFile = "outfit.json";
 constexpr const char* kThumbnail = "thumbnail.png";
 constexpr const char* kAppearance = "appearance.pt";
@@ -175,7 +165,7 @@ std::vector<float> blend_outfit_codes(const std::vector<float>& a, const std::ve
   if (!std::isfinite(t)) throw_error("blend outfits", "the blend weight must be finite");
   std::vector<float> z(a.size());
   for (size_t k = 0; k < a.size(); ++k) z[k] = static_cast<float>((1.0 - t) * a[k] + t * b[k]);
-  return project_unit_ball(std::move(z));
+  return project_to_unit_ball(std::move(z));
 }
 
 std::vector<float> combine_top_and_bottom(const std::vector<float>& top, const std::vector<float>& bottom,
@@ -234,16 +224,9 @@ WardrobeItem add_to_wardrobe(const std::string& wardrobe, const std::string& nam
   it.name = name;
   it.code = code;
   it.source = source;
-  const int K = draper.num_training_codes();
-  if (K > 0) {
-    std::vector<float> codes;
-    std::vector<std::string> classes(K);
-    for (int i = 0; i < K; ++i) {
-      const std::vector<float> z = draper.training_code(i);
-      codes.insert(codes.end(), z.begin(), z.end());
-      classes[i] = draper.training_class(i);
-    }
-    it.outfit_class = nearest_outfit_class(codes, classes, code);
+  if (draper.num_training_codes() > 0) {
+    const std::vector<float> codes = draper.training_codes();
+    it.outfit_class = nearest_outfit_class(codes, draper.training_classes(), code);
     it.model_codes = outfit_codes_fingerprint(codes);
   }
   const std::string folder = save_wardrobe_item(wardrobe, it, wardrobe_thumbnail(body, draper, code), appearance_file);

@@ -19,6 +19,7 @@
 #include "core/io/mask.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "tests/core/eval/capture_test_data.h"
 #include "tests/temp_dir.h"
 
 namespace fs = std::filesystem;
@@ -26,36 +27,8 @@ using namespace pd;
 
 namespace {
 
-// The default garment config with a short schedule and small meshes (fast simulation).
-std::string fast_config(const std::string& dir) {
-  nlohmann::json c = load_garment_config();
-  c["sim"]["substeps"] = 3;
-  c["schedule"]["rest_settle_frames"] = 20;
-  c["schedule"]["transition_frames"] = 6;
-  c["schedule"]["max_transition_frames"] = 12;
-  c["schedule"]["max_body_step_m"] = 0.05;
-  c["schedule"]["settle_frames"] = 4;
-  c["schedule"]["relax_iterations"] = 5;
-  c["schedule"]["strain_iterations"] = 50;
-  c["target_vertices"] = {1100, 1200};
-  const std::string path = dir + "/garments_fast.json";
-  write_file_atomic(path, c.dump());
-  return path;
-}
-
 MakeCaptureOptions tiny(const std::string& out, const std::string& config, uint64_t seed) {
-  MakeCaptureOptions o;
-  o.out = out;
-  o.outfit = 0;
-  o.outfit_class = "dress";
-  o.seed = seed;
-  o.frames = 3;
-  o.heldout_camera = 1;
-  o.heldout_pose = 2;
-  o.slow = 2;  // one keyframe step: two simulated keys
-  o.size = 96;
-  o.garment_config = config;
-  return o;
+  return pd_test::small_capture(out, "dress", seed, 3, 96, 2, config);
 }
 
 // Every file of the folder, by relative path, with its bytes.
@@ -69,7 +42,7 @@ std::map<std::string, std::string> folder_bytes(const fs::path& dir) {
 // One capture shared by the tests of this file (made once per process).
 struct Shared {
   TempDir tmp{"pd_make_capture"};
-  std::string config = fast_config(tmp.dir.string());
+  std::string config = pd_test::fast_garment_config(tmp.dir.string());
   std::string a = (tmp.dir / "a").string();
   nlohmann::json info = make_capture(tiny(a, config, 5));
 };

@@ -22,6 +22,7 @@
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/json.h"
+#include "tests/core/eval/capture_test_data.h"
 #include "tests/temp_dir.h"
 #include "tests/test_util.h"
 
@@ -35,43 +36,12 @@ namespace {
 const std::string& capture_dir() {
   static const std::string dir = [] {
     const std::string d = process_temp_dir("video_fit_capture");
-    nlohmann::json c = load_garment_config();
-    c["sim"]["substeps"] = 3;
-    c["schedule"]["rest_settle_frames"] = 20;
-    c["schedule"]["transition_frames"] = 6;
-    c["schedule"]["max_transition_frames"] = 12;
-    c["schedule"]["max_body_step_m"] = 0.05;
-    c["schedule"]["settle_frames"] = 4;
-    c["schedule"]["relax_iterations"] = 5;
-    c["schedule"]["strain_iterations"] = 50;
-    c["target_vertices"] = {1100, 1200};
-    write_file_atomic(d + "/garments_fast.json", c.dump());
-    MakeCaptureOptions o;
-    o.out = d + "/capture";
-    o.outfit = 0;
-    o.outfit_class = "skirt";
-    o.seed = 11;
-    o.frames = 36;
-    o.heldout_camera = 1;
-    o.heldout_pose = 1;
-    o.slow = 2;
-    o.size = 160;
-    o.garment_config = d + "/garments_fast.json";
+    const MakeCaptureOptions o =
+        pd_test::small_capture(d + "/capture", "skirt", 11, 36, 160, 1, pd_test::fast_garment_config(d));
     make_capture(o);
     return o.out;
   }();
   return dir;
-}
-
-// A fast outfit-fit config (fewer iterations) for the tests.
-std::string fast_outfit_config(const std::string& dir) {
-  nlohmann::json j = parse_json(read_file(asset_path("configs/fit_outfit.json")), "fit_outfit.json");
-  j["coarse_iterations"] = 30;
-  j["refine_iterations"] = 20;
-  j["start_pool"] = 16;
-  const std::string p = dir + "/fit_outfit_fast.json";
-  write_file_atomic(p, j.dump());
-  return p;
 }
 
 VideoFitRequest request_for(const std::string& video_dir) {
@@ -108,7 +78,7 @@ TEST(VideoFit, TrackingIsSmootherThanPerFrameFitsWithOneShape) {
   o.captures = {capture_dir()};
   o.work_dir = t.dir.string();
   o.baseline = true;
-  o.outfit_config = fast_outfit_config(t.dir.string());
+  o.outfit_config = pd_test::fast_outfit_config(t.dir.string());
   const nlohmann::json r = eval_video(o);
   const auto& c = r["captures"][0];
   EXPECT_EQ(c["fitted"].get<int>(), 36);
@@ -146,7 +116,7 @@ TEST(VideoFit, FramesWithoutKeypointsOrMasksAreSkippedUnlessTooFewRemain) {
   fs::remove(vd + "/keypoints/video_000000000004_keypoints.json");
   fs::remove(vd + "/masks/000006_cloth.png");
   VideoFitRequest r = request_for(vd);
-  r.outfit_config = fast_outfit_config(t.dir.string());
+  r.outfit_config = pd_test::fast_outfit_config(t.dir.string());
   const FitSession s = run_video_fit(r);
   const VideoFit v = video_fit_from_json(s.video, "video.json");
   ASSERT_EQ(v.frames.size(), 8u);
@@ -197,7 +167,7 @@ TEST(VideoFit, MasksPropagateFromKeyFrames) {
     fs::remove(vd + m);
   }
   VideoFitRequest r = request_for(vd);
-  r.outfit_config = fast_outfit_config(t.dir.string());
+  r.outfit_config = pd_test::fast_outfit_config(t.dir.string());
   EXPECT_NE(error_of([&] { run_video_fit(r); }).find("only 2 of 6"), std::string::npos);
   r.propagate_masks = true;
   const VideoFit v = video_fit_from_json(run_video_fit(r).video, "video.json");
