@@ -40,7 +40,8 @@ std::string joined_args(const CLI::App* s) {
 }
 
 void add_train_options(CLI::App* s, CaptureTrainOptions& t) {
-  s->add_option("--body", t.body_mode, "Bodies of the frames: truth (truth.json) or fit (body fit on the keypoints)")
+  s->add_option("--body", t.body_mode,
+                "Bodies of the frames: truth (truth.json), fit (body fit on the keypoints) or fitted (fitted.json)")
       ->capture_default_str();
   s->add_option("--init", t.init, "Renderer to start from (default: the shipped prior, assets/models/renderer_prior.pt)");
   s->add_flag("--no-init", t.no_init, "Start from a fresh renderer (--renderer-config)");
@@ -93,7 +94,13 @@ void add_appearance_commands(Commands& c) {
     auto capture = std::make_shared<std::vector<std::string>>();
     CLI::App* s = c.root.add_subcommand(
         "capture-appearance", "Capture an outfit's look from a capture folder (descriptors + renderer -> appearance file)");
-    s->add_option("--capture", *capture, "Capture folder (make-capture layout); several with --prior")->required();
+    s->add_option("--capture", *capture, "Capture folder (make-capture layout); several with --prior");
+    s->add_option("--session", o->session, "Fit session folder (a photo's or a video's) to capture instead of --capture");
+    s->add_option("--session-capture", o->session_capture,
+                  "With --session: where its capture folder goes (default <out>.capture)");
+    s->add_option("--person-masks", o->person_masks,
+                  "With --session: person masks by frame number (default: GrabCut from the cloth mask and the fitted body)");
+    s->add_option("--session-frames", o->session_frames, "With --session: at most this many of a video's frames");
     s->add_option("--out", o->out, "Appearance file to write (.pt); with --prior a renderer file")->required();
     add_train_options(s, *o);
     s->add_flag("--baseline", o->baseline, "Body descriptors only (no outfit points): the StylePeople-like baseline");

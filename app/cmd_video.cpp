@@ -85,6 +85,12 @@ void add_video_commands(Commands& c) {
     s->add_option("--model", o->model_path, "Draping model (default: the shipped one)");
     s->add_option("--video-config", o->video_config, "Tracking config (default assets/configs/fit_video.json)");
     s->add_option("--outfit-config", o->outfit_config, "Outfit-fit config (default assets/configs/fit_outfit.json)");
+    s->add_option("--appearance-iterations", o->appearance_iterations,
+                  "End to end: capture the fitted session for this many iterations and score its held-out frames (0: off)");
+    s->add_option("--appearance-frames", o->appearance_frames, "At most this many fitted frames captured (0: all)");
+    s->add_option("--appearance-config", o->appearance_config, "Capture trainer config (default capture_appearance.json)");
+    s->add_flag("!--no-truth-appearance", o->appearance_truth, "Skip the same capture trained on the true bodies");
+    s->add_option("--seed", o->seed, "Seed of the captures")->capture_default_str();
     s->add_flag("--json", *json_out, "Print the result as JSON only");
     s->callback([o, json_out] {
       if (o->stride < 1) throw_error("--stride", "expected at least 1");

@@ -38,6 +38,13 @@ void GpuTexture::set(int width, int height, std::vector<uint8_t> rgba) {
   dirty_ = true;
 }
 
+unsigned GpuTexture::upload_and_id() {
+  if (empty()) return 0;
+  bind_and_upload(0);
+  glBindTexture(GL_TEXTURE_2D, 0);
+  return id_;
+}
+
 void GpuTexture::bind_and_upload(int unit) {
   glActiveTexture(GL_TEXTURE0 + unit);
   if (!id_) {

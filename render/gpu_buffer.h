@@ -47,6 +47,8 @@ class GpuTexture {
   // rgba: width*height*4 bytes, rows top to bottom.
   void set(int width, int height, std::vector<uint8_t> rgba);
   void bind_and_upload(int unit);
+  // Uploads when changed and returns the GL name (for drawing it as an ImGui image); 0 when empty.
+  unsigned upload_and_id();
   int width() const { return width_; }
   int height() const { return height_; }
   bool empty() const { return width_ == 0; }

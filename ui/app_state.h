@@ -13,6 +13,7 @@
 #include "core/util/job.h"
 #include "render/camera.h"
 #include "render/layers.h"
+#include "ui/appearance_run.h"
 #include "ui/body.h"
 #include "ui/dataset.h"
 #include "ui/drape_worker.h"
@@ -111,6 +112,7 @@ struct AppState {
   SequencePlayback sequence;  // Pose & Shape step: a pose sequence played on the body
   ExportRun exporter;       // Export step
   RenderRun render;         // Render step: still / turntable / pose-sequence render as a job
+  AppearanceRun appearance; // Appearance step: capture the session's look as a job
   NeuralView neural;        // the live neural render of an appearance file (View panel, Render step)
   DrapeWorker drape_worker; // declared last: its thread stops before the state above goes
 

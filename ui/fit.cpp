@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "core/fit/fit_session.h"
+#include "core/fit/video_fit.h"
 #include "core/io/session_io.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
@@ -20,6 +21,26 @@ struct FitChannels {
 };
 
 bool fit_running(const AppState& s) { return s.fit.job.running(); }
+
+namespace {
+
+// A fit job (photo or video) about to start: fresh channels and plots, the steps running.
+void begin_fit_run(AppState& s, const std::string& out) {
+  FitRun& f = s.fit;
+  f.channels = std::make_shared<FitChannels>();
+  f.body_loss.clear();
+  f.outfit_loss.clear();
+  f.outfit_updates = 0;
+  f.update_times.clear();
+  f.outfit_updates_per_s = 0.0;
+  f.body_stage = f.outfit_iteration = f.outfit_total = 0;
+  f.last_out_dir = out;
+  f.reported = false;
+  s.steps[Step::Body] = StepState::Running;
+  s.steps[Step::Outfit] = StepState::Stale;
+}
+
+}  // namespace
 
 void start_fit(AppState& s) {
   FitRun& f = s.fit;
@@ -56,22 +77,43 @@ void start_fit(AppState& s) {
   req.body_path = s.loaded_body_path;
   req.model_path = s.outfit.model_path;
   req.outfit_config = f.outfit_config;
-  f.channels = std::make_shared<FitChannels>();
-  f.body_loss.clear();
-  f.outfit_loss.clear();
-  f.outfit_updates = 0;
-  f.update_times.clear();
-  f.outfit_updates_per_s = 0.0;
-  f.body_stage = f.outfit_iteration = f.outfit_total = 0;
-  f.last_out_dir = out;
-  f.reported = false;
-  s.steps[Step::Body] = StepState::Running;
-  s.steps[Step::Outfit] = StepState::Stale;
+  begin_fit_run(s, out);
   log_info("fitting ", req.image, " (mask ", given.mask_source.given() ? given.mask_source.describe() : req.mask,
            ", keypoints ", given.keypoints_source.given() ? given.keypoints_source.describe() : req.keypoints, ") -> ", out);
   std::shared_ptr<FitChannels> ch = f.channels;
   f.job.start("fit", [req, given, out, ch](JobContext& ctx) {
     const FitSession session = run_fit(req, load_fit_inputs(req, given), &ctx, &ch->body, &ch->outfit);
+    ctx.check_cancelled();
+    save_session(out, session);
+  });
+}
+
+void start_video_fit(AppState& s) {
+  FitRun& f = s.fit;
+  if (f.job.running()) throw_error("fit", "a fit is already running");
+  if (!s.body) throw_error("fit", "no body model loaded yet");
+  VideoFitRequest req;
+  req.video = f.video;
+  req.masks = f.video_masks;
+  req.keypoints = f.video_keypoints;
+  req.propagate_masks = f.video_propagate;
+  if (!f.video_frames.empty()) req.range = parse_frame_range(f.video_frames, "video frames");
+  for (const auto& [p, what] : {std::pair<const std::string*, const char*>{&req.video, "the video file or image folder"},
+                                {&req.masks, "the folder of cloth masks"},
+                                {&req.keypoints, "the folder of OpenPose keypoint files"}}) {
+    if (p->empty()) throw_error("fit a video", std::string("choose ") + what);
+    if (!std::filesystem::exists(*p)) throw_error(*p, "not found");
+  }
+  const std::string out = f.out_dir.empty() ? (std::filesystem::path(state_dir()) / "last_video_fit").string() : f.out_dir;
+  check_session_folder_target(out);
+  req.body_path = s.loaded_body_path;
+  req.model_path = s.outfit.model_path;
+  req.outfit_config = f.outfit_config;
+  begin_fit_run(s, out);
+  log_info("fitting the video ", req.video, " -> ", out);
+  std::shared_ptr<FitChannels> ch = f.channels;
+  f.job.start("fit", [req, out, ch](JobContext& ctx) {
+    const FitSession session = run_video_fit(req, &ctx, &ch->body, &ch->outfit);
     ctx.check_cancelled();
     save_session(out, session);
   });

@@ -19,6 +19,11 @@ struct FitRun {
   // persisted
   std::string image, mask, keypoints;  // "" = the bundled sample (assets/samples/)
   std::string out_dir;                 // session folder written at the end ("" = <state dir>/last_fit)
+  // A video (fit-video): the video file or image folder, the folders of its cloth masks and
+  // OpenPose keypoints, the frame range ("first:last:stride", "" = all), masks propagated to the
+  // frames without one.
+  std::string video, video_masks, video_keypoints, video_frames;
+  bool video_propagate = true;
   // runtime
   std::string outfit_config;           // "" = assets/configs/fit_outfit.json (tests: a short schedule)
   std::vector<float> body_loss, outfit_loss;  // one entry per published state (loss plots)
@@ -34,6 +39,9 @@ struct FitRun {
 };
 
 void start_fit(AppState& s);   // throws pd::Error when a fit is running or no body is loaded
+// The video fit (core/fit/video_fit.h) of FitRun's video fields as the same job: the body of
+// each tracked frame updates live; at the end the session (with its video timeline) opens.
+void start_video_fit(AppState& s);
 void cancel_fit(AppState& s);
 void update_fit(AppState& s);  // once per frame
 bool fit_running(const AppState& s);

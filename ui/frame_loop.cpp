@@ -160,6 +160,7 @@ void update_steps(AppState& s) {
   guarded(s, "Updating the fit", [&] { update_fit(s); });
   guarded(s, "Updating the export", [&] { update_export(s); });
   guarded(s, "Updating the render", [&] { update_render(s); });
+  guarded(s, "Updating the appearance capture", [&] { update_appearance(s); });
   guarded(s, "Updating the photo inputs", [&] { update_photo(s); });
   guarded(s, "Updating the outfit", [&] { update_outfit(s); });
   if (s.turntable_deg_per_s > 0.0f)
@@ -226,7 +227,7 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
     // A render job waits for the UI thread to draw each of its frames: no pacing while it runs.
     const bool animating = s.body_job.running() || s.turntable_deg_per_s > 0.0f || sequence_playing(s) ||
                            video_playing(s) || render_running(s);
-    const bool background = fit_running(s) || s.drape_worker.busy() || s.neural.worker.busy() ||
+    const bool background = fit_running(s) || appearance_running(s) || s.drape_worker.busy() || s.neural.worker.busy() ||
                             s.drape_worker.results().generation() != s.outfit.result_generation;
     bool waited = false;
     if ((opt.frames == 0 || opt.app_pacing) && !animating) {
@@ -335,6 +336,9 @@ GuiResult run_frame_loop(FrameContext& context, AppState& s, const GuiOptions& o
   s.fit.job.wait();
   s.render.job.cancel();  // its frames need this loop
   s.render.job.wait();
+  s.appearance.job.cancel();  // keeps its checkpoint
+  s.appearance.job.wait();
+  release_panel_textures();
   return result;
 }
 

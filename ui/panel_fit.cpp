@@ -31,6 +31,24 @@ void draw_fit_panel(AppState& s) {
     const JobProgress p = s.fit.job.progress();
     ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0), p.message.empty() ? nullptr : p.message.c_str());
   }
+  if (ImGui::TreeNode("Fit a video")) {
+    if (running) ImGui::BeginDisabled();
+    path_field("##video", "video file (MP4/AVI/MOV) or image folder", f.video,
+               "The video to track: a file OpenCV reads, or a folder of frames named by number");
+    path_field("##vmasks", "folder of cloth masks (by frame number)", f.video_masks,
+               "Cloth masks matched to the frames by the number in their names");
+    path_field("##vkeypoints", "folder of OpenPose keypoints", f.video_keypoints,
+               "OpenPose output: <name>_<12-digit frame>_keypoints.json per frame");
+    path_field("##vframes", "frames first:last:stride (default: all)", f.video_frames,
+               "Which frames: e.g. 0:119:2 (every second frame of the first 120)");
+    ImGui::Checkbox("Propagate masks", &f.video_propagate);
+    tooltip("Frames without a mask file get one propagated from the nearest frame that has one (GrabCut)");
+    if (ImGui::Button("Fit the video")) guarded(s, "Starting the video fit", [&] { start_video_fit(s); });
+    tooltip("One shape for the video, a pose and camera per frame (each from the previous one), then the outfit "
+            "code on several frames; the session opens with its timeline at the end");
+    if (running) ImGui::EndDisabled();
+    ImGui::TreePop();
+  }
   if (!f.body_loss.empty()) {
     char label[64];
     std::snprintf(label, sizeof(label), "body %.3g", f.body_loss.back());

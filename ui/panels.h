@@ -33,6 +33,8 @@ void draw_dataset_panel(AppState& s); // panel_dataset.cpp: garment dataset brow
 void draw_session_panel(AppState& s); // panel_session.cpp: fit session (photo, mask, keypoints)
 void draw_fit_panel(AppState& s);     // panel_fit.cpp: fit a photo (body, then outfit) as a job
 void draw_export_panel(AppState& s);  // panel_export.cpp: the session's outfit to PLY / OBJ / glb as a job
+void draw_appearance_panel(AppState& s);  // panel_appearance.cpp: capture the session's look as a job
+void release_panel_textures();            // panel_appearance.cpp: its GL textures, before the context goes
 void draw_photo_inputs(AppState& s);  // panel_photo.cpp: photo (file/folder/video frame), mask and keypoints files
 void draw_mask_panel(AppState& s);      // panel_photo.cpp: mask import, overlay, GrabCut box + strokes, undo, save
 void draw_keypoints_panel(AppState& s); // panel_photo.cpp: OpenPose import, person, drag/missing/re-place, undo, save

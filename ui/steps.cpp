@@ -20,7 +20,8 @@ const std::vector<WorkflowStep>& workflow_steps() {
          draw_semantic_sliders_panel(s);
          draw_wardrobe_panel(s);
        }},
-      {Step::Appearance, "Capture the outfit's appearance (neural point descriptors)", {}},
+      {Step::Appearance, "Capture the outfit's appearance from the fit session (neural point descriptors, renderer)",
+       draw_appearance_panel},
       {Step::PoseShape, "Pose the body (joint rotations, presets) and change its shape (betas)",
        [](AppState& s) {
          draw_pose_panel(s);

@@ -162,7 +162,7 @@ Capture load_capture(const std::string& dir, const CaptureLoadOptions& options) 
   }
 
   // Truth: the body and camera of every frame (synthetic captures).
-  const std::string truth_path = (fs::path(dir) / "truth.json").string();
+  const std::string truth_path = (fs::path(dir) / options.bodies_file).string();
   if (options.truth && fs::exists(truth_path)) {
     const nlohmann::json truth = parse_json(read_file(truth_path), truth_path);
     check_config_version(truth, truth_path);
@@ -176,7 +176,7 @@ Capture load_capture(const std::string& dir, const CaptureLoadOptions& options) 
         throw_error(truth_path + ": frames." + item.key(), "names a frame that capture.json does not list");
     for (CaptureFrame& fr : cap.frames) {
       const std::string where = truth_path + ": frames." + fr.name;
-      if (!tf.contains(fr.name)) throw_error(where, "missing (truth.json must cover every frame)");
+      if (!tf.contains(fr.name)) throw_error(where, "missing (" + options.bodies_file + " must cover every frame)");
       const nlohmann::json& e = tf.at(fr.name);
       if (!e.is_object()) throw_error(where, "expected {pose, trans, camera}");
       fr.body.pose = float_array<72>(e, "pose", where);

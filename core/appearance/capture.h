@@ -11,6 +11,8 @@
 //   DIR/<name>_keypoints.json OpenPose BODY_25 (optional for training with --body truth)
 //   DIR/truth.json    (optional) {"version":1, "betas":[10],
 //                       "frames":{"<name>":{"pose":[72], "trans":[3], "camera":{...}}}}
+//   DIR/fitted.json   (a capture made from a fit session) the fits, truth.json's format;
+//                     capture.json then holds "code": the session's outfit code
 // Splits: "train" (the turn-in-place frames), "heldout_camera" (a camera the training
 // frames never had), "heldout_pose" (poses never used in training), "slow" (a held-out
 // motion at a quarter of its speed, consecutive frames: the flicker measure).
@@ -43,6 +45,9 @@ struct CaptureLoadOptions {
   std::vector<std::string> splits;  // empty: all
   int width = 0;                    // > 0: frames resized to this width (height keeps the aspect)
   bool truth = true;                // read truth.json when present
+  // The file of the frames' bodies and cameras read as the truth: "fitted.json" for a capture
+  // made from a fit session (session_capture.h; the same format).
+  std::string bodies_file = "truth.json";
   int max_frames = 0;               // > 0: at most this many frames per split (evenly spaced)
 };
 

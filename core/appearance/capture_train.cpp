@@ -8,6 +8,7 @@
 #include <random>
 
 #include "core/appearance/metrics.h"
+#include "core/appearance/session_capture.h"
 #include "core/drape/model_file.h"
 #include "core/fit/body_fit.h"
 #include "core/fit/outfit_drape.h"
@@ -153,6 +154,8 @@ CaptureTrainConfig load_capture_train_config(const std::string& path_in) {
   }
   read_opt(j, "eval_every", c.eval_every, path);
   read_opt(j, "eval_frames", c.eval_frames, path);
+  read_opt(j, "fill_neighbours", c.fill_neighbours, path);
+  if (c.fill_neighbours < 1) throw_error(path + ": key 'fill_neighbours'", "expected a count >= 1");
   read_opt(j, "checkpoint_every", c.checkpoint_every, path);
   if (j.contains("code_fit")) {
     const auto& f = j["code_fit"];
@@ -173,22 +176,24 @@ CaptureTrainConfig load_capture_train_config(const std::string& path_in) {
 PreparedCapture prepare_capture(const std::string& dir, const Body& body, const OutfitModel& drape,
                                 const std::string& body_mode, const CaptureTrainConfig& cfg, bool points,
                                 uint64_t seed, JobContext* ctx, const std::vector<std::string>& splits) {
-  if (body_mode != "truth" && body_mode != "fit")
-    throw_error("--body", "expected truth or fit, got '" + body_mode + "'");
+  if (body_mode != "truth" && body_mode != "fit" && body_mode != "fitted")
+    throw_error("--body", "expected truth, fit or fitted, got '" + body_mode + "'");
   PreparedCapture pc;
   CaptureLoadOptions lo;
   lo.width = cfg.size;
   lo.splits = splits;
-  lo.truth = body_mode == "truth";
+  lo.truth = body_mode != "fit";
+  if (body_mode == "fitted") lo.bodies_file = "fitted.json";
   pc.capture = load_capture(dir, lo);
   const Capture& c = pc.capture;
   if (split_frames(c, {"train"}).empty()) throw_error(dir + "/capture.json", "no frames of the split \"train\"");
   pc.bodies.resize(c.frames.size());
   std::vector<Camera> cameras(c.frames.size());
-  if (body_mode == "truth") {
+  if (body_mode != "fit") {
     for (size_t f = 0; f < c.frames.size(); ++f) {
       if (!c.frames[f].has_truth)
-        throw_error(dir + "/truth.json", "no truth for frame " + c.frames[f].name + " (--body truth needs it; try --body fit)");
+        throw_error(dir + "/" + lo.bodies_file, "no body for frame " + c.frames[f].name + " (--body " + body_mode +
+                                                    " needs it; try --body fit)");
       pc.bodies[f] = c.frames[f].body;
     }
   } else {
@@ -207,6 +212,23 @@ PreparedCapture prepare_capture(const std::string& dir, const Body& body, const 
   pc.scenes.resize(c.frames.size());
   for (size_t f = 0; f < c.frames.size(); ++f) pc.scenes[f].body_vertices = body.pose(pc.bodies[f]).vertices;
   if (!points) return pc;
+  // A capture made from a fit session keeps the session's code.
+  if (body_mode == "fitted" && c.info.contains("code")) {
+    const std::string where = dir + "/capture.json: key 'code'";
+    try {
+      pc.code = c.info.at("code").get<std::vector<float>>();
+    } catch (const nlohmann::json::exception&) {
+      throw_error(where, "expected an array of numbers");
+    }
+    if (int(pc.code.size()) != drape.code_dim)
+      throw_error(where, "has " + std::to_string(pc.code.size()) + " numbers, the draping model's codes " +
+                             std::to_string(drape.code_dim));
+    for (float v : pc.code)
+      if (!std::isfinite(v)) throw_error(where, "expected finite numbers");
+    pc.code_mask_iou = c.info.value("code_mask_iou", 0.0);
+    for (size_t f = 0; f < c.frames.size(); ++f) pc.scenes[f].points = drape_outfit(drape, body, pc.bodies[f], pc.code);
+    return pc;
+  }
 
   // One code for the capture: fitted jointly on `code_views` training frames' cloth masks.
   std::vector<OutfitView> views;
@@ -283,7 +305,41 @@ struct TrainCapture {
   Appearance appearance;  // shares the renderer
   std::vector<size_t> train, heldout;
   std::vector<torch::Tensor> rgb, person, cloth;  // per frame (3,H,W), (1,H,W), (1,H,W); train frames only
+  // Per descriptor row: ever given a non-zero gradient (seen in some training frame), bool (N).
+  torch::Tensor seen_points, seen_body;
 };
+
+// Marks the rows of `descriptors` whose gradient is non-zero in `seen`.
+void mark_seen(const torch::Tensor& descriptors, torch::Tensor& seen) {
+  if (!descriptors.defined() || !descriptors.grad().defined()) return;
+  seen.logical_or_(descriptors.grad().abs().sum(1) > 0);
+}
+
+}  // namespace
+
+int fill_unseen_descriptors(torch::Tensor& descriptors, const std::vector<float>& positions, const torch::Tensor& seen,
+                            int k) {
+  torch::NoGradGuard ng;
+  const int64_t n = descriptors.size(0);
+  if (int64_t(positions.size()) != 3 * n || seen.numel() != n)
+    throw_error("fill unseen descriptors", "expected " + std::to_string(n) + " positions and seen flags");
+  const torch::Tensor seen_idx = seen.nonzero().view(-1), unseen_idx = seen.logical_not().nonzero().view(-1);
+  if (seen_idx.numel() == 0 || unseen_idx.numel() == 0) return 0;
+  const torch::Tensor pos = torch::from_blob(const_cast<float*>(positions.data()), {n, 3}, torch::kFloat32).clone();
+  const torch::Tensor ps = pos.index_select(0, seen_idx), pu = pos.index_select(0, unseen_idx);
+  const int64_t kk = std::min<int64_t>(k, seen_idx.numel());
+  torch::Tensor filled = torch::empty({unseen_idx.numel(), descriptors.size(1)});
+  const torch::Tensor seen_desc = descriptors.index_select(0, seen_idx);
+  for (int64_t a = 0; a < unseen_idx.numel(); a += 2048) {  // blocks: bounded memory for the distances
+    const int64_t len = std::min<int64_t>(2048, unseen_idx.numel() - a);
+    const torch::Tensor nn = std::get<1>(torch::cdist(pu.narrow(0, a, len), ps).topk(kk, 1, /*largest=*/false));
+    filled.narrow(0, a, len).copy_(seen_desc.index_select(0, nn.reshape(-1)).view({len, kk, -1}).mean(1));
+  }
+  descriptors.index_copy_(0, unseen_idx, filled);
+  return int(unseen_idx.numel());
+}
+
+namespace {
 
 void save_checkpoint(const std::string& path, int iteration, double seconds, const std::vector<TrainCapture>& caps,
                      const NeuralRenderer& renderer, torch::optim::Adam& adam, const nlohmann::json& log) {
@@ -298,6 +354,8 @@ void save_checkpoint(const std::string& path, int iteration, double seconds, con
     if (caps[c].appearance.point_descriptors.defined())
       ar.write("points." + std::to_string(c), caps[c].appearance.point_descriptors.detach());
     ar.write("body." + std::to_string(c), caps[c].appearance.body_descriptors.detach());
+    if (caps[c].seen_points.defined()) ar.write("seen_points." + std::to_string(c), caps[c].seen_points);
+    if (caps[c].seen_body.defined()) ar.write("seen_body." + std::to_string(c), caps[c].seen_body);
   }
   for (const auto& p : renderer->named_parameters()) ar.write("renderer." + p.key(), p.value().detach());
   for (const auto& b : renderer->named_buffers()) ar.write("renderer." + b.key(), b.value().detach());
@@ -347,6 +405,16 @@ int load_checkpoint(const std::string& path, std::vector<TrainCapture>& caps, Ne
   for (size_t c = 0; c < caps.size(); ++c) {
     if (caps[c].appearance.point_descriptors.defined()) read("points." + std::to_string(c), caps[c].appearance.point_descriptors);
     read("body." + std::to_string(c), caps[c].appearance.body_descriptors);
+    // Which rows were seen (a checkpoint of an older version: all of them, nothing is filled).
+    for (auto [key, seen] : {std::pair<std::string, torch::Tensor*>{"seen_points.", &caps[c].seen_points},
+                             {"seen_body.", &caps[c].seen_body}}) {
+      if (!seen->defined()) continue;
+      torch::Tensor v;
+      if (ar.try_read(key + std::to_string(c), v) && v.sizes() == seen->sizes())
+        seen->copy_(v.to(torch::kBool));
+      else
+        seen->fill_(true);
+    }
   }
   for (auto& p : renderer->named_parameters()) read("renderer." + p.key(), p.value());
   for (auto& b : renderer->named_buffers()) read("renderer." + b.key(), b.value());
@@ -359,7 +427,23 @@ int load_checkpoint(const std::string& path, std::vector<TrainCapture>& caps, Ne
 
 }  // namespace
 
-CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* ctx) {
+CaptureTrainResult capture_appearance(const CaptureTrainOptions& options, JobContext* ctx) {
+  CaptureTrainOptions o = options;
+  if (!o.session.empty()) {
+    // A fit session: its capture folder first, trained on the fitted bodies and the session's code.
+    if (!o.captures.empty()) throw_error("--session", "give a session or capture folders, not both");
+    if (o.prior) throw_error("--session", "the renderer prior is trained on capture folders");
+    if (o.out.empty()) throw_error("--out", "no output file given");
+    SessionCaptureOptions so;
+    so.session = o.session;
+    so.out = o.session_capture.empty() ? o.out + ".capture" : o.session_capture;
+    so.person_masks = o.person_masks;
+    so.max_frames = o.session_frames;
+    if (ctx) ctx->report(0, 1, 0.0, "capture folder from the session");
+    write_session_capture(so, ctx);
+    o.captures = {so.out};
+    o.body_mode = "fitted";
+  }
   if (o.captures.empty()) throw_error("--capture", "no capture folder given");
   if (o.out.empty()) throw_error("--out", "no output file given");
   if (!o.prior && o.captures.size() != 1) throw_error("--capture", "one capture per appearance (many only with --prior)");
@@ -418,8 +502,10 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
       a.point_descriptors = torch::randn({int64_t(tc.prepared.scenes[tc.train[0]].points.size() / 3), cfg.descriptor_dim})
                                 .set_requires_grad(true);
       a.code = tc.prepared.code;
+      tc.seen_points = torch::zeros({a.point_descriptors.size(0)}, torch::kBool);
     }
     a.body_descriptors = torch::randn({body.num_vertices(), cfg.descriptor_dim}).set_requires_grad(true);
+    tc.seen_body = torch::zeros({a.body_descriptors.size(0)}, torch::kBool);
     a.betas.assign(tc.prepared.bodies[tc.train[0]].betas.begin(), tc.prepared.bodies[tc.train[0]].betas.end());
     a.body_fingerprint = body_fingerprint(body_path);
     a.body_name = std::filesystem::path(body_path).filename().string();
@@ -455,6 +541,7 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   const int W = caps[0].prepared.capture.width, H = caps[0].prepared.capture.height;
   auto elapsed = [&] { return seconds_before + since(t_start); };
+  double last_heldout_ssim = -1;
   auto evaluate = [&](int it, double loss) {
     renderer->eval();
     FrameScores total;
@@ -472,6 +559,7 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
       e["heldout_ssim"] = total.ssim / total.frames;
       e["heldout_ms_ssim"] = total.ms_ssim / total.frames;
       e["heldout_psnr"] = total.psnr / total.frames;
+      last_heldout_ssim = total.ssim / total.frames;
       log_info("capture-appearance: iteration ", it, " (", int(elapsed()), " s): loss ", loss, ", held-out SSIM ",
                e["heldout_ssim"].get<double>(), ", MS-SSIM ", e["heldout_ms_ssim"].get<double>());
     }
@@ -543,6 +631,23 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
                                                 " (--resume continues from it)"
                                           : std::string("nothing is written")));
     adam.step();
+    if (o.preview && o.preview_every > 0 && ((it + 1) % o.preview_every == 0 || it == start)) {
+      torch::NoGradGuard ng;
+      CapturePreview p;
+      p.iteration = it + 1;
+      p.iterations = cfg.iterations;
+      p.loss = lv;
+      const torch::Tensor r0 = pred.detach().narrow(0, 0, 1).clamp(0, 1), t0 = target.narrow(0, 0, 1);
+      p.ssim = ssim(r0, t0).item<double>();
+      p.heldout_ssim = last_heldout_ssim;
+      p.render = to_image(r0);
+      p.target = to_image(t0);
+      o.preview->publish(std::move(p));
+    }
+    for (auto& tc : caps) {
+      mark_seen(tc.appearance.point_descriptors, tc.seen_points);
+      mark_seen(tc.appearance.body_descriptors, tc.seen_body);
+    }
     loss_avg = it == start ? lv : 0.95 * loss_avg + 0.05 * lv;
     loss_curve.push_back(lv);
     if (ctx) ctx->report(it + 1, cfg.iterations, loss_avg, "capture");
@@ -571,6 +676,18 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& o, JobContext* 
                                           ? tc.appearance.point_descriptors.detach().clone()
                                           : torch::Tensor();
     tc.appearance.body_descriptors = tc.appearance.body_descriptors.detach().clone();
+    // Points and body vertices no training frame showed (the back of a one-photo capture) keep
+    // their random start: they take the mean descriptor of their nearest seen neighbours.
+    const NeuralScene& rest = tc.prepared.scenes[tc.train[0]];
+    int filled_points = 0, filled_body = 0;
+    if (tc.appearance.point_descriptors.defined())
+      filled_points = fill_unseen_descriptors(tc.appearance.point_descriptors, rest.points, tc.seen_points, cfg.fill_neighbours);
+    filled_body = fill_unseen_descriptors(tc.appearance.body_descriptors, rest.body_vertices, tc.seen_body, cfg.fill_neighbours);
+    tc.appearance.capture["unseen_points"] = filled_points;
+    tc.appearance.capture["unseen_body_vertices"] = filled_body;
+    if (filled_points + filled_body > 0)
+      log_info("capture-appearance: ", filled_points, " outfit points and ", filled_body,
+               " body vertices no frame showed take their seen neighbours' descriptors");
   }
   if (o.prior) {
     save_renderer(renderer, rcfg, training, o.out);

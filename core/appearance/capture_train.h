@@ -17,10 +17,21 @@
 #include "core/appearance/appearance_file.h"
 #include "core/appearance/capture.h"
 #include "core/appearance/neural_render.h"
+#include "core/util/job.h"
 
 namespace pd {
 
 class JobContext;
+
+// What the trainer shows while it runs (the GUI's Appearance step): the first frame of the
+// latest batch as rendered and as its target (augmented alike, over the batch's background).
+struct CapturePreview {
+  int iteration = 0, iterations = 0;
+  double loss = 0;           // the batch's loss
+  double ssim = 0;           // SSIM of the shown render against its target
+  double heldout_ssim = -1;  // the latest held-out SSIM (-1: none yet, or no held-out frames)
+  ImageU8 render, target;    // RGB
+};
 
 struct CaptureTrainConfig {
   int size = 256;              // training frame width (frames resized)
@@ -37,6 +48,9 @@ struct CaptureTrainConfig {
   bool random_background = true;
   int eval_every = 250;        // held-out SSIM in the log
   int eval_frames = 8;         // held-out frames scored each time (evenly spaced)
+  // Descriptors no training frame gave a gradient to (points and body vertices never seen, e.g.
+  // the back of a one-photo capture) take the mean of this many nearest seen ones.
+  int fill_neighbours = 8;
   int checkpoint_every = 500;
   int code_views = 6;          // training frames of the joint outfit-code fit
   int code_seed_views = 2;     // of which this many get a single-view fit first
@@ -50,7 +64,11 @@ CaptureTrainConfig load_capture_train_config(const std::string& path = "");  // 
 struct CaptureTrainOptions {
   std::vector<std::string> captures;  // one capture, or many for the renderer prior
   std::string out;                    // appearance file (one capture) or renderer file (prior)
-  std::string body_mode = "truth";    // truth | fit
+  std::string body_mode = "truth";    // truth | fit | fitted (a capture made from a fit session)
+  // A fit session to capture instead of `captures`: its capture folder (session_capture.h) is
+  // written to `session_capture` ("" = <out>.capture) and trained with body mode "fitted".
+  std::string session, session_capture, person_masks;
+  int session_frames = 0;             // > 0: at most this many of a video session's frames
   std::string init;                   // renderer to start from; "" = the shipped prior when present
   bool no_init = false;               // a fresh renderer from `renderer_config`
   std::string renderer_config;        // "" = assets/configs/renderer_fast.json
@@ -64,6 +82,8 @@ struct CaptureTrainOptions {
   uint64_t seed = 0;
   bool resume = false;                // continue from <out>.ckpt
   std::string command;                // for the file's training summary
+  Snapshot<CapturePreview>* preview = nullptr;  // published every `preview_every` iterations
+  int preview_every = 10;
 };
 
 // Indices of the frames of `c` whose split is one of `splits`, in frame order.
@@ -102,5 +122,11 @@ struct CaptureTrainResult {
   std::vector<double> loss_curve;  // per iteration of this run
 };
 CaptureTrainResult capture_appearance(const CaptureTrainOptions& options, JobContext* ctx = nullptr);
+
+// Descriptor rows (N, D) not `seen` (N, bool) set to the mean of the `k` nearest seen rows by
+// `positions` (N*3, e.g. the points in a training frame). Returns the rows filled (0 when none
+// or none seen).
+int fill_unseen_descriptors(torch::Tensor& descriptors, const std::vector<float>& positions, const torch::Tensor& seen,
+                            int k);
 
 }  // namespace pd

@@ -2,12 +2,16 @@
 #include "core/eval/eval_video.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <map>
 
 #include <torch/torch.h>
 
+#include "core/appearance/capture.h"
+#include "core/appearance/capture_train.h"
+#include "core/appearance/session_capture.h"
 #include "core/body/body.h"
 #include "core/drape/losses.h"
 #include "core/fit/body_fit.h"
@@ -113,9 +117,8 @@ TrackScores score_track(const std::vector<std::vector<double>>& fits, const std:
   return s;
 }
 
-}  // namespace
-
-int write_capture_as_video(const std::string& capture_dir, const std::string& out, int stride, int max_frames) {
+// The names of a capture's "train" frames, in order (capture.json).
+std::vector<std::string> capture_train_frames(const std::string& capture_dir) {
   const std::string info_path = capture_dir + "/capture.json";
   const nlohmann::json info = parse_json(read_file(info_path), info_path);
   std::vector<std::string> names;
@@ -126,6 +129,89 @@ int write_capture_as_video(const std::string& capture_dir, const std::string& ou
     throw_error(info_path, std::string("malformed frames: ") + e.what());
   }
   if (names.empty()) throw_error(info_path, "no frame of the split \"train\"");
+  return names;
+}
+
+// The fitted session `session` of capture `cap` captured and scored on the capture's held-out
+// frames (EvalVideoOptions: appearance_*).
+nlohmann::json eval_appearance_end_to_end(const EvalVideoOptions& o, const std::string& cap, const std::string& name,
+                                          const std::string& session, const VideoFit& v, const Body& body,
+                                          JobContext* ctx) {
+  SessionCaptureOptions so;
+  so.session = session;
+  so.out = o.work_dir + "/" + name + "_fitted_capture";
+  so.max_frames = o.appearance_frames;
+  const SessionCaptureResult sr = write_session_capture(so, ctx);
+  // The held-out frames: bodies fitted on their keypoints, the video's shape held, nothing of truth.json.
+  CaptureLoadOptions lo;
+  lo.splits = {"heldout_camera", "heldout_pose"};
+  lo.truth = false;
+  const Capture held = load_capture(cap, lo);
+  const BodyFitOptions bopt = load_body_fit_options();
+  const int S = v.crop_size;
+  std::vector<FittedFrame> frames;
+  for (const CaptureFrame& f : held.frames) {
+    if (ctx) ctx->check_cancelled();
+    if (!f.has_keypoints) continue;
+    FittedFrame ff;
+    ff.name = f.name;
+    ff.split = f.split;
+    ff.image = f.rgb;
+    ff.cloth = f.cloth;
+    ff.keypoints = f.keypoints;
+    ff.crop = working_crop(&f.keypoints, &f.cloth, S, bopt.crop_margin);
+    const PersonKeypoints kp = keypoints_in_crop(f.keypoints, ff.crop);
+    const BodyFitResult fresh = fit_body(body, kp, S, S, bopt);
+    BodyFitStart start;
+    start.params = fresh.params;
+    start.params.betas = v.betas;
+    start.cam_t = fresh.camera.t;
+    start.fix_shape = true;
+    const BodyFitResult r = fit_body(body, kp, S, S, bopt, nullptr, nullptr, nullptr, &start);
+    ff.camera = r.camera;
+    ff.body = r.params;
+    frames.push_back(std::move(ff));
+  }
+  append_fitted_frames(so.out, frames, body);
+
+  auto run = [&](const std::string& capture, const std::string& mode, const std::string& look) {
+    CaptureTrainOptions t;
+    t.captures = {capture};
+    t.out = o.work_dir + "/" + name + "_" + look + ".pt";
+    t.body_mode = mode;
+    t.iterations = o.appearance_iterations;
+    t.config = o.appearance_config;
+    t.seed = o.seed;
+    t.command = "eval-video (" + look + ")";
+    const auto t0 = std::chrono::steady_clock::now();
+    const CaptureTrainResult r = capture_appearance(t, ctx);
+    nlohmann::json j = {{"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+    for (const std::string split : {"heldout_camera", "heldout_pose"}) {
+      const FrameScores fs = score_frames(r.appearance, body, r.prepared, split_frames(r.prepared.capture, {split}));
+      j[split] = {{"ssim", fs.ssim}, {"ms_ssim", fs.ms_ssim}, {"psnr", fs.psnr}, {"frames", fs.frames}};
+    }
+    const FrameScores all =
+        score_frames(r.appearance, body, r.prepared, split_frames(r.prepared.capture, {"heldout_camera", "heldout_pose"}));
+    j["heldout_ssim"] = all.ssim;
+    j["heldout_ms_ssim"] = all.ms_ssim;
+    j["heldout_frames"] = all.frames;
+    j["unseen_points"] = r.appearance.capture.value("unseen_points", 0);
+    log_info("eval-video: ", name, " appearance (", look, "): held-out SSIM ", all.ssim, ", MS-SSIM ", all.ms_ssim);
+    return j;
+  };
+  nlohmann::json j = {{"iterations", o.appearance_iterations},
+                      {"fitted_frames", sr.frames},
+                      {"person_masks_from_grabcut", sr.derived_person_masks},
+                      {"heldout_frames_fitted", frames.size()}};
+  j["fitted"] = run(so.out, "fitted", "fitted_look");
+  if (o.appearance_truth) j["truth_bodies"] = run(cap, "truth", "truth_look");
+  return j;
+}
+
+}  // namespace
+
+int write_capture_as_video(const std::string& capture_dir, const std::string& out, int stride, int max_frames) {
+  const std::vector<std::string> names = capture_train_frames(capture_dir);
   for (const char* sub : {"frames", "masks", "keypoints"}) fs::create_directories(out + "/" + sub);
   int n = 0;
   for (size_t i = 0; i < names.size(); i += size_t(std::max(1, stride))) {
@@ -170,12 +256,7 @@ nlohmann::json eval_video(const EvalVideoOptions& o, JobContext* ctx) {
     const VideoFit v = video_fit_from_json(s.video, name + " video fit");
 
     // The frames' truth: frame i of the layout is the i*stride-th frame of the turn.
-    std::vector<std::string> train;
-    {
-      const nlohmann::json info = parse_json(read_file(cap + "/capture.json"), cap + "/capture.json");
-      for (const auto& f : info.at("frames"))
-        if (f.at("split").get<std::string>() == "train") train.push_back(f.at("name").get<std::string>());
-    }
+    const std::vector<std::string> train = capture_train_frames(cap);
     std::vector<std::vector<double>> fit_j, truth_j, base_j, base_truth_j;
     BodyFitOptions bopt = load_body_fit_options();
     for (const auto& f : v.frames) {
@@ -185,13 +266,7 @@ nlohmann::json eval_video(const EvalVideoOptions& o, JobContext* ctx) {
       fit_j.push_back(camera_joints(body, f.body, f.camera));
       truth_j.push_back(camera_joints(body, tf.body, tf.camera));
       if (o.baseline) {
-        PersonKeypoints kp = f.keypoints;
-        for (auto& p : kp.points) {
-          const auto c = f.crop.to_crop(p.x, p.y);
-          p.x = float(c[0]);
-          p.y = float(c[1]);
-        }
-        const BodyFitResult r = fit_body(body, kp, v.crop_size, v.crop_size, bopt);
+        const BodyFitResult r = fit_body(body, keypoints_in_crop(f.keypoints, f.crop), v.crop_size, v.crop_size, bopt);
         base_j.push_back(camera_joints(body, r.params, r.camera));
         base_truth_j.push_back(truth_j.back());
       }
@@ -243,6 +318,8 @@ nlohmann::json eval_video(const EvalVideoOptions& o, JobContext* ctx) {
       cj["code_chamfer_m2"] = nullptr;
       cj["note"] = "truth.json has no garment_points (a capture made before they were written)";
     }
+    if (o.appearance_iterations > 0)
+      cj["appearance"] = eval_appearance_end_to_end(o, cap, name, o.work_dir + "/" + name + "_session", v, body, ctx);
     log_info("eval-video: ", name, ": joint error ", ts.joint_mm, " mm, jitter ", ts.jitter_mm, " mm, ",
              cj["seconds_per_frame"].get<double>(), " s per frame");
     sum_joint += ts.joint_mm;

@@ -11,6 +11,8 @@
 //    points (truth.json "garment_points": held-out poses and frames of the turn), the code draped
 //    on each of those frames' true body;
 //  * seconds per frame of the tracking (both passes) and in all.
+// With appearance_iterations (below), the appearance captured from the fitted session is scored
+// on the capture's held-out frames (make-capture -> fit-video -> capture-appearance, truth hidden).
 // With `baseline`, each frame is also fitted on its own (fit_body from scratch, the same crops):
 // joint error and jitter of that for comparison.
 #pragma once
@@ -30,6 +32,16 @@ struct EvalVideoOptions {
   int max_frames = 0;                 // > 0: at most this many (the first ones)
   bool baseline = false;
   std::string model_path, video_config, outfit_config;  // "" = the shipped model, fit_video.json, fit_outfit.json
+  // End to end (with appearance_iterations > 0): the fitted session captured (its capture folder
+  // from the fits, GrabCut person masks; the capture's held-out frames added with bodies fitted on
+  // their keypoints, the video's shape held) and scored on those held-out frames: SSIM and MS-SSIM
+  // on the person crop; beside it, unless `appearance_truth` is off, the same capture trained on the
+  // true bodies (truth.json) with the same iterations and seed.
+  int appearance_iterations = 0;
+  int appearance_frames = 0;          // > 0: at most this many fitted frames captured
+  bool appearance_truth = true;
+  std::string appearance_config;      // "" = assets/configs/capture_appearance.json
+  uint64_t seed = 0;
 };
 
 // Lays out one capture's "train" split as a video (frames/, masks/, keypoints/ under `out`):

@@ -1,6 +1,7 @@
 // A video session (`pointdrape fit-video`, video.json) in the real GUI loop: the Session panel's
 // timeline shows each frame with its image, mask, keypoints and fitted body; a skipped frame shows
-// its image and why; playing moves through the frames.
+// its image and why; playing moves through the frames; a video fitted from the Input step opens
+// its session with the timeline.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -8,10 +9,13 @@
 #include <filesystem>
 #include <thread>
 
+#include "core/eval/eval_video.h"
+#include "core/eval/make_capture.h"
 #include "core/fit/fit_session.h"
 #include "core/fit/video_fit.h"
 #include "core/io/keypoints.h"
 #include "core/util/files.h"
+#include "tests/core/eval/capture_test_data.h"
 #include "tests/ui/gui_test_util.h"
 #include "ui/app_state.h"
 #include "ui/gui_app.h"
@@ -199,4 +203,47 @@ TEST(GuiVideo, AVideoThatIsGoneIsAnErrorAndTheSessionStaysOpen) {
   const GuiResult r = run_gui(opt);
   EXPECT_TRUE(r.body_loaded);
   EXPECT_TRUE(checked);
+}
+
+TEST(GuiVideo, FittingAVideoFromTheInputStepOpensItsSessionWithTheTimeline) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
+  pd::ui::testing::TempDir tmp("pd_gui_video_fit");
+  const std::string dir = tmp.dir.string();
+  // A six-frame turn laid out as a user's video (frames/, masks/, keypoints/).
+  pd::make_capture(pd_test::small_capture(dir + "/capture", "skirt", 4, 6, 128, 1, pd_test::fast_garment_config(dir)));
+  ASSERT_EQ(pd::write_capture_as_video(dir + "/capture", dir + "/video"), 6);
+  const std::string out = dir + "/session";
+  GuiOptions opt = window_options(30000, 1200, 800);
+  opt.configure = [&](AppState& s) {
+    s.current_step = Step::Input;
+    s.fit.video = dir + "/video/frames";
+    s.fit.video_masks = dir + "/video/masks";
+    s.fit.video_keypoints = dir + "/video/keypoints";
+    s.fit.out_dir = out;
+    s.fit.outfit_config = pd_test::fast_outfit_config(dir);
+  };
+  bool started = false, saw_progress = false;
+  opt.on_frame = [&](AppState& s, int) {
+    if (!started && s.body) {
+      start_video_fit(s);
+      started = true;
+      return;
+    }
+    if (started && fit_running(s) && s.fit.job.progress().step > 0) saw_progress = true;
+    if (started && !fit_running(s) && s.fit.reported) s.quit = true;
+  };
+  std::string modal, session_dir;
+  size_t timeline_frames = 0;
+  opt.on_exit = [&](AppState& s, Viewport&) {
+    modal = s.modal_message;
+    session_dir = s.session.dir;
+    timeline_frames = s.video.fit ? s.video.fit->frames.size() : 0;
+  };
+  run_gui(opt);
+  ASSERT_TRUE(started);
+  EXPECT_TRUE(modal.empty()) << modal;
+  EXPECT_TRUE(saw_progress);
+  EXPECT_EQ(fs::path(session_dir).lexically_normal(), fs::path(out).lexically_normal());
+  EXPECT_EQ(timeline_frames, 6u);
+  EXPECT_TRUE(fs::exists(out + "/video.json"));
 }

@@ -1,6 +1,7 @@
 // The capture trainer end to end on a tiny synthetic capture (make-capture): a tiny renderer
 // overfits its frames, the appearance file it writes loads and renders on a new pose, and a
-// resumed run continues from its checkpoint.
+// resumed run continues from its checkpoint; a one-photo fit session becomes a capture whose
+// unseen points take their seen neighbours' descriptors.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -14,12 +15,17 @@
 #include "core/appearance/appearance_file.h"
 #include "core/appearance/capture_train.h"
 #include "core/appearance/neural_render.h"
+#include "core/appearance/session_capture.h"
+#include "core/fit/fit_session.h"
+#include "core/fit/outfit_drape.h"
 #include "core/eval/eval_appearance.h"
 #include "core/eval/make_capture.h"
 #include "core/io/image.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/job.h"
+#include "tests/core/eval/capture_test_data.h"
+#include "tests/test_util.h"
 
 namespace fs = std::filesystem;
 using namespace pd;
@@ -52,16 +58,7 @@ struct TinySetup {
 TinySetup tiny_setup(const std::string& name) {
   TinySetup s;
   s.dir = temp_dir(name);
-  MakeCaptureOptions mc;
-  mc.out = (s.dir / "capture").string();
-  mc.outfit = 0;
-  mc.outfit_class = "skirt";
-  mc.seed = 11;
-  mc.frames = 4;
-  mc.heldout_camera = 1;
-  mc.heldout_pose = 1;
-  mc.slow = 2;
-  mc.size = 64;
+  const MakeCaptureOptions mc = pd_test::small_capture((s.dir / "capture").string(), "skirt", 11, 4, 64, 1, "");
   make_capture(mc);
   s.capture = mc.out;
   s.renderer = (s.dir / "renderer.json").string();
@@ -280,4 +277,91 @@ TEST(CaptureAppearance, APriorStartsTheBenchmarksCapturesAndTheScoresAreConsiste
   }
   EXPECT_NEAR(j["ssim_gain"].get<double>(), j["ours"]["ssim"].get<double>() - j["baseline"]["ssim"].get<double>(), 1e-12);
   EXPECT_NEAR(j["per_class"]["skirt"]["ssim_gain"].get<double>(), j["ssim_gain"].get<double>(), 1e-12);
+}
+
+TEST(CaptureAppearance, UnseenDescriptorsTakeTheMeanOfTheirNearestSeenOnes) {
+  // Five points on a line, the middle one and the last one unseen.
+  const std::vector<float> pos = {0, 0, 0, 1, 0, 0, 2, 0, 0, 3, 0, 0, 10, 0, 0};
+  torch::Tensor d = torch::tensor({1.f, 2.f, 99.f, 4.f, 99.f}).view({5, 1});
+  torch::Tensor seen = torch::tensor({true, true, false, true, false});
+  EXPECT_EQ(fill_unseen_descriptors(d, pos, seen, 2), 2);
+  EXPECT_FLOAT_EQ(d[2][0].item<float>(), 3.f);   // neighbours 1 (2) and 3 (4)
+  EXPECT_FLOAT_EQ(d[4][0].item<float>(), 3.f);   // neighbours 3 (4) and 1 (2)
+  EXPECT_FLOAT_EQ(d[0][0].item<float>(), 1.f);   // seen rows unchanged
+  EXPECT_FLOAT_EQ(d[3][0].item<float>(), 4.f);
+  torch::Tensor all = torch::ones({5}, torch::kBool);
+  EXPECT_EQ(fill_unseen_descriptors(d, pos, all, 2), 0);
+  EXPECT_NE(pd_test::error_of([&] { fill_unseen_descriptors(d, {0, 0, 0}, seen, 2); }).find("positions"), std::string::npos);
+}
+
+TEST(CaptureAppearance, AOnePhotoSessionIsCapturedWithItsCodeAndTheBackFilledFromTheFront) {
+  TinySetup s = tiny_setup("session");
+  const Capture cap = load_capture(s.capture);
+  const CaptureFrame* fr = nullptr;
+  for (const auto& f : cap.frames)
+    if (f.name == "train/0000") fr = &f;
+  ASSERT_NE(fr, nullptr);
+  ASSERT_TRUE(fr->has_truth && fr->has_keypoints);
+  // A session as the photo fit writes it, with the true body as its fit.
+  const std::string session = (s.dir / "session").string();
+  const FitSession fit = pd_test::photo_session_of_frame(s.capture, "train/0000", session, 128);
+  // The capture folder: one frame, the session's code, the fitted body, a GrabCut person mask.
+  SessionCaptureOptions so;
+  so.session = session;
+  so.out = (s.dir / "session_capture").string();
+  const SessionCaptureResult sr = write_session_capture(so);
+  EXPECT_EQ(sr.frames, 1);
+  EXPECT_EQ(sr.derived_person_masks, 1);
+  CaptureLoadOptions lo;
+  lo.bodies_file = "fitted.json";
+  const Capture sc = load_capture(so.out, lo);
+  ASSERT_EQ(sc.frames.size(), 1u);
+  EXPECT_EQ(sc.width, 128);
+  EXPECT_TRUE(sc.frames[0].has_truth);
+  EXPECT_EQ(sc.info.at("code").get<std::vector<float>>(), fit.code);
+  const Mask true_person = crop_mask(fr->person, fit.crop);
+  const double iou = mask_iou(sc.frames[0].person, true_person);
+  std::printf("session capture: person mask IoU %.3f against the true one\n", iou);
+  EXPECT_GT(iou, 0.8);
+  for (size_t i = 0; i < sc.frames[0].cloth.data.size(); ++i)
+    if (sc.frames[0].cloth.data[i]) ASSERT_TRUE(sc.frames[0].person.data[i]) << "cloth outside the person mask";
+
+  // A frame fitted elsewhere (eval-video's held-out frames) joins the capture; a taken name is refused.
+  const std::string extended = (s.dir / "session_capture_plus").string();
+  fs::copy(so.out, extended, fs::copy_options::recursive);
+  FittedFrame extra;
+  extra.name = "heldout_pose/0000";
+  extra.split = "heldout_pose";
+  extra.image = fr->rgb;
+  extra.cloth = fr->cloth;
+  extra.person = fr->person;
+  extra.keypoints = fr->keypoints;
+  extra.crop = fit.crop;
+  extra.camera = fit.camera;
+  extra.body = fit.body;
+  append_fitted_frames(extended, {extra}, Body(default_body_path()));
+  const Capture plus = load_capture(extended, lo);
+  ASSERT_EQ(plus.frames.size(), 2u);
+  EXPECT_EQ(plus.split("heldout_pose").size(), 1u);
+  EXPECT_TRUE(plus.frames[1].has_truth);
+  EXPECT_NE(pd_test::error_of([&] { append_fitted_frames(extended, {extra}, Body(default_body_path())); })
+                .find("already has a frame"),
+            std::string::npos);
+
+  // Captured from its one frame: the session's code is kept, the back was never seen and is filled.
+  CaptureTrainOptions o = s.options("photo_look.pt", 2);
+  o.captures.clear();
+  o.session = session;
+  o.iterations = 30;
+  const CaptureTrainResult r = capture_appearance(o);
+  EXPECT_EQ(r.appearance.code, fit.code);
+  EXPECT_EQ(r.appearance.capture.value("body", ""), "fitted");
+  const int unseen = r.appearance.capture.value("unseen_points", -1);
+  const int n = int(r.appearance.point_descriptors.size(0));
+  std::printf("one-photo capture: %d of %d outfit points never seen\n", unseen, n);
+  EXPECT_GT(unseen, n / 10);
+  EXPECT_LT(unseen, n);
+  EXPECT_GT(r.appearance.capture.value("unseen_body_vertices", -1), 0);
+  EXPECT_TRUE(fs::exists(o.out + ".capture/capture.json"));
+  EXPECT_NO_THROW(load_appearance(o.out, default_body_path()));
 }
