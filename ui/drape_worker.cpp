@@ -1,7 +1,9 @@
 #include "ui/drape_worker.h"
 
 #include <chrono>
+#include <filesystem>
 
+#include "core/drape/model_file.h"
 #include "core/drape/outfit_sliders.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
@@ -30,7 +32,8 @@ void DrapeWorker::load_model(const std::string& model_path, const std::string& b
       info.training_classes = d->training_classes();
       info.training_codes_flat = d->training_codes();
       if (!info.training_codes_flat.empty()) info.codes_fingerprint = outfit_codes_fingerprint(info.training_codes_flat);
-      log_info("draping model ", model_path.empty() ? "(shipped)" : model_path, ": code dimension ", info.code_dim,
+      const bool shipped = model_path.empty() || std::filesystem::path(model_path) == default_drape_model_path();
+      log_info("draping model ", shipped ? std::string("(shipped)") : model_path, ": code dimension ", info.code_dim,
                ", ", info.training_codes.size(), " training outfits");
     } catch (const std::exception& e) {
       d.reset();

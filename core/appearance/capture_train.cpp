@@ -516,6 +516,13 @@ CaptureTrainResult capture_appearance(const CaptureTrainOptions& options, JobCon
                  {"height", cap.height},
                  {"body", o.body_mode},
                  {"code_mask_iou", tc.prepared.code_mask_iou}};
+    {
+      // The pixel scale of the training frames (render_at_captured_scale keeps renders at it).
+      std::vector<double> ppm;
+      for (size_t f : tc.train) ppm.push_back(scene_pixels_per_metre(tc.prepared.scenes[f], cap.frames[f].camera));
+      std::nth_element(ppm.begin(), ppm.begin() + ppm.size() / 2, ppm.end());
+      if (!ppm.empty() && ppm[ppm.size() / 2] > 0) a.capture["pixels_per_metre"] = ppm[ppm.size() / 2];
+    }
   }
 
   std::vector<torch::Tensor> desc;

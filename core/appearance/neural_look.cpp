@@ -101,7 +101,7 @@ NeuralLook::Frame NeuralLook::render(const BodyParams& params, const Camera& cam
   }
   t0 = std::chrono::steady_clock::now();
   const Appearance& a = impl_->renderer->appearance();
-  NeuralImages im = decode(a, neural_input(a, impl_->renderer->body().faces(), impl_->scene, camera));
+  NeuralImages im = render_at_captured_scale(a, impl_->renderer->body().faces(), impl_->scene, camera);
   if (!torch::isfinite(im.rgb).all().item<bool>() || !torch::isfinite(im.mask).all().item<bool>())
     throw_error("neural render", "the renderer produced non-finite values");
   f.rgb = to_image(im.rgb);

@@ -2,6 +2,7 @@
 #include "core/appearance/neural_render.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "core/drape/model_file.h"
@@ -87,6 +88,48 @@ AppearanceRenderer::~AppearanceRenderer() = default;
 
 const Body& AppearanceRenderer::body() const { return *body_; }
 
+double captured_pixels_per_metre(const Appearance& a) {
+  const double ppm = a.capture.is_object() ? a.capture.value("pixels_per_metre", 0.0) : 0.0;
+  if (std::isfinite(ppm) && ppm > 0) return ppm;
+  const int width = a.capture.is_object() ? a.capture.value("width", 256) : 256;
+  return 0.8 * std::max(32, width) / 1.7;
+}
+
+double scene_pixels_per_metre(const NeuralScene& s, const Camera& c) {
+  const size_t n = s.body_vertices.size() / 3;
+  if (n == 0) return 0;
+  double m[3] = {0, 0, 0};
+  for (size_t i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) m[d] += s.body_vertices[3 * i + d] / double(n);
+  const double z = c.R[6] * m[0] + c.R[7] * m[1] + c.R[8] * m[2] + c.t[2];
+  return z > 1e-3 ? c.fx / z : 0;
+}
+
+NeuralImages render_at_captured_scale(const Appearance& a, const std::vector<unsigned>& faces, const NeuralScene& s,
+                                      const Camera& camera) {
+  const double want = scene_pixels_per_metre(s, camera), have = captured_pixels_per_metre(a);
+  const double k = want > 0 ? have / want : 1.0;
+  if (k >= 0.8) return decode(a, neural_input(a, faces, s, camera));
+  const int w = std::max(16, int(std::lround(camera.width * k))), h = std::max(16, int(std::lround(camera.height * k)));
+  const double kx = double(w) / camera.width, ky = double(h) / camera.height;
+  Camera small = camera;
+  small.fx *= kx;
+  small.fy *= ky;
+  small.cx = (camera.cx + 0.5) * kx - 0.5;
+  small.cy = (camera.cy + 0.5) * ky - 0.5;
+  small.width = w;
+  small.height = h;
+  NeuralImages im = decode(a, neural_input(a, faces, s, small));
+  namespace F = torch::nn::functional;
+  const auto up = F::InterpolateFuncOptions()
+                      .size(std::vector<int64_t>{camera.height, camera.width})
+                      .mode(torch::kBilinear)
+                      .align_corners(false);
+  im.rgb = F::interpolate(im.rgb, up).clamp(0, 1);
+  im.mask = F::interpolate(im.mask, up).clamp(0, 1);
+  return im;
+}
+
 NeuralScene AppearanceRenderer::scene(const BodyParams& params) const {
   NeuralScene s;
   s.body_vertices = body_->pose(params).vertices;
@@ -98,7 +141,7 @@ AppearanceRenderer::Frame AppearanceRenderer::render(const BodyParams& params, c
                                                      const std::array<float, 3>& background) const {
   torch::NoGradGuard ng;
   NeuralScene s = scene(params);
-  NeuralImages im = decode(appearance_, neural_input(appearance_, body_->faces(), s, camera));
+  NeuralImages im = render_at_captured_scale(appearance_, body_->faces(), s, camera);
   if (!torch::isfinite(im.rgb).all().item<bool>() || !torch::isfinite(im.mask).all().item<bool>())
     throw_error("neural render", "the renderer produced non-finite values");
   Frame f;

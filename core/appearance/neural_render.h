@@ -38,6 +38,19 @@ struct NeuralImages {
 };
 NeuralImages decode(const Appearance& appearance, const torch::Tensor& input);
 
+// The pixel scale an appearance was captured at: pixels per metre at the body's depth in its
+// training frames (appearance.capture "pixels_per_metre"; for a file without it, 80% of the
+// training frame width over 1.7 m, a person filling its frame).
+double captured_pixels_per_metre(const Appearance& appearance);
+// The pixel scale `camera` sees the body of `scene` at (focal over the depth of its centroid).
+double scene_pixels_per_metre(const NeuralScene& scene, const Camera& camera);
+// decode(neural_input(...)) at `camera`, but never at a finer pixel scale than the capture's:
+// the renderer learnt its descriptors' splats at that scale, and a finer one leaves gaps between
+// the points that it fills with noise. Closer or larger views are rendered at the captured scale
+// and resized (bilinear) to the camera's size.
+NeuralImages render_at_captured_scale(const Appearance& appearance, const std::vector<unsigned>& body_faces,
+                                      const NeuralScene& scene, const Camera& camera);
+
 // rgb composited with the person mask (channel 0) over a background colour (RGB in [0,1]):
 // (B,3,H,W).
 torch::Tensor composite(const NeuralImages& images, const std::array<float, 3>& background);

@@ -384,3 +384,43 @@ TEST(RendererPrior, TheShippedPriorDrawsAPersonWhereTheBodyIs) {
   EXPECT_GT(shipped, 0.8);
   EXPECT_LT(fresh, shipped - 0.2);
 }
+
+// A view closer than the capture's pixel scale is rendered at that scale and resized: the same
+// image (up to resampling) as the capture-scale render enlarged, not a sparser splat of the
+// points; a view at the capture's scale or coarser is rendered as it is.
+TEST(RendererPrior, CloserViewsAreRenderedAtTheCapturedScale) {
+  using namespace pd;
+  torch::manual_seed(4);
+  Appearance a;
+  a.renderer = load_renderer(default_renderer_prior_path(), &a.renderer_config);
+  a.renderer->eval();
+  Body body(default_body_path());
+  a.body_descriptors = torch::randn({body.num_vertices(), a.renderer_config.in_channels - 2});
+  NeuralScene scene;
+  scene.body_vertices = body.pose(BodyParams{}).vertices;
+  const Camera small = Camera::orbit_view(96, 96, {0.0, -0.25, 0.0}, 2.0, 0.0);
+  a.capture = {{"pixels_per_metre", scene_pixels_per_metre(scene, small)}};
+  EXPECT_NEAR(captured_pixels_per_metre(a), scene_pixels_per_metre(scene, small), 1e-9);
+  // The same view at 3x the pixels: 3x the pixel scale.
+  Camera big = small;
+  big.width = big.height = 288;
+  big.fx *= 3;
+  big.fy *= 3;
+  big.cx = (small.cx + 0.5) * 3 - 0.5;
+  big.cy = (small.cy + 0.5) * 3 - 0.5;
+  EXPECT_NEAR(scene_pixels_per_metre(scene, big), 3 * scene_pixels_per_metre(scene, small), 1e-6);
+  torch::NoGradGuard ng;
+  const NeuralImages at_scale = render_at_captured_scale(a, body.faces(), scene, small);
+  const NeuralImages closer = render_at_captured_scale(a, body.faces(), scene, big);
+  ASSERT_EQ(closer.rgb.size(2), 288);
+  ASSERT_EQ(closer.rgb.size(3), 288);
+  namespace F = torch::nn::functional;
+  const torch::Tensor enlarged = F::interpolate(
+      at_scale.rgb, F::InterpolateFuncOptions().size(std::vector<int64_t>{288, 288}).mode(torch::kBilinear).align_corners(false));
+  EXPECT_LT((closer.rgb - enlarged).abs().mean().item<double>(), 0.01);
+  // At the capture's scale nothing is resampled.
+  EXPECT_TRUE(torch::allclose(at_scale.rgb, decode(a, neural_input(a, body.faces(), scene, small)).rgb));
+  // Without the key: 80% of the training width over 1.7 m.
+  a.capture = {{"width", 256}};
+  EXPECT_NEAR(captured_pixels_per_metre(a), 0.8 * 256 / 1.7, 1e-9);
+}
