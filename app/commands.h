@@ -19,6 +19,7 @@ void add_drape_commands(Commands& c);    // train-drape, eval-drape, make-slider
 void add_fit_commands(Commands& c);      // fit-body, fit, retarget, eval-geometry (cmd_fit.cpp)
 void add_wardrobe_commands(Commands& c);    // wardrobe list / add / blend / remove (cmd_wardrobe.cpp)
 void add_pose_commands(Commands& c);     // pose-sequence                 (cmd_pose.cpp)
+void add_mocap_commands(Commands& c);    // convert-mocap, bench fit-stress (cmd_mocap.cpp)
 void add_appearance_commands(Commands& c);  // capture-appearance, render-outfit, eval-appearance (cmd_appearance.cpp)
 void add_export_commands(Commands& c);      // export (cmd_export.cpp)
 void add_video_commands(Commands& c);       // fit-video, eval-video (cmd_video.cpp)

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   pd::app::add_fit_commands(cmds);
   pd::app::add_wardrobe_commands(cmds);
   pd::app::add_pose_commands(cmds);
+  pd::app::add_mocap_commands(cmds);
   pd::app::add_appearance_commands(cmds);
   pd::app::add_export_commands(cmds);
   pd::app::add_video_commands(cmds);

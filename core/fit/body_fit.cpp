@@ -291,7 +291,15 @@ BodyFitOptions load_body_fit_options(const std::string& path_in) {
   read_opt(j, "pose_prior_em_iterations", o.pose_prior_em_iterations, path);
   read_opt(j, "pose_prior_jitter_rad", o.pose_prior_jitter_rad, path);
   read_opt(j, "pose_prior_covariance_reg", o.pose_prior_covariance_reg, path);
+  read_opt(j, "pose_prior_mocap", o.pose_prior_mocap, path);
+  read_opt(j, "pose_prior_mocap_jitter_rad", o.pose_prior_mocap_jitter_rad, path);
+  read_opt(j, "pose_prior_unmeasured_std_rad", o.pose_prior_unmeasured_std_rad, path);
   read_opt(j, "seed", o.seed, path);
+  if (!o.pose_prior_mocap.empty() && std::filesystem::path(o.pose_prior_mocap).is_relative() &&
+      !std::filesystem::exists(o.pose_prior_mocap))
+    o.pose_prior_mocap = asset_path(o.pose_prior_mocap);
+  if (!o.pose_prior_mocap.empty() && !std::filesystem::exists(o.pose_prior_mocap))
+    throw_error(path + ": key 'pose_prior_mocap'", "no such pose file: " + o.pose_prior_mocap);
   if (!std::isfinite(o.focal) || !(o.focal > 0))
     throw_error(path + ": key 'focal'", "expected a focal length > 0 px, got " + std::to_string(o.focal));
   if (o.crop_size < 64 || o.crop_size > 4096)
@@ -352,6 +360,9 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
   pc.jitter_rad = opt.pose_prior_jitter_rad;
   pc.covariance_reg = opt.pose_prior_covariance_reg;
   pc.seed = opt.seed;
+  pc.mocap_path = opt.pose_prior_mocap;
+  pc.mocap_jitter_rad = opt.pose_prior_mocap_jitter_rad;
+  pc.unmeasured_std_rad = opt.pose_prior_unmeasured_std_rad;
   const PosePrior& prior = default_pose_prior(pc);
   Fitter F(body, kp, width, height, opt, person_mask);
 

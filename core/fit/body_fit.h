@@ -41,6 +41,10 @@ struct BodyFitOptions {
   int silhouette_vertices = 600;                // body vertices sampled for the silhouette term
   int pose_prior_components = 8, pose_prior_samples = 4000, pose_prior_em_iterations = 40;
   double pose_prior_jitter_rad = 0.12, pose_prior_covariance_reg = 1e-3;
+  // Mocap pose file the prior trains on (`convert-mocap`; a relative path is looked up under
+  // assets/); empty: the synthetic presets. pose_prior_samples / _jitter_rad apply to the latter.
+  std::string pose_prior_mocap;
+  double pose_prior_mocap_jitter_rad = 0.03, pose_prior_unmeasured_std_rad = 0.25;
   uint64_t seed = 0;
 };
 

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "core/body/body.h"
+#include "core/io/mocap.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
 
@@ -38,7 +39,28 @@ torch::Tensor mirror_pose(const torch::Tensor& pose) {
   return full ? m.reshape({-1, 72}) : m.slice(1, 1).reshape({-1, 69});
 }
 
+namespace {
+torch::Tensor mocap_training_poses(const PosePriorConfig& cfg) {
+  MocapPoses mp = load_mocap_poses(cfg.mocap_path);
+  const int n = int(mp.poses.size());
+  std::mt19937_64 rng(cfg.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  bool unmeasured[24] = {};
+  for (int j : kMocapUnmeasuredJoints) unmeasured[j] = true;
+  auto out = torch::empty({n, kDim}, torch::kFloat32);
+  auto a = out.accessor<float, 2>();
+  for (int s = 0; s < n; ++s)
+    for (int i = 0; i < kDim; ++i) {
+      const int joint = 1 + i / 3;
+      a[s][i] = unmeasured[joint] ? float(cfg.unmeasured_std_rad * gauss(rng))
+                                  : float(mp.poses[s][3 + i] + cfg.mocap_jitter_rad * gauss(rng));
+    }
+  return torch::cat({out, mirror_pose(out)}, 0);
+}
+}  // namespace
+
 torch::Tensor pose_prior_training_poses(const PosePriorConfig& cfg) {
+  if (!cfg.mocap_path.empty()) return mocap_training_poses(cfg);
   std::vector<std::array<float, 72>> presets;
   for (const auto& name : pose_preset_names()) presets.push_back(pose_preset(name).pose);
   if (presets.empty()) throw_error("pose prior", "no pose presets (assets/poses/presets.json)");
@@ -136,13 +158,15 @@ const PosePrior& default_pose_prior(const PosePriorConfig& cfg) {
   static std::string key;
   std::lock_guard<std::mutex> lock(m);
   std::string k = cat(cfg.components, "/", cfg.samples, "/", cfg.jitter_rad, "/", cfg.covariance_reg, "/",
-                      cfg.em_iterations, "/", cfg.seed);
+                      cfg.em_iterations, "/", cfg.seed, "/", cfg.mocap_path, "/", cfg.mocap_jitter_rad, "/",
+                      cfg.unmeasured_std_rad);
   if (!prior.defined() || k != key) {
     auto t0 = std::chrono::steady_clock::now();
     torch::Tensor poses = pose_prior_training_poses(cfg);
     prior = fit_pose_prior(poses, cfg.components, cfg.covariance_reg, cfg.em_iterations, cfg.seed);
     key = k;
-    log_debug("pose prior: ", cfg.components, " components from ", poses.size(0), " poses in ",
+    log_debug("pose prior: ", cfg.components, " components from ", poses.size(0),
+              cfg.mocap_path.empty() ? " synthetic" : " captured", " poses in ",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), " s");
   }
   return prior;

@@ -1,8 +1,10 @@
 // Pose prior for body fitting: a Gaussian mixture over the 69 body-pose numbers
-// (axis-angle of joints 1..23, radians), fitted with EM to the project's own pose
-// data (docs/ARCHITECTURE.md, "Pose prior"): the named presets, random blends of
-// pairs of presets, per-joint Gaussian jitter, and the left/right mirror of every
-// sample. Deterministic for a given config (seeded).
+// (axis-angle of joints 1..23, radians), fitted with EM. Training poses: with a mocap pose
+// file configured (`mocap_path`, written by `pointdrape convert-mocap`, core/io/mocap.h), the
+// captured poses with a little Gaussian jitter, the joints the capture does not measure
+// (kMocapUnmeasuredJoints) drawn from a broad zero-mean Gaussian, and the left/right mirror of
+// every pose; without one, the project's own synthetic poses (the named presets, random blends of
+// pairs of presets, per-joint jitter, mirrors). Deterministic for a given config (seeded).
 #pragma once
 #include <array>
 #include <string>
@@ -19,6 +21,9 @@ struct PosePriorConfig {
   double covariance_reg = 1e-3;  // added to each covariance diagonal (rad^2)
   int em_iterations = 25;
   uint64_t seed = 0;
+  std::string mocap_path;              // pose file (.npz); empty: the synthetic poses
+  double mocap_jitter_rad = 0.03;      // per-joint std added to each captured pose
+  double unmeasured_std_rad = 0.25;    // std of the joints the capture does not measure
 };
 
 struct PosePrior {
@@ -37,7 +42,8 @@ struct PosePrior {
 // components and their left/right mirrors (2K): exactly mirror-symmetric.
 PosePrior fit_pose_prior(const torch::Tensor& poses, int components, double covariance_reg, int iterations,
                          uint64_t seed);
-// The training poses described above: (M,69).
+// The training poses described above: (M,69) (the mocap file's when config.mocap_path is set;
+// pd::Error naming the file when it cannot be read).
 torch::Tensor pose_prior_training_poses(const PosePriorConfig& config);
 // Mirrors body poses left <-> right: (N,69) -> (N,69) (also (N,72) with the global orientation).
 torch::Tensor mirror_pose(const torch::Tensor& pose);

@@ -1,0 +1,83 @@
+// The pose prior trained on the shipped CMU motion capture (assets/poses/cmu_mocap.npz, written by
+// `pointdrape convert-mocap`): natural poses score lower than implausible ones.
+#include <gtest/gtest.h>
+
+#include <torch/torch.h>
+
+#include "core/body/body.h"
+#include "core/fit/body_fit.h"
+#include "core/fit/pose_prior.h"
+#include "core/io/mocap.h"
+#include "core/util/files.h"
+#include "tests/test_util.h"
+
+namespace {
+
+torch::Tensor body_pose(const std::array<float, 72>& p) {
+  return torch::from_blob(const_cast<float*>(p.data()) + 3, {1, 69}, torch::kFloat32).clone();
+}
+torch::Tensor body_pose(const pd::BodyParams& b) { return body_pose(b.pose); }
+
+pd::PosePriorConfig mocap_config() {
+  pd::PosePriorConfig c;
+  c.mocap_path = pd::asset_path("poses/cmu_mocap.npz");
+  return c;
+}
+
+}  // namespace
+
+TEST(PosePriorMocap, ShippedConfigTrainsOnTheMocapFile) {
+  pd::BodyFitOptions o = pd::load_body_fit_options();
+  ASSERT_FALSE(o.pose_prior_mocap.empty());
+  pd::MocapPoses mp = pd::load_mocap_poses(o.pose_prior_mocap);
+  EXPECT_GT(mp.poses.size(), 3000u);
+  pd::PosePriorConfig c = mocap_config();
+  torch::Tensor x = pd::pose_prior_training_poses(c);
+  EXPECT_EQ(x.size(0), 2 * int64_t(mp.poses.size()));  // the poses and their mirrors
+  EXPECT_EQ(x.size(1), 69);
+  EXPECT_TRUE(torch::isfinite(x).all().item<bool>());
+  c.mocap_path = "/nonexistent/poses.npz";
+  EXPECT_NE(pd_test::error_of([&] { pd::pose_prior_training_poses(c); }).find("poses.npz"), std::string::npos);
+}
+
+TEST(PosePriorMocap, NaturalPosesScoreLowerThanImplausibleOnes) {
+  const pd::PosePrior& prior = pd::default_pose_prior(mocap_config());
+  // Natural: the rest-ish A-pose, a walk, and held-out-like captured poses (every 97th).
+  std::vector<torch::Tensor> natural = {body_pose(pd::pose_preset("a-pose")), body_pose(pd::pose_preset("walk"))};
+  pd::MocapPoses mp = pd::load_mocap_poses(pd::asset_path("poses/cmu_mocap.npz"));
+  for (size_t i = 0; i < mp.poses.size(); i += 97) natural.push_back(body_pose(mp.poses[i]));
+  // Implausible, each from the A-pose: a knee bent backwards, an elbow bent backwards, the left arm
+  // swung through the torso to the right side, a thigh twisted and splayed far out.
+  auto from_apose = [&](int joint, float x, float y, float z) {
+    pd::BodyParams b = pd::pose_preset("a-pose");
+    b.pose[3 * joint] = x;
+    b.pose[3 * joint + 1] = y;
+    b.pose[3 * joint + 2] = z;
+    return body_pose(b);
+  };
+  std::vector<std::pair<std::string, torch::Tensor>> implausible = {
+      {"left knee bent backwards 60 deg", from_apose(4, -1.05f, 0, 0)},
+      {"right knee bent backwards 60 deg", from_apose(5, -1.05f, 0, 0)},
+      {"left elbow bent backwards 80 deg", from_apose(18, 0, 1.4f, 0)},
+      {"left arm through the torso", from_apose(16, 0, 2.6f, 0)},
+      {"left thigh twisted 120 deg", from_apose(1, 0, 2.1f, 0)},
+  };
+  torch::NoGradGuard ng;
+  double worst_natural = 0;
+  for (const auto& n : natural) worst_natural = std::max(worst_natural, prior(n).item<double>());
+  double median_natural;
+  {
+    std::vector<double> v;
+    for (const auto& n : natural) v.push_back(prior(n).item<double>());
+    std::sort(v.begin(), v.end());
+    median_natural = v[v.size() / 2];
+  }
+  for (const auto& [what, pose] : implausible) {
+    const double s = prior(pose).item<double>();
+    EXPECT_GT(s, 3 * median_natural + 20) << what << ": " << s << " vs natural median " << median_natural;
+    EXPECT_GT(s, worst_natural) << what << ": " << s << " vs worst natural " << worst_natural;
+  }
+  // Mirror symmetry holds for the mocap prior too.
+  auto walk = body_pose(pd::pose_preset("walk"));
+  EXPECT_NEAR(prior(walk).item<double>(), prior(pd::mirror_pose(walk)).item<double>(), 1e-3);
+}
