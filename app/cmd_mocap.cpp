@@ -60,6 +60,7 @@ void add_mocap_commands(Commands& c) {
   b->add_option("--seed", so->seed, "Random seed");
   b->add_option("--sample", so->sample_dir, "Sample folder (sample.png, sample_mask.png, sample_keypoints.json, sample_truth.json)");
   b->add_option("--mocap", so->mocap, "Mocap pose file for the mocap prior (default: the config's pose_prior_mocap)");
+  b->add_option("--mix", so->mix, "Synthetic poses mixed into the mocap prior (default: the config's)");
   b->callback([so] { std::printf("%s\n", bench_fit_stress(*so).dump(1).c_str()); });
 }
 

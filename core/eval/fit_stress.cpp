@@ -105,10 +105,12 @@ nlohmann::json bench_fit_stress(const FitStressOptions& o) {
 
   nlohmann::json out = {{"bench", "fit-stress"}, {"trials", o.trials}, {"drop", o.drop}, {"dropped_per_trial", drop_n},
                         {"detected", detected.size()}, {"conf_noise", o.conf_noise}, {"px_noise", o.px_noise},
-                        {"mocap", mocap}, {"input", req.image}};
+                        {"mocap_file", mocap}, {"input", req.image},
+                        {"mix", o.mix >= 0 ? o.mix : base.pose_prior_mocap_mix_samples}};
   for (const auto& [name, file] : priors) {
     nlohmann::json c = cfg;
     c["pose_prior_mocap"] = file;
+    if (o.mix >= 0) c["pose_prior_mocap_mix_samples"] = o.mix;
     const std::string cpath = scratch + "/fit_body_" + name + ".json";
     write_file_atomic(cpath, c.dump(1));
     FitRequest r = req;

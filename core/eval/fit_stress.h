@@ -23,6 +23,7 @@ struct FitStressOptions {
   uint64_t seed = 0;
   std::string sample_dir;    // "" = assets/samples
   std::string mocap;         // mocap pose file ("" = the config's pose_prior_mocap)
+  int mix = -1;              // synthetic poses mixed into the mocap prior (-1 = the config's)
 };
 
 nlohmann::json bench_fit_stress(const FitStressOptions& options);

@@ -294,6 +294,7 @@ BodyFitOptions load_body_fit_options(const std::string& path_in) {
   read_opt(j, "pose_prior_mocap", o.pose_prior_mocap, path);
   read_opt(j, "pose_prior_mocap_jitter_rad", o.pose_prior_mocap_jitter_rad, path);
   read_opt(j, "pose_prior_unmeasured_std_rad", o.pose_prior_unmeasured_std_rad, path);
+  read_opt(j, "pose_prior_mocap_mix_samples", o.pose_prior_mocap_mix_samples, path);
   read_opt(j, "seed", o.seed, path);
   if (!o.pose_prior_mocap.empty() && std::filesystem::path(o.pose_prior_mocap).is_relative() &&
       !std::filesystem::exists(o.pose_prior_mocap))
@@ -363,6 +364,7 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
   pc.mocap_path = opt.pose_prior_mocap;
   pc.mocap_jitter_rad = opt.pose_prior_mocap_jitter_rad;
   pc.unmeasured_std_rad = opt.pose_prior_unmeasured_std_rad;
+  pc.mocap_mix_samples = opt.pose_prior_mocap_mix_samples;
   const PosePrior& prior = default_pose_prior(pc);
   Fitter F(body, kp, width, height, opt, person_mask);
 

@@ -45,6 +45,7 @@ struct BodyFitOptions {
   // assets/); empty: the synthetic presets. pose_prior_samples / _jitter_rad apply to the latter.
   std::string pose_prior_mocap;
   double pose_prior_mocap_jitter_rad = 0.03, pose_prior_unmeasured_std_rad = 0.25;
+  int pose_prior_mocap_mix_samples = 0;  // synthetic poses added to the captured ones
   uint64_t seed = 0;
 };
 

@@ -60,7 +60,14 @@ torch::Tensor mocap_training_poses(const PosePriorConfig& cfg) {
 }  // namespace
 
 torch::Tensor pose_prior_training_poses(const PosePriorConfig& cfg) {
-  if (!cfg.mocap_path.empty()) return mocap_training_poses(cfg);
+  if (!cfg.mocap_path.empty()) {
+    torch::Tensor captured = mocap_training_poses(cfg);
+    if (cfg.mocap_mix_samples <= 0) return captured;
+    PosePriorConfig synthetic = cfg;
+    synthetic.mocap_path.clear();
+    synthetic.samples = cfg.mocap_mix_samples;
+    return torch::cat({captured, pose_prior_training_poses(synthetic)}, 0);
+  }
   std::vector<std::array<float, 72>> presets;
   for (const auto& name : pose_preset_names()) presets.push_back(pose_preset(name).pose);
   if (presets.empty()) throw_error("pose prior", "no pose presets (assets/poses/presets.json)");
@@ -159,7 +166,7 @@ const PosePrior& default_pose_prior(const PosePriorConfig& cfg) {
   std::lock_guard<std::mutex> lock(m);
   std::string k = cat(cfg.components, "/", cfg.samples, "/", cfg.jitter_rad, "/", cfg.covariance_reg, "/",
                       cfg.em_iterations, "/", cfg.seed, "/", cfg.mocap_path, "/", cfg.mocap_jitter_rad, "/",
-                      cfg.unmeasured_std_rad);
+                      cfg.unmeasured_std_rad, "/", cfg.mocap_mix_samples);
   if (!prior.defined() || k != key) {
     auto t0 = std::chrono::steady_clock::now();
     torch::Tensor poses = pose_prior_training_poses(cfg);

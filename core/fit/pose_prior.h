@@ -2,8 +2,8 @@
 // (axis-angle of joints 1..23, radians), fitted with EM. Training poses: with a mocap pose
 // file configured (`mocap_path`, written by `pointdrape convert-mocap`, core/io/mocap.h), the
 // captured poses with a little Gaussian jitter, the joints the capture does not measure
-// (kMocapUnmeasuredJoints) drawn from a broad zero-mean Gaussian, and the left/right mirror of
-// every pose; without one, the project's own synthetic poses (the named presets, random blends of
+// (kMocapUnmeasuredJoints) drawn from a broad zero-mean Gaussian, the left/right mirror of
+// every pose, plus `mocap_mix_samples` synthetic poses (below); without one, the project's own synthetic poses (the named presets, random blends of
 // pairs of presets, per-joint jitter, mirrors). Deterministic for a given config (seeded).
 #pragma once
 #include <array>
@@ -24,6 +24,9 @@ struct PosePriorConfig {
   std::string mocap_path;              // pose file (.npz); empty: the synthetic poses
   double mocap_jitter_rad = 0.03;      // per-joint std added to each captured pose
   double unmeasured_std_rad = 0.25;    // std of the joints the capture does not measure
+  // With a mocap file: this many synthetic poses (and their mirrors) added to the captured ones,
+  // the neutral photo poses (standing, A-pose) that motion capture of activities holds few of.
+  int mocap_mix_samples = 0;
 };
 
 struct PosePrior {

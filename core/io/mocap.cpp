@@ -532,19 +532,28 @@ int calibrate_torso(const MocapPoses& raw, MocapPoses* poses) {
   std::array<V3, 4> mean{};
   double pitch = 0;
   int used = 0;
-  auto angle = [](const std::array<float, 72>& p, int j) { return norm(V3{p[3 * j], p[3 * j + 1], p[3 * j + 2]}); };
-  const double knee_max = 15 * kPi / 180, hip_diff_max = 12 * kPi / 180;
+  const double cos_max = std::cos(15 * kPi / 180);
+  const V3 down{0, -1, 0};
   for (const auto& p : raw.poses) {
-    // Standing: both knees straight, both thighs flexed alike (the pelvis's own tilt, which the
-    // capture's lower spine sets, shows as the same flexion of both hips).
-    if (angle(p, 4) > knee_max || angle(p, 5) > knee_max || std::abs(p[3] - p[6]) > hip_diff_max) continue;
+    // Standing: both thighs and both shins within 15 degrees of the world's down (the legs' world
+    // directions come straight from the capture, whatever the pelvis frame's bias).
+    const M3 g0 = axis_angle_to_matrix(p.data());
+    bool standing = true;
+    for (int side = 0; side < 2 && standing; ++side) {
+      const M3 g1 = mul(g0, axis_angle_to_matrix(p.data() + 3 * (1 + side)));
+      const M3 g4 = mul(g1, axis_angle_to_matrix(p.data() + 3 * (4 + side)));
+      standing = dot(mulv(g1, down), down) > cos_max && dot(mulv(g4, down), down) > cos_max;
+    }
+    if (!standing) continue;
     for (int k = 0; k < 4; ++k)
       for (int a = 0; a < 3; ++a) mean[k][a] += p[3 * torso[k] + a];
-    pitch += 0.5 * (p[3] + p[6]);
+    // The pelvis's pitch: world up seen in the pelvis frame, u = Rx(theta) (0, 1, 0).
+    const V3 u = mulv(transpose(g0), V3{0, 1, 0});
+    pitch += std::atan2(u[2], u[1]);
     ++used;
   }
   if (used == 0) return 0;
-  // The pelvis re-based by its mean pitch against the standing thighs: L1/2' = C0^T L1/2, L3' = C0^T L3 C3.
+  // The pelvis re-based upright by its mean standing pitch: G0' = G0 C0, L1/2' = C0^T L1/2, L3' = C0^T L3 C3.
   const M3 C0 = axis_angle_to_matrix(pitch / used, 0.0, 0.0);
   std::array<M3, 4> M;
   for (int k = 0; k < 4; ++k) M[k] = axis_angle_to_matrix(mean[k][0] / used, mean[k][1] / used, mean[k][2] / used);

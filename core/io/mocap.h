@@ -81,8 +81,9 @@ MocapPoses retarget_bvh(const BvhMotion& motion, const std::array<double, 72>& r
 
 // Torso calibration: the capture's spine and the body's differ in shape (where the joints sit
 // along it), which would give every pose a constant lower-back bend. From the standing frames of
-// `raw` (both knees within 15 degrees of straight, both hips flexed alike within 12) the pelvis is
-// re-based by the mean hip flexion (a pitch C0: G0' = G0 C0, L1/2' = C0^T L1/2), and by the mean
+// `raw` (both thighs and shins within 15 degrees of the world's down) the pelvis is re-based upright
+// by its mean pitch there (C0 = Rx(theta), world up in the pelvis frame = Rx(theta) (0,1,0);
+// G0' = G0 C0, L1/2' = C0^T L1/2), and by the mean
 // local rotations M_j of spine1, spine2, spine3 and neck (M3 taken after C0) every pose's torso so
 // that they become the identity: L3' = C0^T L3 C3, L6' = C3^T L6 C6, L9' = C6^T L9 C9, L12' = C9^T L12 C12,
 // L16/17' = C9^T L16/17 with C3 = M3^T, C6 = M6^T C3, C9 = M9^T C6, C12 = M12^T C9 (limb world

@@ -113,11 +113,12 @@ TEST(Mocap, ParsesHierarchyAndPosesByForwardKinematics) {
   ASSERT_GE(knee, 0);
   ASSERT_GE(ankle, 0);
   EXPECT_NEAR(P[3 * ankle + 1], 100 * rest[3 * 7 + 1], 1e-6);
-  // Frame 1: the knee turned 90 degrees about X takes the shin from -Y to -Z... (Rx(90) (0,-1,0) = (0,0,-1)).
+  // Frame 1: the knee turned 90 degrees about X: the shin offset (0, oy, oz) becomes (0, -oz, oy).
   pd::bvh_pose(m, 1, &P);
-  const double shin = 100 * (rest[3 * 4 + 1] - rest[3 * 7 + 1]);
-  EXPECT_NEAR(P[3 * ankle + 1], P[3 * knee + 1], 1e-3);
-  EXPECT_NEAR(P[3 * ankle + 2] - P[3 * knee + 2], -shin, 0.5);
+  const double oy = 100 * (rest[3 * 7 + 1] - rest[3 * 4 + 1]), oz = 100 * (rest[3 * 7 + 2] - rest[3 * 4 + 2]);
+  EXPECT_NEAR(P[3 * ankle] - P[3 * knee], 0.0, 1e-3);
+  EXPECT_NEAR(P[3 * ankle + 1] - P[3 * knee + 1], -oz, 1e-3);
+  EXPECT_NEAR(P[3 * ankle + 2] - P[3 * knee + 2], oy, 1e-3);
 }
 
 TEST(Mocap, RetargetRecoversKnownJointAngles) {
