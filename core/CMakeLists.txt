@@ -115,6 +115,21 @@ if(PD_HAVE_IMAGE)
     target_compile_definitions(pd_export_poisson PRIVATE PD_EXPORT_HAVE_CGAL=1)
     set_property(GLOBAL APPEND PROPERTY JOB_POOLS pd_cgal=1)
     set_property(TARGET pd_export_poisson PROPERTY JOB_POOL_COMPILE pd_cgal)
+    if(POINTDRAPE_SANITIZE)
+      # CGAL's own code, inlined into this one unit, trips UBSan (a reference bound to its null
+      # starting hint in Poisson_reconstruction_function.h); a runtime suppression cannot take it
+      # (-fno-sanitize-recover). clang: UBSan off for the CGAL headers only, this file's own code
+      # keeps every check (tests/sanitizers/ubsan_ignore_cgal.txt); other compilers have no
+      # ignore-list: the null check alone is off for this unit.
+      if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+        set(_pd_cgal_ignore ${CMAKE_SOURCE_DIR}/tests/sanitizers/ubsan_ignore_cgal.txt)
+        target_compile_options(pd_export_poisson PRIVATE "-fsanitize-ignorelist=${_pd_cgal_ignore}")
+        set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/export/poisson_cgal.cpp APPEND PROPERTY OBJECT_DEPENDS
+                     ${_pd_cgal_ignore})
+      else()
+        target_compile_options(pd_export_poisson PRIVATE -fno-sanitize=null)
+      endif()
+    endif()
   else()
     message(STATUS "CGAL not found: the export builds without the Poisson mesh (packaging/setup-deps.sh)")
   endif()

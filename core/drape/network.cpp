@@ -58,7 +58,7 @@ DrapeConfig parse_drape_config(const std::string& text, const std::string& where
   auto get_int = [&](const json& o, const char* key, int def, int lo) {
     if (!o.contains(key)) return def;
     if (!o[key].is_number_integer()) throw_error(where + ": field '" + key + "'", "expected an integer");
-    int v = o[key].get<int>();
+    const int v = get_checked<int>(o[key], where + ": field '" + key + "'");
     if (v < lo) throw_error(where + ": field '" + key + "'", "expected >= " + std::to_string(lo) + ", got " + std::to_string(v));
     return v;
   };
@@ -67,11 +67,11 @@ DrapeConfig parse_drape_config(const std::string& text, const std::string& where
   c.width = get_int(j, "width", 64, 1);
   c.output_hidden = get_int(j, "output_hidden", c.width, 1);
   c.output_residual = j.value("output_residual", true);
-  c.key_scale = j.value("key_scale", 1.0f);
+  if (j.contains("key_scale")) c.key_scale = get_checked<float>(j["key_scale"], where + ": field 'key_scale'");
   if (j.contains("style_mlp")) {
     if (!j["style_mlp"].is_array() || j["style_mlp"].empty())
       throw_error(where + ": field 'style_mlp'", "expected a non-empty array of layer widths");
-    c.style_mlp = j["style_mlp"].get<std::vector<int>>();
+    c.style_mlp = get_checked<std::vector<int>>(j["style_mlp"], where + ": field 'style_mlp'");
   }
   if (!j.contains("blocks") || !j["blocks"].is_array())
     throw_error(where + ": field 'blocks'", "expected an array of block type names");

@@ -9,6 +9,7 @@
 
 #ifdef POINTDRAPE_HAVE_MATIO
 #include <matio.h>
+#include <zlib.h>
 #endif
 
 #include "core/garment/dataset_io.h"
@@ -204,38 +205,156 @@ std::string dims_string(const matvar_t* v) {
 }  // namespace
 
 namespace {
-// The MATLAB v5 element tags at the top of the file (uncompressed arrays only; a compressed one is
-// bounded by its own size): each element fits in the file, and an array's first subelements (its
-// flags, its dims) fit in the array. matio allocates the dims it reads from a tag before reading
-// them, so a tag declaring 3 GB of dims took seconds to fail. "" when they fit, else what does not.
-std::string mat5_tags_problem(const std::string& b) {
-  auto u32 = [&](size_t at) {
+// The MATLAB v5 elements, walked before matio reads any (matio allocates what a header declares
+// before it reads the data: a 2 KB file declaring 3 GB of dims took seconds to fail, and a field
+// nested in a struct declaring dims of 1.5 TB of doubles went to malloc). Every element, at the top
+// level and inside struct and cell arrays, must fit in its parent; an array's flags, dims and name
+// subelements must fit in the array; the product of its dims (times the number of fields of a struct)
+// must not exceed the array's byte count, as each element takes at least one byte (a struct field or
+// a cell at least an 8-byte tag). A compressed element (miCOMPRESSED) is inflated, up to a limit, and
+// its content walked the same way. Sparse and object arrays: their size is not the dims' product,
+// matio's own checks apply. "" when all fits, else what does not.
+class Mat5Walker {
+ public:
+  std::string problem;
+
+  // The elements in b[p, end), `where` says where b came from (the file, or an inflated element).
+  void elements(const std::string& b, size_t p, size_t end, const std::string& where, int depth) {
+    while (problem.empty() && p + 8 <= end) {
+      const uint32_t type = u32(b, p), n = u32(b, p + 4);
+      if (type >> 16) {  // a small data element (its data in the tag): nothing to bound
+        p += 8;
+        continue;
+      }
+      if (n > end - p - 8)
+        return fail("element" + at(where, p) + " declares " + std::to_string(n) + " bytes, more than the " +
+                    std::to_string(end - p - 8) + " its container holds");
+      if (type == 14) matrix(b, p + 8, p + 8 + n, "array" + at(where, p), depth);
+      if (type == 15) compressed(b, p + 8, n, where, p, depth);
+      p += 8 + n;
+      if (type != 15) p = std::min(end, p + (8 - p % 8) % 8);  // uncompressed elements are padded to 8 bytes
+    }
+  }
+
+ private:
+  static constexpr int kMaxDepth = 32;
+  static constexpr size_t kMaxInflated = size_t(256) << 20;
+
+  static uint32_t u32(const std::string& b, size_t at) {
     uint32_t v;
     std::memcpy(&v, b.data() + at, 4);
     return v;
-  };
-  if (b.size() < 128 || u32(124) >> 16 != 0x4d49) return "";  // not v5 little-endian (matio decides)
-  for (size_t p = 128; p + 8 <= b.size();) {
-    const uint32_t type = u32(p), n = u32(p + 4);
-    if (type >> 16) return "";  // small data element: nothing to bound
-    if (n > b.size() - p - 8) return "element at byte " + std::to_string(p) + " declares " + std::to_string(n) + " bytes";
-    if (type == 14) {  // miMATRIX: array flags, then dims
-      size_t q = p + 8;
-      for (int k = 0; k < 2 && q + 8 <= p + 8 + n; ++k) {
-        const uint32_t t = u32(q), m = u32(q + 4);
-        if (t >> 16) {
-          q += 8;
-          continue;
-        }
-        if (m > p + 8 + n - q - 8)
-          return "array at byte " + std::to_string(p) + " declares a " + std::to_string(m) + "-byte subelement in " +
-                 std::to_string(n) + " bytes";
-        q += 8 + (m + 7) / 8 * 8;
-      }
-    }
-    p += 8 + n;
   }
-  return "";
+  // " at byte P", and " (in <container>)" inside one.
+  static std::string at(const std::string& where, size_t p) {
+    return " at byte " + std::to_string(p) + (where.empty() ? "" : " (in " + where + ")");
+  }
+  void fail(const std::string& what) {
+    if (problem.empty()) problem = what;
+  }
+
+  // One subelement of an array's content [q, e): its type, its data, and the next one's offset.
+  struct Sub {
+    uint32_t type = 0;
+    size_t data = 0, bytes = 0, next = 0;
+  };
+  bool sub(const std::string& b, size_t q, size_t e, const std::string& what, const std::string& where, Sub& s) {
+    if (q + 8 > e) {
+      fail(where + ": no room for its " + what);
+      return false;
+    }
+    const uint32_t t = u32(b, q), m = u32(b, q + 4);
+    if (t >> 16) {  // small format: type in the low 16 bits, size in the high 16, data in the next 4 bytes
+      s = {t & 0xffffu, q + 4, t >> 16, q + 8};
+      if (s.bytes > 4) {
+        fail(where + ": its " + what + " declares " + std::to_string(s.bytes) + " bytes in a small element");
+        return false;
+      }
+      return true;
+    }
+    if (m > e - q - 8) {
+      fail(where + " declares a " + std::to_string(m) + "-byte subelement (its " + what + ") in " +
+           std::to_string(e - q - 8) + " bytes");
+      return false;
+    }
+    s = {t, q + 8, m, std::min(e, q + 8 + (static_cast<size_t>(m) + 7) / 8 * 8)};
+    return true;
+  }
+
+  // The content [c, e) of a miMATRIX element.
+  void matrix(const std::string& b, size_t c, size_t e, const std::string& where, int depth) {
+    if (depth > kMaxDepth) return fail(where + ": arrays nested more than " + std::to_string(kMaxDepth) + " deep");
+    Sub flags, dims, name;
+    if (!sub(b, c, e, "array flags", where, flags) || !sub(b, flags.next, e, "dims", where, dims) ||
+        !sub(b, dims.next, e, "name", where, name))
+      return;
+    if (flags.bytes < 4) return fail(where + ": array flags of " + std::to_string(flags.bytes) + " bytes");
+    const uint32_t cls = u32(b, flags.data) & 0xffu;
+    if (cls == 3 || cls == 5) return;  // object, sparse: not sized by the dims
+    const size_t room = e - c;
+    size_t count = 1;
+    std::string shape = "(";
+    for (size_t k = 0; k + 4 <= dims.bytes; k += 4) {
+      const uint32_t d = u32(b, dims.data + k);  // matio reads the dims as unsigned
+      shape += (k ? ", " : "") + std::to_string(d);
+      if (__builtin_mul_overflow(count, static_cast<size_t>(d), &count)) count = SIZE_MAX;
+    }
+    shape += ")";
+    size_t q = name.next;
+    size_t fields = 1;
+    if (cls == 2) {  // struct: the field name length, the field names, then count x fields arrays
+      Sub len, names;
+      if (!sub(b, q, e, "field name length", where, len) || !sub(b, len.next, e, "field names", where, names)) return;
+      const uint32_t l = len.bytes >= 4 ? u32(b, len.data) : 0;
+      fields = l ? names.bytes / l : 0;
+      q = names.next;
+    }
+    size_t total = count;
+    if (__builtin_mul_overflow(count, fields, &total)) total = SIZE_MAX;
+    const size_t per = cls == 1 || cls == 2 ? 8 : 1;  // cells and fields are elements (8-byte tags), else >= 1 byte
+    if (total > room / per)
+      return fail(where + " declares dims " + shape + (cls == 2 ? " x " + std::to_string(fields) + " fields" : "") +
+                  " in " + std::to_string(room) + " bytes");
+    if (cls == 1 || cls == 2) elements(b, q, e, where, depth + 1);
+  }
+
+  // A miCOMPRESSED element of n bytes at b[c]: zlib data of one or more elements.
+  void compressed(const std::string& b, size_t c, size_t n, const std::string& where, size_t p, int depth) {
+    if (depth > kMaxDepth) return fail(where + ": compressed elements nested more than " + std::to_string(kMaxDepth) + " deep");
+    std::string out;
+    z_stream z{};
+    if (inflateInit(&z) != Z_OK) return fail("zlib: cannot start inflating");
+    z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(b.data() + c));
+    z.avail_in = static_cast<uInt>(n);
+    int rc = Z_OK;
+    char buf[16384];
+    while (rc == Z_OK) {
+      z.next_out = reinterpret_cast<Bytef*>(buf);
+      z.avail_out = sizeof buf;
+      rc = inflate(&z, Z_NO_FLUSH);
+      out.append(buf, sizeof buf - z.avail_out);
+      if (out.size() > kMaxInflated) {
+        inflateEnd(&z);
+        return fail("compressed element" + at(where, p) + " inflates to over " + std::to_string(kMaxInflated >> 20) +
+                    " MiB");
+      }
+      if (rc == Z_BUF_ERROR && z.avail_in == 0) break;  // truncated: walk what inflated (matio fails on the rest)
+      if (rc == Z_BUF_ERROR) rc = Z_OK;
+    }
+    inflateEnd(&z);
+    elements(out, 0, out.size(), "compressed element" + at(where, p), depth + 1);
+  }
+};
+
+std::string mat5_problem(const std::string& b) {
+  if (b.size() < 128) return "";
+  uint16_t version;
+  std::memcpy(&version, b.data() + 124, 2);
+  // Little-endian v5 only ("IM", version 0x0100); others (v7.3 HDF5, big-endian) are matio's to judge.
+  if (b[126] != 'I' || b[127] != 'M' || version != 0x0100) return "";
+  Mat5Walker w;
+  w.elements(b, 128, b.size(), "", 0);
+  return w.problem;
 }
 }  // namespace
 
@@ -248,8 +367,8 @@ Cloth3dInfo read_cloth3d_info(const std::string& path) {
   if (size == 0) throw_error(path, "the file is empty (0 bytes; expected a MATLAB .mat file with poses, shape, trans, outfit)");
   // A MATLAB v5 file starts with a 128-byte header (v7.3 files are HDF5 with the same header).
   if (size < 128) throw_error(path, "not a readable MATLAB .mat file (" + std::to_string(size) + " bytes, shorter than the 128-byte header)");
-  if (const std::string bad = mat5_tags_problem(read_file(path)); !bad.empty())
-    throw_error(path, "corrupt MATLAB .mat file (" + bad + ", more than the file holds)");
+  if (const std::string bad = mat5_problem(read_file(path)); !bad.empty())
+    throw_error(path, "corrupt MATLAB .mat file (" + bad + ")");
   MatFile f;
   f.m = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
   if (!f.m) throw_error(path, "not a readable MATLAB .mat file");

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <mutex>
 #include <thread>
 
@@ -195,8 +196,11 @@ TEST(OutfitFit, StartPoolBeginsFromTheCandidatesOfLowestLoss) {
 }
 
 // The two groups of starts run side by side without waiting for each other at every
-// iteration: when one group's thread is held up (here 8 ms per drape, as a UI frame or another
-// process would), the other finishes its iterations first, and the result still merges both.
+// iteration: when one group's thread is held up (here it is held at its first drape until the
+// other group has done all its iterations, as a UI frame or another process could hold it), the
+// other finishes its iterations first, and the result still merges both. Groups run in lockstep
+// would stall the first group at its second iteration: the held group is let go after 120 s
+// (counted as a failure), so a regression fails rather than hangs. Nothing here depends on speed.
 TEST(OutfitFit, AStartGroupThatIsHeldUpDoesNotHoldBackTheOther) {
   const int threads = at::get_num_threads();
   if (threads < 2) at::set_num_threads(2);
@@ -211,22 +215,23 @@ TEST(OutfitFit, AStartGroupThatIsHeldUpDoesNotHoldBackTheOther) {
   opt.coarse_iterations = 40;
   opt.refine_iterations = 0;
   std::mutex mu;
+  std::condition_variable fast_done;
   std::thread::id fast_thread;
-  bool have_fast = false;
+  bool have_fast = false, held_timed_out = false;
   int fast_calls = 0, slow_calls = 0, slow_when_fast_done = -1;
   auto drape = [&](const torch::Tensor& z) {
-    bool fast = false;
     if (z.size(0) == 2) {  // a group's iteration (the final drape has one code)
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!have_fast) fast_thread = std::this_thread::get_id(), have_fast = true;
-        fast = std::this_thread::get_id() == fast_thread;
-      }
-      if (!fast) std::this_thread::sleep_for(std::chrono::milliseconds(8));
-      std::lock_guard<std::mutex> lock(mu);
-      if (fast) {
-        if (++fast_calls == opt.coarse_iterations) slow_when_fast_done = slow_calls;
+      std::unique_lock<std::mutex> lock(mu);
+      if (!have_fast) fast_thread = std::this_thread::get_id(), have_fast = true;
+      if (std::this_thread::get_id() == fast_thread) {
+        if (++fast_calls == opt.coarse_iterations) {
+          slow_when_fast_done = slow_calls;
+          fast_done.notify_all();
+        }
       } else {
+        if (slow_calls == 0 &&
+            !fast_done.wait_for(lock, std::chrono::seconds(120), [&] { return fast_calls >= opt.coarse_iterations; }))
+          held_timed_out = true;
         ++slow_calls;
       }
     }
@@ -235,10 +240,10 @@ TEST(OutfitFit, AStartGroupThatIsHeldUpDoesNotHoldBackTheOther) {
   Snapshot<OutfitFitState> snap;
   auto res = fit_outfit_code(drape, 8, cam, mask, dm, opt, nullptr, &snap);
   if (threads < 2) at::set_num_threads(threads);
+  EXPECT_FALSE(held_timed_out) << "the groups ran in lockstep: the free group waited for the held one";
   EXPECT_EQ(fast_calls, 40);
   EXPECT_EQ(slow_calls, 40);
-  EXPECT_GE(slow_when_fast_done, 0);
-  EXPECT_LT(slow_when_fast_done, 30) << "the groups ran in lockstep";
+  EXPECT_EQ(slow_when_fast_done, 0) << "the groups ran in lockstep";
   EXPECT_EQ(res.loss_curve.size(), 40u);
   EXPECT_EQ(res.iterations, 40);
   EXPECT_GE(snap.generation(), 40u);  // the preview changed at least once per iteration of a group

@@ -7,7 +7,6 @@
 #include <unistd.h>
 
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -209,13 +208,16 @@ TEST(SessionTarget, TheOutputFolderIsCheckedBeforeTheWork) {
   EXPECT_TRUE(has(error_of([&] { check_session_folder_target(file + "/below"); }), "file"));
   EXPECT_EQ(error_of([&] { check_session_folder_target((tmp.dir / "new" / "deeper").string()); }), "");
   EXPECT_EQ(error_of([&] { check_session_folder_target((tmp.dir / "other" / "s").string()); }), "");
-  // `fit` refuses an --out that is a file at once, not after the fit.
+  // `fit` refuses an --out that is a file at once, not after the fit. Its inputs are unreadable (a
+  // 1-byte text file as the photo, keypoints and mask), so any work begun before the check would
+  // end in that input's error instead: the --out error, and no other, shows the order.
   int rc = 0;
-  const auto t0 = std::chrono::steady_clock::now();
   const std::string out = run_cli("fit --image " + file + " --keypoints " + file + " --mask " + file + " --out " + file, &rc);
   EXPECT_EQ(rc, 1) << out;
   EXPECT_TRUE(has(out, file + ": is a file")) << out;
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
+  EXPECT_FALSE(has(out, "image")) << out;
+  EXPECT_FALSE(has(out, "keypoints")) << out;
+  EXPECT_FALSE(has(out, "JSON")) << out;
 }
 
 TEST(BodyParamsCheck, NonFiniteAndAbsurdValuesAreErrorsOrClamped) {

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <string>
 
+#include <zlib.h>
+
 #include "core/garment/cloth3d.h"
 #include "core/util/files.h"
 #include "tests/temp_dir.h"
@@ -59,5 +61,74 @@ TEST(GarmentFuzzFindings, InfoMatDeclaringHugeDimsIsRefusedBeforeMatioReadsIt) {
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
   EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte 128 declares a 3113851296-byte subelement"),
             std::string::npos)
+      << e;
+}
+
+namespace {
+
+// A 2-frame info.mat as write_cloth3d_info writes it, with the dims of the struct field 'trans'
+// (3, 2) replaced by (3113851296, 63): 196 billion doubles, 1.5 TB, in a 2 KB file (the
+// cloth3d_info fuzz target's second finding: a field nested in the 'info' struct, which the
+// top-level tag check did not reach; matio asked malloc for the 1.5 TB before reading the data).
+std::string info_mat_with_huge_field_dims(const std::string& path) {
+  pd::Cloth3dInfo info;
+  info.num_frames = 2;
+  info.poses.assign(2 * 72, 0.1f);
+  info.shape.assign(10, 0.0f);
+  info.trans.assign(2 * 3, 0.0f);
+  info.garments = {"Top"};
+  pd::write_cloth3d_info(path, info);
+  std::string b = pd::read_file(path);
+  // The dims subelement of 'trans': miINT32 (5), 8 bytes, 3, 2 (the only (3, 2) array).
+  const uint32_t dims[4] = {5, 8, 3, 2};
+  const std::string pattern(reinterpret_cast<const char*>(dims), sizeof dims);
+  const size_t at = b.find(pattern);
+  EXPECT_NE(at, std::string::npos);
+  EXPECT_EQ(b.find(pattern, at + 1), std::string::npos);
+  if (at == std::string::npos) return b;
+  const uint32_t huge[2] = {3113851296u, 63u};
+  std::memcpy(&b[at + 8], huge, sizeof huge);
+  return b;
+}
+
+}  // namespace
+
+TEST(GarmentFuzzFindings, InfoMatFieldDeclaringHugeDimsIsRefusedBeforeMatioReadsIt) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat_field");
+  const std::string path = (tmp.dir / "info.mat").string();
+  const std::string b = info_mat_with_huge_field_dims(path);
+  pd::write_file_atomic(path, b);
+  const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  // The field's array, inside the struct at byte 128: its dims' product against its byte count.
+  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte "), std::string::npos) << e;
+  EXPECT_NE(e.find(" (in array at byte 128) declares dims (3113851296, 63) in "), std::string::npos) << e;
+}
+
+// The same struct inside a zlib-compressed element (miCOMPRESSED, as MATLAB writes by default):
+// inflated and walked the same way. The uncorrupted file, compressed, still reads.
+TEST(GarmentFuzzFindings, CompressedInfoMatIsCheckedInsideAndStillReads) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat_z");
+  const std::string path = (tmp.dir / "info.mat").string();
+  auto compress_body = [](const std::string& b) {
+    uLongf n = compressBound(static_cast<uLong>(b.size() - 128));
+    std::string z(n, '\0');
+    EXPECT_EQ(compress(reinterpret_cast<Bytef*>(&z[0]), &n, reinterpret_cast<const Bytef*>(b.data() + 128),
+                       static_cast<uLong>(b.size() - 128)),
+              Z_OK);
+    z.resize(n);
+    const uint32_t tag[2] = {15, static_cast<uint32_t>(n)};  // miCOMPRESSED
+    return b.substr(0, 128) + std::string(reinterpret_cast<const char*>(tag), sizeof tag) + z;
+  };
+  const std::string bad = info_mat_with_huge_field_dims(path);
+  const std::string good = pd::read_file(path);  // as written, before the corruption
+  pd::write_file_atomic(path, compress_body(good));
+  const pd::Cloth3dInfo ok = pd::read_cloth3d_info(path);
+  EXPECT_EQ(ok.num_frames, 2);
+  EXPECT_EQ(ok.garments, (std::vector<std::string>{"Top"}));
+  pd::write_file_atomic(path, compress_body(bad));
+  const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_NE(e.find("(in compressed element at byte 128)) declares dims (3113851296, 63) in "), std::string::npos)
       << e;
 }
