@@ -20,13 +20,28 @@ using pd::ui::testing::window_options;
 
 using pd::ui::testing::TempDir;
 
+// Frame budgets here are ceilings: a test ends as soon as what it waits for has happened. Under
+// ASan + UBSan (POINTDRAPE_SANITIZE) the fit and the drapes they wait for take 4-10x the CPU, so
+// the ceilings are 10x there; what is checked is the same.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kFrameBudgetScale = 10;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr int kFrameBudgetScale = 10;
+#else
+constexpr int kFrameBudgetScale = 1;
+#endif
+#else
+constexpr int kFrameBudgetScale = 1;
+#endif
+
 TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   TempDir tmp("pd_gui_fit");
   // A short outfit schedule keeps the test fast (the full one takes about a minute).
   std::ofstream(tmp.dir / "short.json") << R"({"starts": 2, "coarse_iterations": 8, "refine_iterations": 8, "eval_every": 4})";
   GuiOptions opt;
-  opt.frames = 6000;  // ends early (quit) once the session is open
+  opt.frames = 6000 * kFrameBudgetScale;  // ends early (quit) once the session is open
   opt.width = 1000;
   opt.height = 700;
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_fit.png");

@@ -20,10 +20,27 @@ using pd::ui::testing::have_display;
 using pd::ui::testing::max_abs_diff;
 using pd::ui::testing::window_options;
 
+// Frame budgets here are ceilings: a test ends as soon as what it waits for has happened. Under
+// ASan + UBSan (POINTDRAPE_SANITIZE) the fit and the drapes they wait for take 4-10x the CPU, so
+// the ceilings are 10x there; what is checked is the same.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kFrameBudgetScale = 10;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr int kFrameBudgetScale = 10;
+#else
+constexpr int kFrameBudgetScale = 1;
+#endif
+#else
+constexpr int kFrameBudgetScale = 1;
+#endif
+
 
 TEST(GuiOutfit, CodeChangesRedrapeLiveOnTheWorker) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
-  const int frames = 160;
+  // 80 frames of slider drag, then frames for the last drape to land (it must, by the end).
+  const int drag_frames = 80;
+  const int frames = drag_frames + 80 * kFrameBudgetScale;
   std::vector<float> first_points, first_code, final_code;
   GuiOptions opt = window_options(frames, 1100, 760);
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_outfit.png");
@@ -38,12 +55,12 @@ TEST(GuiOutfit, CodeChangesRedrapeLiveOnTheWorker) {
       first_points = s.outfit.points;
       first_code = s.outfit.code;
     }
-    if (i < frames / 2) {  // "drag" slider z0 from -0.9 to 0.9, one new value per frame
+    if (i < drag_frames) {  // "drag" slider z0 from -0.9 to 0.9, one new value per frame
       std::vector<float> c = s.outfit.code;
-      c[0] = -0.9f + 1.8f * i / (frames / 2);
+      c[0] = -0.9f + 1.8f * i / drag_frames;
       set_outfit_code(s, c);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the drag lasts >= 0.4 s however fast frames are
-    } else if (i == frames / 2) {
+    } else if (i == drag_frames) {
       // Release the slider on a training outfit (a dress when the model has one), else a hand-set code.
       const auto& classes = s.outfit.model.training_classes;
       const auto dress = std::find(classes.begin(), classes.end(), "dress");
