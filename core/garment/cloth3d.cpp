@@ -216,6 +216,7 @@ namespace {
 // matio's own checks apply. "" when all fits, else what does not.
 class Mat5Walker {
  public:
+  explicit Mat5Walker(bool swap) : swap_(swap) {}  // swap: a big-endian file ("MI")
   std::string problem;
 
   // The elements in b[p, end), `where` says where b came from (the file, or an inflated element).
@@ -240,10 +241,11 @@ class Mat5Walker {
   static constexpr int kMaxDepth = 32;
   static constexpr size_t kMaxInflated = size_t(256) << 20;
 
-  static uint32_t u32(const std::string& b, size_t at) {
+  bool swap_;
+  uint32_t u32(const std::string& b, size_t at) const {
     uint32_t v;
     std::memcpy(&v, b.data() + at, 4);
-    return v;
+    return swap_ ? __builtin_bswap32(v) : v;
   }
   // " at byte P", and " (in <container>)" inside one.
   static std::string at(const std::string& where, size_t p) {
@@ -346,15 +348,52 @@ class Mat5Walker {
   }
 };
 
-std::string mat5_problem(const std::string& b) {
-  if (b.size() < 128) return "";
-  uint16_t version;
-  std::memcpy(&version, b.data() + 124, 2);
-  // Little-endian v5 only ("IM", version 0x0100); others (v7.3 HDF5, big-endian) are matio's to judge.
-  if (b[126] != 'I' || b[127] != 'M' || version != 0x0100) return "";
-  Mat5Walker w;
-  w.elements(b, 128, b.size(), "", 0);
-  return w.problem;
+// A file without a v5 header is read by matio as MATLAB v4: records of a 20-byte header (type,
+// rows, columns, imaginary flag, name length: int32 in the byte order the type's M digit says),
+// the name, then the data. matio allocates the name's length before reading it (a 174-byte file
+// declaring a 775 MB name took over a second under ASan): the name and the data must fit in the
+// file. A first word that is no v4 type in either byte order is left to matio, which refuses it.
+std::string mat4_problem(const std::string& b) {
+  for (size_t p = 0; p + 20 <= b.size();) {
+    uint32_t h[5];
+    std::memcpy(h, b.data() + p, sizeof h);
+    auto valid = [](uint32_t t) { return t < 5000 && (t / 100) % 10 == 0 && (t / 10) % 10 <= 5 && t % 10 <= 2; };
+    if (!valid(h[0])) {
+      for (uint32_t& v : h) v = __builtin_bswap32(v);
+      if (!valid(h[0])) return "";
+    }
+    const size_t left = b.size() - p - 20;
+    if (h[4] > left)
+      return "MATLAB v4 record at byte " + std::to_string(p) + " declares a " + std::to_string(h[4]) + "-byte name in " +
+             std::to_string(left) + " bytes";
+    static const size_t kElementBytes[6] = {8, 4, 4, 2, 2, 1};  // the P digit: double, single, int32, int16, uint16, uint8
+    size_t bytes = kElementBytes[(h[0] / 10) % 10];
+    if (__builtin_mul_overflow(bytes, static_cast<size_t>(h[1]), &bytes) ||
+        __builtin_mul_overflow(bytes, static_cast<size_t>(h[2]), &bytes) ||
+        __builtin_mul_overflow(bytes, static_cast<size_t>(h[3] ? 2 : 1), &bytes) || bytes > left - h[4])
+      return "MATLAB v4 record at byte " + std::to_string(p) + " declares " + std::to_string(h[1]) + " x " +
+             std::to_string(h[2]) + (h[3] ? " complex" : "") + " values in " + std::to_string(left - h[4]) + " bytes";
+    p += 20 + h[4] + bytes;
+  }
+  return "";
+}
+
+// What matio would be asked to allocate beyond the file, walked before matio opens it: v5 files
+// (either byte order) element by element; v7.3 files (HDF5) are left to HDF5 and matio; anything
+// else as matio reads it, v4 records.
+std::string mat_problem(const std::string& b) {
+  if (b.size() >= 128 && ((b[126] == 'I' && b[127] == 'M') || (b[126] == 'M' && b[127] == 'I'))) {
+    const bool swap = b[126] == 'M';
+    const unsigned version = swap ? (static_cast<unsigned char>(b[124]) << 8) | static_cast<unsigned char>(b[125])
+                                  : (static_cast<unsigned char>(b[125]) << 8) | static_cast<unsigned char>(b[124]);
+    if (version == 0x0200) return "";
+    if (version == 0x0100) {
+      Mat5Walker w(swap);
+      w.elements(b, 128, b.size(), "", 0);
+      return w.problem;
+    }
+  }
+  return mat4_problem(b);
 }
 }  // namespace
 
@@ -367,7 +406,7 @@ Cloth3dInfo read_cloth3d_info(const std::string& path) {
   if (size == 0) throw_error(path, "the file is empty (0 bytes; expected a MATLAB .mat file with poses, shape, trans, outfit)");
   // A MATLAB v5 file starts with a 128-byte header (v7.3 files are HDF5 with the same header).
   if (size < 128) throw_error(path, "not a readable MATLAB .mat file (" + std::to_string(size) + " bytes, shorter than the 128-byte header)");
-  if (const std::string bad = mat5_problem(read_file(path)); !bad.empty())
+  if (const std::string bad = mat_problem(read_file(path)); !bad.empty())
     throw_error(path, "corrupt MATLAB .mat file (" + bad + ")");
   MatFile f;
   f.m = Mat_Open(path.c_str(), MAT_ACC_RDONLY);

@@ -132,3 +132,30 @@ TEST(GarmentFuzzFindings, CompressedInfoMatIsCheckedInsideAndStillReads) {
   EXPECT_NE(e.find("(in compressed element at byte 128)) declares dims (3113851296, 63) in "), std::string::npos)
       << e;
 }
+
+// A file without a v5 header is read by matio as MATLAB v4, whose record header declares the
+// name's length: matio allocated it before reading (the cloth3d_info target's third finding: a
+// 174-byte file declaring a 775 MB name, over 1 s under ASan). Name and data are checked against
+// the file first; a well-formed v4 record still reaches matio.
+TEST(GarmentFuzzFindings, MatlabV4RecordsAreCheckedAgainstTheFileSize) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat4");
+  const std::string path = (tmp.dir / "info.mat").string();
+  auto v4 = [](uint32_t rows, uint32_t cols, uint32_t namlen, const std::string& rest) {
+    const uint32_t h[5] = {0, rows, cols, 0, namlen};  // type 0: little-endian doubles, full matrix
+    return std::string(reinterpret_cast<const char*>(h), sizeof h) + rest;
+  };
+  pd::write_file_atomic(path, v4(0, 0x4d000000u, 775233602u, std::string(154, 'x')));
+  std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (MATLAB v4 record at byte 0 declares a 775233602-byte name in 154 bytes)"),
+            std::string::npos)
+      << e;
+  pd::write_file_atomic(path, v4(100000, 100000, 6, std::string("poses\0", 6) + std::string(200, '\0')));
+  e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_NE(e.find("MATLAB v4 record at byte 0 declares 100000 x 100000 values in 200 bytes"), std::string::npos) << e;
+  // 72 x 1 doubles named "poses", whole: past the check, and matio reads it (no 'shape' follows).
+  pd::write_file_atomic(path, v4(72, 1, 6, std::string("poses\0", 6) + std::string(72 * 8, '\0')));
+  e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_EQ(e.find("corrupt MATLAB"), std::string::npos) << e;
+  EXPECT_NE(e.find(path), std::string::npos) << e;
+}
