@@ -148,12 +148,22 @@ bool have_matio() { return true; }
 namespace {
 struct MatFile {
   mat_t* m = nullptr;
+  MatFile() = default;
+  MatFile(const MatFile&) = delete;
+  MatFile& operator=(const MatFile&) = delete;
   ~MatFile() {
     if (m) Mat_Close(m);
   }
 };
+// Owns one variable. Movable, not copyable: the top-level fields are kept in a vector, whose growth
+// copied the raw pointer and freed it with the old element (a use after free, then a double free,
+// for a file whose fields are top-level variables: found under ASan).
 struct MatVar {
   matvar_t* v = nullptr;
+  MatVar() = default;
+  MatVar(const MatVar&) = delete;
+  MatVar& operator=(const MatVar&) = delete;
+  MatVar(MatVar&& o) noexcept : v(o.v) { o.v = nullptr; }
   ~MatVar() {
     if (v) Mat_VarFree(v);
   }

@@ -136,7 +136,9 @@ TEST(GarmentFuzzFindings, CompressedInfoMatIsCheckedInsideAndStillReads) {
 // A file without a v5 header is read by matio as MATLAB v4, whose record header declares the
 // name's length: matio allocated it before reading (the cloth3d_info target's third finding: a
 // 174-byte file declaring a 775 MB name, over 1 s under ASan). Name and data are checked against
-// the file first; a well-formed v4 record still reaches matio.
+// the file first; a well-formed v4 record still reaches matio. (Its fields are top-level variables,
+// the reader's second way in: keeping them in a vector freed the first one when the vector grew, a
+// use after free and a double free that ASan reported here.)
 TEST(GarmentFuzzFindings, MatlabV4RecordsAreCheckedAgainstTheFileSize) {
   if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
   const TempDir tmp("pd_fuzz_findings_mat4");
