@@ -23,8 +23,6 @@ TEST(Workflow, StepListIsInTheEnumsOrder) {
   const auto& steps = workflow_steps();
   ASSERT_EQ(static_cast<int>(steps.size()), kStepCount);
   for (int i = 0; i < kStepCount; ++i) EXPECT_EQ(static_cast<int>(steps[i].step), i);
-  // Steps without controls yet are shown disabled.
-  EXPECT_FALSE(workflow_step(Step::Appearance).draw);
-  EXPECT_TRUE(workflow_step(Step::Export).draw);
-  EXPECT_TRUE(workflow_step(Step::PoseShape).draw);
+  // Every step has its controls (a step without them would be shown disabled).
+  for (const auto& st : steps) EXPECT_TRUE(st.draw) << step_name(st.step);
 }
