@@ -26,12 +26,22 @@ std::string appearance_out(const AppState& s) {
   return (dir.parent_path() / (dir.filename().string() + ".appearance.pt")).string();
 }
 
-bool appearance_can_resume(const AppState& s) {
+bool appearance_can_resume(AppState& s) {
+  std::string out;
   try {
-    return fs::exists(appearance_out(s) + ".ckpt");
+    out = appearance_out(s);
   } catch (const Error&) {
     return false;
   }
+  AppearanceRun& a = s.appearance;
+  const bool running = a.job.running();
+  if (out != a.resume_checked_out || running != a.resume_checked_running) {
+    std::error_code ec;
+    a.resume_available = fs::exists(out + ".ckpt", ec);
+    a.resume_checked_out = out;
+    a.resume_checked_running = running;
+  }
+  return a.resume_available;
 }
 
 void start_appearance(AppState& s, bool resume) {

@@ -37,6 +37,8 @@ struct AppearanceRun {
   std::string running_out;          // the file the running / last job writes
   std::string last_summary, last_error;
   std::string pending_summary;     // written by the job, taken when it ends
+  std::string resume_checked_out;  // appearance_can_resume's cache: the output checked,
+  bool resume_checked_running = false, resume_available = false;  // the job's state then, the answer
   bool reported = true;
   std::shared_ptr<Snapshot<CapturePreview>> previews;  // before `job`: the job's thread ends first
   Job job;
@@ -50,7 +52,9 @@ std::string appearance_out(const AppState& s);
 // no session is given, or the numbers are out of range.
 void start_appearance(AppState& s, bool resume);
 void cancel_appearance(AppState& s);
-bool appearance_can_resume(const AppState& s);  // the output's checkpoint exists
+// The output's checkpoint exists. Looked up on disk only when the output path or the job's
+// running state changed since the last call (the panel asks every frame).
+bool appearance_can_resume(AppState& s);
 // Once per frame: takes the trainer's previews; at the end the summary (or the error modal) and
 // the appearance opened in the neural view.
 void update_appearance(AppState& s);

@@ -91,15 +91,7 @@ Camera neural_camera(const Camera& view, int long_side) {
   const int lw = std::max(view.width, view.height);
   const double k = double(long_side) / std::max(1, lw);
   const int w = std::max(8, int(std::lround(view.width * k))), h = std::max(8, int(std::lround(view.height * k)));
-  const double kx = double(w) / view.width, ky = double(h) / view.height;
-  Camera c = view;
-  c.fx *= kx;
-  c.fy *= ky;
-  c.cx = (view.cx + 0.5) * kx - 0.5;
-  c.cy = (view.cy + 0.5) * ky - 0.5;
-  c.width = w;
-  c.height = h;
-  return c;
+  return view.resized(w, h);
 }
 
 // ------------------------------------------------------------------ state

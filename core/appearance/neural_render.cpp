@@ -111,15 +111,7 @@ NeuralImages render_at_captured_scale(const Appearance& a, const std::vector<uns
   const double k = want > 0 ? have / want : 1.0;
   if (k >= 0.8) return decode(a, neural_input(a, faces, s, camera));
   const int w = std::max(16, int(std::lround(camera.width * k))), h = std::max(16, int(std::lround(camera.height * k)));
-  const double kx = double(w) / camera.width, ky = double(h) / camera.height;
-  Camera small = camera;
-  small.fx *= kx;
-  small.fy *= ky;
-  small.cx = (camera.cx + 0.5) * kx - 0.5;
-  small.cy = (camera.cy + 0.5) * ky - 0.5;
-  small.width = w;
-  small.height = h;
-  NeuralImages im = decode(a, neural_input(a, faces, s, small));
+  NeuralImages im = decode(a, neural_input(a, faces, s, camera.resized(w, h)));
   namespace F = torch::nn::functional;
   const auto up = F::InterpolateFuncOptions()
                       .size(std::vector<int64_t>{camera.height, camera.width})

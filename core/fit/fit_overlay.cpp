@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "core/fit/soft_render.h"
+#include "core/fit/visibility.h"
 
 namespace pd {
 
@@ -25,6 +26,14 @@ ImageU8 render_fit_overlay(const Body& body, const BodyParams& params, const Cam
   std::vector<SoftPoints> plist;
   if (!points.empty()) plist.push_back(pts);
   return soft_render(camera, {mesh}, plist, background, {90, 90, 90}).rgb;
+}
+
+ImageU8 render_fit_overlay(const Body& body, const BodyParams& params, const Camera& camera,
+                           const std::vector<float>& points, const ImageU8* background) {
+  std::vector<uint8_t> visible;
+  if (!points.empty())
+    visible = visible_points(points, rasterize_depth(body.pose(params).vertices, body.faces(), camera), camera, 2.5e-3);
+  return render_fit_overlay(body, params, camera, points, visible, background);
 }
 
 }  // namespace pd

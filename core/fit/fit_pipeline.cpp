@@ -249,13 +249,7 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
              s.seconds_outfit, " s");
   }
   // Overlay at the body-fit crop: visibility recomputed at that resolution.
-  std::vector<uint8_t> vis_crop;
-  if (!s.points.empty()) {
-    PosedBody posed = body.pose(s.body);
-    DepthMap depth = rasterize_depth(posed.vertices, faces_of(body), s.camera);
-    vis_crop = visible_points(s.points, depth, s.camera, 2.5e-3);
-  }
-  s.overlay = render_fit_overlay(body, s.body, s.camera, s.points, vis_crop, &crop_image);
+  s.overlay = render_fit_overlay(body, s.body, s.camera, s.points, &crop_image);
   s.seconds = seconds_since(t0);
   return s;
 }

@@ -696,12 +696,7 @@ FitSession run_video_fit(const VideoFitRequest& req, JobContext* ctx, Snapshot<B
   {
     const ImageU8 image = seq.read(rw.position);
     const ImageU8 crop_image = apply_crop(image, s.crop);
-    std::vector<uint8_t> vis_crop;
-    if (!s.points.empty()) {
-      const PosedBody posed = body.pose(s.body);
-      vis_crop = visible_points(s.points, rasterize_depth(posed.vertices, body.faces(), s.camera), s.camera, 2.5e-3);
-    }
-    s.overlay = render_fit_overlay(body, s.body, s.camera, s.points, vis_crop, &crop_image);
+    s.overlay = render_fit_overlay(body, s.body, s.camera, s.points, &crop_image);
   }
   v.seconds = seconds_since(t0);
   s.seconds = v.seconds;

@@ -75,6 +75,18 @@ Camera Camera::transformed(double scale, double dx, double dy, int new_width, in
   return c;
 }
 
+Camera Camera::resized(int new_width, int new_height) const {
+  const double kx = double(new_width) / width, ky = double(new_height) / height;
+  Camera c = *this;
+  c.fx *= kx;
+  c.fy *= ky;
+  c.cx = (cx + 0.5) * kx - 0.5;
+  c.cy = (cy + 0.5) * ky - 0.5;
+  c.width = new_width;
+  c.height = new_height;
+  return c;
+}
+
 nlohmann::json camera_to_json(const Camera& c) {
   return {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx},
           {"cy", c.cy},       {"R", c.R},           {"t", c.t},   {"convention", "opencv: X_cam = R X_world + t"}};

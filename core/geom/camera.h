@@ -42,6 +42,9 @@ struct Camera {
   std::array<double, 3> unproject(double u, double v, double z_cam) const;
   // Same camera for an image resized by `scale` and shifted by (dx, dy): u' = scale*u + dx.
   Camera transformed(double scale, double dx, double dy, int new_width, int new_height) const;
+  // Same camera for the whole image resampled to new_width x new_height (each axis scaled on
+  // its own, pixel centres kept: u' = (u + 0.5) * new_width / width - 0.5).
+  Camera resized(int new_width, int new_height) const;
 };
 
 nlohmann::json camera_to_json(const Camera& c);

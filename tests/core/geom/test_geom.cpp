@@ -37,6 +37,20 @@ TEST(Camera, UnprojectInvertsProject) {
   EXPECT_NEAR(q[2], 2.0, 1e-12);
 }
 
+TEST(Camera, ResizedKeepsEveryPointOnTheSamePlaceOfTheImage) {
+  const pd::Camera c = test_camera();
+  const pd::Camera r = c.resized(32, 36);  // x halved, y three quarters
+  EXPECT_EQ(r.width, 32);
+  EXPECT_EQ(r.height, 36);
+  for (auto X : {std::array<double, 3>{0, 0, 0}, {0.3, -0.2, 0.4}, {-0.5, 0.6, -0.3}}) {
+    const auto p = c.project(X), q = r.project(X);
+    // Pixel centres map to pixel centres: the same fraction of the image from its left/top edge.
+    EXPECT_NEAR((q[0] + 0.5) / 32, (p[0] + 0.5) / 64, 1e-12);
+    EXPECT_NEAR((q[1] + 0.5) / 36, (p[1] + 0.5) / 48, 1e-12);
+    EXPECT_NEAR(q[2], p[2], 1e-12);
+  }
+}
+
 TEST(Camera, LookAtSeesItsTargetAtTheCentreWithWorldUpOnTop) {
   // From the front it is the front view; from above and to the side the target stays centred.
   const pd::Camera f = pd::Camera::look_at(64, 48, 100.0, {0, 1, 5}, {0, 1, 0});
