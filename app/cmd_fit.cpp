@@ -1,4 +1,5 @@
-// Subcommands: fit-body, fit, retarget, make-sample, make-capture, eval-geometry; bench fit-body, bench fit-outfit.
+// Subcommands: fit-body, fit, retarget, make-sample, make-capture, eval-geometry; bench fit-body, bench fit-outfit,
+// bench photo-set.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include "core/eval/fit_bench.h"
 #include "core/eval/make_capture.h"
 #include "core/eval/make_sample.h"
+#include "core/eval/photo_set.h"
 #include "core/fit/body_params_check.h"
 #include "core/fit/fit_session.h"
 #include "core/fit/retarget.h"
@@ -116,9 +118,12 @@ void add_fit_commands(Commands& c) {
       FitSession session;
       run_with_progress_bar("fit", [&](JobContext& ctx) { session = run_fit(o->req, &ctx); });
       save_session(o->out, session);
-      std::printf("fit: reprojection %.2f px, mask IoU %.3f, body %.2f s, outfit %.2f s; session %s\n",
-                  session.reproj_px, session.mask_iou, session.seconds_body, session.seconds_outfit, o->out.c_str());
+      std::printf("fit: reprojection %.2f px, mask IoU %.3f (%.1f%% of the outfit's pixels outside the mask), body %.2f s, "
+                  "outfit %.2f s; session %s\n",
+                  session.reproj_px, session.mask_iou, 100.0 * session.outside_mask, session.seconds_body,
+                  session.seconds_outfit, o->out.c_str());
       nlohmann::json j = {{"reproj_px", session.reproj_px}, {"mask_iou", session.mask_iou},
+                          {"outside_mask", session.outside_mask},
                           {"seconds", session.seconds}, {"session", o->out}};
       std::printf("%s\n", j.dump().c_str());
     });
@@ -196,6 +201,9 @@ void add_fit_commands(Commands& c) {
     s->add_option("--outfits", o->max_outfits, "Evaluate at most this many outfits (0 = all)");
     s->add_option("--poses", o->max_poses, "Unseen poses per outfit (0 = all but the fitting one)");
     s->add_flag("--true-body", *gt_body, "Use the true body of the fitting image instead of fitting it");
+    s->add_option("--sharpen-strength", o->sharpen_strength,
+                  "Step of the sharpened prediction reported beside the raw one (0..1, 1 = onto its local surfaces)")
+        ->check(CLI::Range(0.0, 1.0));
     s->add_flag("--json", *json, "Print one JSON object");
     s->callback([o, json, gt_body] {
       o->fit_body = !*gt_body;
@@ -210,6 +218,24 @@ void add_fit_commands(Commands& c) {
           std::printf("  %-12s %.3g (baseline %.3g)\n", k.c_str(), v["chamfer_m2"].get<double>(),
                       v["baseline_chamfer_m2"].get<double>());
       }
+    });
+  }
+  {
+    auto o = std::make_shared<PhotoSetOptions>();
+    auto no_person = std::make_shared<bool>(false);
+    CLI::App* s = c.bench.add_subcommand(
+        "photo-set", "The fit over a set of real photos (photo_set.json): per-photo and mean mask IoU, keypoint error (JSON)");
+    s->add_option("--set", o->set_dir, "Folder with photo_set.json (assets/devset/make_devset.py builds one)")->required();
+    s->add_option("--only", o->only, "Only these photos (names, comma-separated)");
+    s->add_flag("--no-person-masks", *no_person, "Ignore the photos' person masks (no silhouette term in the body fit)");
+    s->add_option("--body-config", o->body_config, "Body-fit config (default assets/configs/fit_body.json)");
+    s->add_option("--outfit-config", o->outfit_config, "Outfit-fit config (default assets/configs/fit_outfit.json)");
+    s->add_option("--overlays", o->overlays, "Write each photo's overlay (fitted body + visible points) into this folder");
+    s->callback([o, no_person] {
+      o->person_masks = !*no_person;
+      nlohmann::json j;
+      run_with_progress_bar("photo-set", [&](JobContext& ctx) { j = bench_photo_set(*o, &ctx); });
+      std::printf("%s\n", j.dump(1).c_str());
     });
   }
   {

@@ -52,7 +52,7 @@ void add_mocap_commands(Commands& c) {
 
   auto so = std::make_shared<FitStressOptions>();
   CLI::App* b = c.bench.add_subcommand(
-      "fit-stress", "Body fit on the bundled sample with keypoints dropped and confidences perturbed, per pose prior (JSON)");
+      "fit-stress", "Body fit on the bundled sample with keypoints dropped and confidences perturbed, and on turned views of its true body, per pose prior (JSON)");
   b->add_option("--trials", so->trials, "Damaged keypoint sets")->check(CLI::PositiveNumber);
   b->add_option("--drop", so->drop, "Fraction of the detected keypoints dropped per trial")->check(CLI::Range(0.0, 0.95));
   b->add_option("--conf-noise", so->conf_noise, "Confidences multiplied by U(1 - x, 1)")->check(CLI::Range(0.0, 1.0));
@@ -61,6 +61,9 @@ void add_mocap_commands(Commands& c) {
   b->add_option("--sample", so->sample_dir, "Sample folder (sample.png, sample_mask.png, sample_keypoints.json, sample_truth.json)");
   b->add_option("--mocap", so->mocap, "Mocap pose file for the mocap prior (default: the config's pose_prior_mocap)");
   b->add_option("--mix", so->mix, "Synthetic poses mixed into the mocap prior (default: the config's)");
+  b->add_option("--views", so->view_yaws_deg,
+                 "Turned views of the true body to fit from its visible keypoints, degrees (0 front, 90 its left, 180 back)");
+  b->add_option("--view-trials", so->view_trials, "Damaged keypoint sets per turned view")->check(CLI::NonNegativeNumber);
   b->callback([so] { std::printf("%s\n", bench_fit_stress(*so).dump(1).c_str()); });
 }
 

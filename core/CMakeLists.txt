@@ -29,11 +29,16 @@ target_compile_definitions(pd_util PRIVATE
   POINTDRAPE_INSTALL_ASSETS="${POINTDRAPE_INSTALL_ASSETS}"
   POINTDRAPE_VERSION="${PROJECT_VERSION}")
 
-# geom: plain C++ (the pinhole camera, axis-angle rotations, the CPU rasteriser) - no torch.
+# geom: plain C++ (the pinhole camera, axis-angle rotations, the CPU rasteriser, the point index
+# and a cloud's local planes) - no torch.
 file(GLOB PD_GEOM_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/geom/*.cpp)
 add_library(pd_geom STATIC ${PD_GEOM_SRC})
 target_include_directories(pd_geom PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(pd_geom PUBLIC pd_util)
+# The point index (nanoflann) and the clouds' local planes (Eigen): both header-only.
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_path(PD_NANOFLANN_INCLUDE nanoflann.hpp REQUIRED)
+target_include_directories(pd_geom PRIVATE ${PD_NANOFLANN_INCLUDE})
+target_link_libraries(pd_geom PUBLIC pd_util PRIVATE Eigen3::Eigen)
 target_compile_options(pd_geom PRIVATE -Wall -Wextra)
 
 pd_stage(pd_io io pd_util pd_geom ZLIB::ZLIB)

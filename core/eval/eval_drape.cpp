@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/drape/drape_data.h"
+#include "core/geom/cloud_surface.h"
 #include "core/util/error.h"
 #include "core/util/job.h"
 
@@ -17,6 +18,10 @@ namespace pd {
 using nlohmann::json;
 
 namespace {
+std::vector<float> cloud_vector(const torch::Tensor& c) {  // (1,N,3) -> N*3
+  const torch::Tensor x = c.reshape({-1}).to(torch::kFloat32).contiguous();
+  return std::vector<float>(x.data_ptr<float>(), x.data_ptr<float>() + x.numel());
+}
 // The key path of the first null or non-finite number in `j` ("" when there is none).
 std::string first_non_finite(const json& j, const std::string& at = "") {
   if (j.is_null()) return at.empty() ? "(the result)" : at;
@@ -42,6 +47,7 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
   net->eval();
   auto groups = rows_by_outfit(holdout);
   std::map<std::string, std::pair<double, int64_t>> per_class, per_class_fit;
+  std::map<std::string, std::pair<double, double>> per_class_thickness;  // summed over samples: prediction, truth
   json per_outfit = json::array();
   double chamfer_sum = 0, emd_sum = 0, fit_chamfer_sum = 0;
   int64_t samples = 0, outfits = 0, fit_samples = 0;
@@ -82,6 +88,11 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
       auto& pc = per_class[holdout.outfit_classes[k]];
       pc.first += c;
       pc.second += 1;
+      if (opt.thickness_neighbours > 0 && torch::isfinite(pred).all().item<bool>()) {  // NaN: flagged by the Chamfer
+        auto& th = per_class_thickness[holdout.outfit_classes[k]];
+        th.first += cloud_thickness(cloud_vector(pred), opt.thickness_neighbours);
+        th.second += cloud_thickness(cloud_vector(b.target), opt.thickness_neighbours);
+      }
       if (opt.emd) {
         const int64_t P = std::min<int64_t>({pred.size(1), b.target.size(1), static_cast<int64_t>(opt.emd_points)});
         torch::Tensor a = pred.size(1) > P ? pred.index_select(1, torch::randperm(pred.size(1)).narrow(0, 0, P)) : pred;
@@ -115,6 +126,21 @@ std::string eval_drape(DrapeModel& model, const DrapeData& holdout, const DrapeE
   out["fit_chamfer_m2"] = fit_chamfer_sum / fit_samples;
   out["per_class_fit_chamfer_m2"] = pf;
   out["per_class_samples"] = pn;
+  if (opt.thickness_neighbours > 0) {
+    json tp = json::object(), tt = json::object(), tr = json::object();
+    for (auto& [cls, v] : per_class_thickness) {
+      const double n = double(per_class.at(cls).second);
+      tp[cls] = v.first / n;
+      tt[cls] = v.second / n;
+      tr[cls] = v.second > 0 ? v.first / v.second : 0.0;
+    }
+    out["per_class_thickness_m"] = tp;
+    out["per_class_true_thickness_m"] = tt;
+    out["per_class_thickness_ratio"] = tr;
+    out["thickness_convention"] = "median over points of the RMS distance of each point's " +
+                                  std::to_string(opt.thickness_neighbours) +
+                                  " nearest points (itself included) to their best-fit plane; mean over samples";
+  }
   out["worst_class_chamfer_m2"] = worst;
   out["per_outfit"] = per_outfit;
   if (opt.emd) {

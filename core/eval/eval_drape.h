@@ -17,6 +17,7 @@ struct DrapeEvalOptions {
   AuctionOptions emd_eval{0.002f, 300};
   int emd_points = 2048; // EMD on this many points sampled from each cloud (the auction is O(N^2) per round)
   int max_outfits = 0;   // 0 = all
+  int thickness_neighbours = 16;  // k of the cloud thickness (core/geom/cloud_surface.h); 0 = not measured
 };
 // Held-out evaluation (see `pointdrape eval-drape`): JSON with chamfer_m2 (mean
 // over samples of mean squared NN distance each way, summed over both

@@ -13,6 +13,7 @@
 #include "core/fit/soft_render.h"
 #include "core/fit/visibility.h"
 #include "core/garment/dataset_io.h"
+#include "core/geom/cloud_surface.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
 
@@ -140,8 +141,11 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
 
   struct Acc {
     double ours = 0, base = 0;
+    double ours_sharp = 0;                          // the prediction projected onto its local planes
+    double thick_ours = 0, thick_sharp = 0, thick_true = 0;  // cloud thickness (cloud_surface.h), m
     int samples = 0, outfits = 0;
   };
+  double sharpen_seconds = 0;
   std::map<std::string, Acc> per_class;
   Acc all;
   nlohmann::json outfits = nlohmann::json::array();
@@ -212,26 +216,38 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
     }
     // Unseen poses: the true bodies of the other samples.
     size_t last = o.max_poses > 0 ? std::min(od.samples.size(), size_t(o.max_poses) + 1) : od.samples.size();
-    double ours = 0, bl = 0;
+    double ours = 0, bl = 0, sharp = 0, th_ours = 0, th_sharp = 0, th_true = 0;
     int n = 0;
     for (size_t j = 1; j < last; ++j) {
       BodyParams pj = params_of(od.samples[j]);
-      ours += chamfer_m2(drape_outfit(model, body, pj, of.code), od.samples[j].points);
+      const std::vector<float> pred = drape_outfit(model, body, pj, of.code);
+      ours += chamfer_m2(pred, od.samples[j].points);
       bl += chamfer_m2(apply_offset_baseline(body, pj, base), od.samples[j].points);
+      const auto ts = std::chrono::steady_clock::now();
+      const std::vector<float> sharpened = project_to_local_surfaces(pred, o.sharpen_neighbours, o.sharpen_strength);
+      sharpen_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
+      sharp += chamfer_m2(sharpened, od.samples[j].points);
+      th_ours += cloud_thickness(pred, o.thickness_neighbours);
+      th_sharp += cloud_thickness(sharpened, o.thickness_neighbours);
+      th_true += cloud_thickness(od.samples[j].points, o.thickness_neighbours);
       ++n;
     }
     if (n == 0) continue;
     Acc& c = per_class[od.garment_class];
-    c.ours += ours;
-    c.base += bl;
-    c.samples += n;
-    c.outfits += 1;
-    all.ours += ours;
-    all.base += bl;
-    all.samples += n;
-    all.outfits += 1;
+    for (Acc* a : {&c, &all}) {
+      a->ours += ours;
+      a->base += bl;
+      a->ours_sharp += sharp;
+      a->thick_ours += th_ours;
+      a->thick_sharp += th_sharp;
+      a->thick_true += th_true;
+      a->samples += n;
+      a->outfits += 1;
+    }
     outfits.push_back({{"id", od.id}, {"class", od.garment_class}, {"chamfer_m2", ours / n},
-                       {"baseline_chamfer_m2", bl / n}, {"mask_iou", of.mask_iou}, {"poses", n}});
+                       {"baseline_chamfer_m2", bl / n}, {"mask_iou", of.mask_iou},
+                       {"outside_mask", of.outside_mask}, {"thickness_m", th_ours / n},
+                       {"true_thickness_m", th_true / n}, {"poses", n}});
     log_info("eval-geometry: ", od.id, " (", od.garment_class, ") chamfer ", ours / n, " m^2, baseline ", bl / n,
              " m^2, IoU ", of.mask_iou);
   }
@@ -239,10 +255,22 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
   nlohmann::json classes = nlohmann::json::object();
   for (const auto& [name, c] : per_class)
     classes[name] = {{"chamfer_m2", c.ours / c.samples}, {"baseline_chamfer_m2", c.base / c.samples},
+                     {"sharpened_chamfer_m2", c.ours_sharp / c.samples}, {"thickness_m", c.thick_ours / c.samples},
+                     {"sharpened_thickness_m", c.thick_sharp / c.samples}, {"true_thickness_m", c.thick_true / c.samples},
                      {"outfits", c.outfits}, {"samples", c.samples}};
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return {{"chamfer_m2", all.ours / all.samples},
           {"baseline_chamfer_m2", all.base / all.samples},
+          {"sharpened_chamfer_m2", all.ours_sharp / all.samples},
+          {"thickness_m", all.thick_ours / all.samples},
+          {"sharpened_thickness_m", all.thick_sharp / all.samples},
+          {"true_thickness_m", all.thick_true / all.samples},
+          {"thickness", cat("median over points of the RMS distance of each point's ", o.thickness_neighbours,
+                            " nearest points to their best-fit plane, mean over samples; sharpened: the prediction "
+                            "moved by sharpen_strength of its distance to the quadric surface of its ", o.sharpen_neighbours,
+                            " nearest points (project_to_local_surfaces)")},
+          {"sharpen_strength", o.sharpen_strength},
+          {"sharpen_ms", 1000.0 * sharpen_seconds / all.samples},
           {"per_class", classes},
           {"outfits", all.outfits},
           {"samples", all.samples},

@@ -27,6 +27,9 @@ struct EvalGeometryOptions {
   bool fit_body = true;        // false: use the true body of the fitting image
   int baseline_iterations = 150;
   double baseline_smoothness = 20.0;
+  int thickness_neighbours = 16;  // k of the cloud thickness (cloud_surface.h)
+  int sharpen_neighbours = 24;    // k of the sharpened prediction's local surfaces (project_to_local_surfaces)
+  double sharpen_strength = 1.0;  // its step: 1 = onto the local surface
 };
 
 nlohmann::json eval_geometry(const EvalGeometryOptions& options, JobContext* ctx = nullptr);

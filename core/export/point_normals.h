@@ -1,28 +1,13 @@
-// Nearest neighbours on a point cloud (a nanoflann k-d tree) and what the export builds on them:
+// What the export builds on a point cloud's nearest neighbours (core/geom/point_index.h):
 // normals by PCA of the k nearest points, the cloud's mean spacing, colours carried to the
 // nearest point. Torch-free; points are N*3 floats (metres, world frame).
 #pragma once
 #include <cstdint>
-#include <memory>
 #include <vector>
 
+#include "core/geom/point_index.h"
+
 namespace pd {
-
-class PointIndex {
- public:
-  explicit PointIndex(std::vector<float> points);  // N*3 (N >= 1)
-  ~PointIndex();
-  PointIndex(PointIndex&&) noexcept;
-  size_t size() const;
-  // The min(k, N) nearest points of `query` (3 floats), closest first: ids and squared distances.
-  void nearest(const float* query, int k, std::vector<uint32_t>& ids, std::vector<float>& dist2) const;
-  // Squared distance to the nearest point.
-  float nearest_dist2(const float* query) const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
 
 // Unit normal per point: the eigenvector of the smallest eigenvalue of the covariance of its k
 // nearest points (itself included), flipped so that dot(normal, outward_i) >= 0. `outward`: N*3

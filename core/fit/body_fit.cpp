@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -284,7 +285,10 @@ BodyFitOptions load_body_fit_options(const std::string& path_in) {
   read_opt(j, "stage_iterations", o.stage_iterations, path);
   read_opt(j, "camera_iterations", o.camera_iterations, path);
   read_opt(j, "depth_weight", o.depth_weight, path);
-  read_opt(j, "flip_shoulder_px", o.flip_shoulder_px, path);
+  read_opt(j, "init_yaws_deg", o.init_yaws_deg, path);
+  if (o.init_yaws_deg.empty() || o.init_yaws_deg.size() > 8) throw_error(path + ": key 'init_yaws_deg'", "expected 1..8 angles");
+  for (double y : o.init_yaws_deg)
+    if (!std::isfinite(y)) throw_error(path + ": key 'init_yaws_deg'", "expected finite angles (degrees)");
   read_opt(j, "silhouette_vertices", o.silhouette_vertices, path);
   read_opt(j, "pose_prior_components", o.pose_prior_components, path);
   read_opt(j, "pose_prior_samples", o.pose_prior_samples, path);
@@ -371,8 +375,9 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
   long evaluations = 0;
   log_debug("body fit: set-up (pose prior, reduced model) ",
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), " s");
-  const long total = opt.camera_iterations + opt.stage_iterations[0] + opt.stage_iterations[1] +
-                     opt.stage_iterations[2] + opt.stage_iterations[3];
+  const long total = long(start ? 1 : std::max<size_t>(1, opt.init_yaws_deg.size())) * (opt.camera_iterations +
+                     opt.stage_iterations[0] + opt.stage_iterations[1] +
+                     opt.stage_iterations[2] + opt.stage_iterations[3]);
   long done = 0;
   auto publish = [&](const FitTensors& p, int stage, double loss) {
     if (snapshot) snapshot->publish(BodyFitState{to_params(p), with_t(F.cam_, p.cam_t), stage, loss});
@@ -454,10 +459,34 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
     return run_lbfgs({p.global, p.cam_t}, opt.camera_iterations, loss_fn, p, 0);
   };
 
+  // Four stages over everything (the betas held when the start says so), from `p` in place.
+  torch::Tensor start_pose;  // (1,72) the temporal term's anchor
+  const double wt = start ? start->temporal_weight : 0.0;
+  auto run_stages = [&](FitTensors& p, double loss) {
+    for (int s = 0; s < 4; ++s) {
+      if (opt.stage_iterations[s] <= 0) continue;
+      double wp = opt.pose_prior_weights[s], ws = opt.shape_weights[s], wb = opt.bending_weights[s];
+      double wsil = opt.silhouette_weights[s];
+      auto loss_fn = [&]() {
+        auto rows = F.posed_rows(p);
+        auto l = F.data_term(rows, p.cam_t, F.w_);
+        l = l + wp * wp * prior(p.body_pose).sum() + ws * ws * p.betas.pow(2).sum() + wb * wb * Fitter::bending(p.body_pose);
+        if (F.has_sil_ && wsil > 0) l = l + wsil * F.silhouette_term(rows, p.cam_t);
+        if (start_pose.defined()) l = l + wt * (torch::cat({p.global, p.body_pose}, 1) - start_pose).pow(2).sum();
+        return l;
+      };
+      std::vector<torch::Tensor> vars{p.global, p.body_pose, p.cam_t};
+      if (!(start && start->fix_shape)) vars.push_back(p.betas);
+      loss = run_lbfgs(vars, opt.stage_iterations[s], loss_fn, p, s + 1);
+      log_debug("body fit stage ", s + 1, ": loss ", loss, " after ", evaluations, " evaluations, ",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), " s");
+    }
+    return loss;
+  };
+
   FitTensors best;
   bool flipped = false;
-  double best_loss = 0;
-  const auto& P = kp.points;
+  double loss = 0;
   if (start) {
     for (double v : start->params.pose)
       if (!std::isfinite(v)) throw_error("body fit", "the start pose is not finite");
@@ -469,48 +498,28 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
     for (int i = 0; i < std::min(F.num_betas_, 10); ++i) best.betas[0][i] = start->params.betas[i];
     best.cam_t = torch::tensor({float(start->cam_t[0]), float(start->cam_t[1]), float(start->cam_t[2])}).view({1, 3});
     done += opt.camera_iterations;
+    if (wt > 0) start_pose = torch::cat({best.global, best.body_pose}, 1).detach().clone();
+    loss = run_stages(best, 0.0);
   } else {
-    best = make_init(0.0);
-    long done_before = done;
-    best_loss = camera_stage(best);
-    if (P[2].confidence >= opt.min_confidence && P[5].confidence >= opt.min_confidence &&
-        std::hypot(P[2].x - P[5].x, P[2].y - P[5].y) < opt.flip_shoulder_px) {
-      long d = done;
-      done = done_before;
-      FitTensors alt = make_init(M_PI);
-      double l = camera_stage(alt);
-      done = d;
-      if (l < best_loss) {
-        best = alt;
+    // Each starting orientation (a turn about the vertical: facing the camera, facing away, ...)
+    // is fitted whole, the camera stage and the four stages; the lowest final loss is kept.
+    const long per_start = total / long(opt.init_yaws_deg.size());
+    double best_loss = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < opt.init_yaws_deg.size(); ++i) {
+      const double yaw_deg = opt.init_yaws_deg[i];
+      done = long(i) * per_start;
+      FitTensors cand = make_init(yaw_deg * M_PI / 180.0);
+      const double l = run_stages(cand, camera_stage(cand));
+      done = long(i + 1) * per_start;
+      log_debug("body fit: start turned ", yaw_deg, " deg: loss ", l);
+      if (std::isfinite(l) && l < best_loss) {
         best_loss = l;
-        flipped = true;
+        best = cand;
+        flipped = std::abs(std::remainder(yaw_deg, 360.0)) > 90.0;
       }
     }
-  }
-  torch::Tensor start_pose;  // (1,72) the temporal term's anchor
-  const double wt = start ? start->temporal_weight : 0.0;
-  if (start && wt > 0) start_pose = torch::cat({best.global, best.body_pose}, 1).detach().clone();
-
-  // Four stages over everything (the betas held when the start says so).
-  double loss = best_loss;
-  for (int s = 0; s < 4; ++s) {
-    if (opt.stage_iterations[s] <= 0) continue;
-    double wp = opt.pose_prior_weights[s], ws = opt.shape_weights[s], wb = opt.bending_weights[s];
-    double wsil = opt.silhouette_weights[s];
-    FitTensors& p = best;
-    auto loss_fn = [&]() {
-      auto rows = F.posed_rows(p);
-      auto l = F.data_term(rows, p.cam_t, F.w_);
-      l = l + wp * wp * prior(p.body_pose).sum() + ws * ws * p.betas.pow(2).sum() + wb * wb * Fitter::bending(p.body_pose);
-      if (F.has_sil_ && wsil > 0) l = l + wsil * F.silhouette_term(rows, p.cam_t);
-      if (start_pose.defined()) l = l + wt * (torch::cat({p.global, p.body_pose}, 1) - start_pose).pow(2).sum();
-      return l;
-    };
-    std::vector<torch::Tensor> vars{p.global, p.body_pose, p.cam_t};
-    if (!(start && start->fix_shape)) vars.push_back(p.betas);
-    loss = run_lbfgs(vars, opt.stage_iterations[s], loss_fn, p, s + 1);
-    log_debug("body fit stage ", s + 1, ": loss ", loss, " after ", evaluations, " evaluations, ",
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), " s");
+    if (!std::isfinite(best_loss)) throw_error("body fit", "no starting orientation gave a finite fit");
+    loss = best_loss;
   }
 
   BodyFitResult r;
@@ -525,7 +534,7 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
   for (size_t i = 0; i < F.kp_index_.size(); ++i) {
     int k = F.kp_index_[i];
     if (F.w_[int64_t(i)].item<float>() <= 0) continue;
-    double e = std::hypot(r.projected[k][0] - P[k].x, r.projected[k][1] - P[k].y);
+    double e = std::hypot(r.projected[k][0] - kp.points[k].x, r.projected[k][1] - kp.points[k].y);
     r.keypoint_error_px[k] = e;
     sum += e;
     ++n;

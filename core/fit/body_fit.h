@@ -1,5 +1,6 @@
 // SMPLify-style body fitting to 2D keypoints (FACTS, "Body fitting"): camera depth
-// from the torso length, translation + global orientation on the torso (flip test),
+// from the torso length, translation + global orientation on the torso, from each starting
+// orientation of init_yaws_deg (the lowest final loss kept),
 // then four stages over pose, shape and camera translation with a Geman-McClure
 // robust reprojection term, bending, shape and pose (Gaussian mixture) priors, and an
 // optional silhouette term from a person mask. Torch-free interface: GUI and CLI
@@ -37,7 +38,9 @@ struct BodyFitOptions {
   std::array<int, 4> stage_iterations{30, 30, 40, 60};  // L-BFGS iterations per stage
   int camera_iterations = 40;
   double depth_weight = 100.0;                  // keeps t_z near its torso-length estimate in the camera stage
-  double flip_shoulder_px = 25.0;               // try the flipped orientation below this shoulder distance
+  // Starting orientations (degrees about the vertical; 180 = facing away from the camera): each
+  // is fitted whole (camera stage + four stages), the lowest final loss is kept (1..8 angles).
+  std::vector<double> init_yaws_deg{0, 180};
   int silhouette_vertices = 600;                // body vertices sampled for the silhouette term
   int pose_prior_components = 8, pose_prior_samples = 4000, pose_prior_em_iterations = 40;
   double pose_prior_jitter_rad = 0.12, pose_prior_covariance_reg = 1e-3;
@@ -71,11 +74,11 @@ struct BodyFitResult {
   int used_keypoints = 0;
   double loss = 0;
   double seconds = 0;
-  bool flipped = false;   // the flipped (back-facing) initial orientation won
+  bool flipped = false;   // the start facing away (turned more than 90 degrees) won
 };
 
 // A fit that starts from a known body and camera (the previous frame of a tracked video)
-// instead of the rest pose: no camera stage and no flip test; the four stages run from `params`
+// instead of the rest pose: no camera stage and no other starting orientation; the four stages run from `params`
 // and `cam_t` (the camera translation in this fit's image; the rotation is always front_view),
 // each stage with 0 iterations skipped. `fix_shape` holds the betas at params.betas.
 // `temporal_weight` adds temporal_weight * |theta - start theta|^2 over the 72 pose angles

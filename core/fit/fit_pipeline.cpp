@@ -245,7 +245,8 @@ FitSession run_fit(const FitRequest& req, const FitInputs& in, JobContext* ctx, 
     s.points = of.points;
     s.visible = of.visible;
     s.mask_iou = of.mask_iou;
-    log_info("outfit fit: mask IoU ", of.mask_iou, ", loss ", of.loss, ", ", of.iterations, " iterations, ",
+    s.outside_mask = of.outside_mask;
+    log_info("outfit fit: mask IoU ", of.mask_iou, ", outside the mask ", of.outside_mask, ", loss ", of.loss, ", ", of.iterations, " iterations, ",
              s.seconds_outfit, " s");
   }
   // Overlay at the body-fit crop: visibility recomputed at that resolution.

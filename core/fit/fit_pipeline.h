@@ -92,6 +92,7 @@ struct FitSession {
   double reproj_px = 0;                // mean keypoint reprojection error, original image px
   double reproj_px_crop = 0;
   double mask_iou = 0;
+  double outside_mask = 0;  // fraction of the outfit's splatted pixels outside the cloth mask
   double seconds_body = 0, seconds_outfit = 0, seconds = 0;
   int outfit_image_size = 256;
   ImageU8 overlay;                     // crop with body + points (written as overlay.png; not reloaded)

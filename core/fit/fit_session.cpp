@@ -60,7 +60,8 @@ void save_session(const std::string& dir, const FitSession& s) {
   j["outfit"] = {{"model", s.model_source}, {"code", s.code}, {"points", s.points.empty() ? "" : kSessionPoints},
                  {"image_size", s.outfit_image_size}};
   j["metrics"] = {{"reproj_px", s.reproj_px},         {"reproj_px_crop", s.reproj_px_crop},
-                  {"mask_iou", s.mask_iou},           {"seconds_body", s.seconds_body},
+                  {"mask_iou", s.mask_iou},           {"outside_mask", s.outside_mask},
+                  {"seconds_body", s.seconds_body},
                   {"seconds_outfit", s.seconds_outfit}, {"seconds", s.seconds}};
   f.doc = j;
   f.points = s.points;
@@ -130,6 +131,7 @@ FitSession load_session(const std::string& dir) {
     s.reproj_px = m.value("reproj_px", 0.0);
     s.reproj_px_crop = m.value("reproj_px_crop", 0.0);
     s.mask_iou = m.value("mask_iou", 0.0);
+    s.outside_mask = m.value("outside_mask", 0.0);
     s.seconds_body = m.value("seconds_body", 0.0);
     s.seconds_outfit = m.value("seconds_outfit", 0.0);
     s.seconds = m.value("seconds", 0.0);

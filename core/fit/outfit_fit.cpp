@@ -437,7 +437,9 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
   res.loss = best_loss;
   res.iterations = it_global;
   double radius = opt.splat_radius_px * cam.width / 256.0;
-  res.mask_iou = mask_iou(splat_points_mask(res.points, res.visible, cam, radius), mask);
+  const Mask splat = splat_points_mask(res.points, res.visible, cam, radius);
+  res.mask_iou = mask_iou(splat, mask);
+  res.outside_mask = mask_outside_fraction(splat, mask);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log_info("outfit fit: ", it_global, " iterations in ", res.seconds, " s: drape forward ", t_fwd, " s, loss ", t_loss,
            " s, backward ", t_bwd, " s, Adam ", t_step, " s");
@@ -520,20 +522,23 @@ OutfitFitResult fit_outfit_code_views(const std::vector<OutfitView>& views, int 
   torch::NoGradGuard ng;
   res.code = to_vector(best.view({d}));
   res.loss = best_loss;
-  double iou = 0;
+  double iou = 0, outside = 0;
   for (size_t i = 0; i < views.size(); ++i) {
     auto cloud = views[i].drape(best)[0];
     auto uvz = project_points(cloud, views[i].camera);
     auto vis = visibility_of(uvz, views[i].depth, opt.visibility_tolerance);
     std::vector<float> pts = to_vector(cloud);
     const double radius = opt.splat_radius_px * views[i].camera.width / 256.0;
-    iou += mask_iou(splat_points_mask(pts, vis, views[i].camera, radius), views[i].mask);
+    const Mask splat = splat_points_mask(pts, vis, views[i].camera, radius);
+    iou += mask_iou(splat, views[i].mask);
+    outside += mask_outside_fraction(splat, views[i].mask);
     if (i == 0) {
       res.points = pts;
       res.visible = vis;
     }
   }
   res.mask_iou = iou / double(views.size());
+  res.outside_mask = outside / double(views.size());
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log_info("outfit fit over ", views.size(), " views: mean Chamfer ", best_loss, ", mean mask IoU ", res.mask_iou, " in ",
            res.seconds, " s");

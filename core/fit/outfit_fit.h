@@ -59,6 +59,7 @@ struct OutfitFitResult {
   std::vector<uint8_t> visible;  // N
   double loss = 0;               // Chamfer (scaled coordinates, both directions summed)
   double mask_iou = 0;           // splatted visible points vs the mask
+  double outside_mask = 0;       // fraction of the splatted visible points' pixels outside the mask
   int iterations = 0;
   double seconds = 0;
   std::vector<double> loss_curve;  // per iteration (coarse: best of the T codes)

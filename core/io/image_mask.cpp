@@ -266,6 +266,19 @@ double mask_iou(const Mask& a, const Mask& b) {
   return uni == 0 ? 1.0 : double(inter) / double(uni);
 }
 
+double mask_outside_fraction(const Mask& pred, const Mask& mask) {
+  if (pred.width != mask.width || pred.height != mask.height)
+    throw_error("mask_outside_fraction", "masks differ in size: " + std::to_string(pred.width) + "x" +
+                                             std::to_string(pred.height) + " vs " + std::to_string(mask.width) + "x" +
+                                             std::to_string(mask.height));
+  size_t set = 0, outside = 0;
+  for (size_t i = 0; i < pred.data.size(); ++i) {
+    set += pred.data[i] != 0;
+    outside += pred.data[i] && !mask.data[i];
+  }
+  return set == 0 ? 0.0 : double(outside) / double(set);
+}
+
 ImageU8 overlay_mask(const ImageU8& image, const Mask& mask, std::array<uint8_t, 3> rgb, float alpha) {
   if (image.width != mask.width || image.height != mask.height)
     throw_error("overlay_mask", "mask size differs from the image size");

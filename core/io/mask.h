@@ -68,6 +68,9 @@ Mask resize_mask(const Mask& mask, int width, int height, bool area = false);
 Mask crop_mask(const Mask& mask, const CropTransform& crop);  // nearest
 // Intersection over union of two masks of the same size (1 when both are empty).
 double mask_iou(const Mask& a, const Mask& b);
+// Fraction of `pred`'s set pixels where `mask` is empty (0 when `pred` is empty): what an outfit's
+// splatted points cover outside the cloth mask. Same sizes required (pd::Error otherwise).
+double mask_outside_fraction(const Mask& pred, const Mask& mask);
 // Colour overlay for previews: image tinted with `rgb` at `alpha` where mask is set.
 ImageU8 overlay_mask(const ImageU8& image, const Mask& mask, std::array<uint8_t, 3> rgb = {255, 64, 64},
                      float alpha = 0.5f);

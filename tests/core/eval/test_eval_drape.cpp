@@ -34,6 +34,16 @@ TEST(EvalDrape, FitCodeRecoversATrainingOutfit) {
   EXPECT_EQ(j["samples"].get<int>(), 2);
   EXPECT_LT(j["chamfer_m2"].get<double>(), 5e-3);
   EXPECT_TRUE(j["per_class_chamfer_m2"].contains("skirt"));
+  // Cloud thickness of the prediction and of the truth, per class (this tiny set's clouds are a few
+  // hundred points, so 16 neighbours span a good part of the garment: centimetres, not millimetres).
+  for (const char* key : {"per_class_thickness_m", "per_class_true_thickness_m"}) {
+    ASSERT_TRUE(j[key].contains("skirt")) << key;
+    EXPECT_GT(j[key]["skirt"].get<double>(), 1e-5) << key;
+    EXPECT_LT(j[key]["skirt"].get<double>(), 0.2) << key;
+  }
+  EXPECT_NEAR(j["per_class_thickness_ratio"]["skirt"].get<double>(),
+              j["per_class_thickness_m"]["skirt"].get<double>() / j["per_class_true_thickness_m"]["skirt"].get<double>(),
+              1e-9);
   // One entry per outfit; the overall figure is their sample-weighted mean.
   ASSERT_EQ(j["per_outfit"].size(), 2u);
   double sum = 0;

@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 
 #include "core/body/body.h"
 #include "core/body/body_model.h"
 #include "core/fit/body_fit.h"
 #include "core/fit/pose_prior.h"
+#include "core/geom/rotation.h"
 #include "core/util/error.h"
 
 using namespace pd;
@@ -105,4 +108,73 @@ TEST(BodyFit, TooFewKeypointsIsAClearError) {
   kp.points[2] = {100, 100, 1};
   kp.points[5] = {150, 100, 1};
   EXPECT_THROW(fit_body(test_body(), kp, 512, 512, BodyFitOptions{}), Error);
+}
+
+namespace {
+
+// The body's forward direction (body +Z turned by the global orientation) in camera axes.
+std::array<double, 3> camera_forward(const BodyParams& p, const Camera& cam) {
+  const auto g = axis_angle_to_matrix(p.pose.data());
+  const double f[3] = {g[2], g[5], g[8]};
+  return {cam.R[0] * f[0] + cam.R[1] * f[1] + cam.R[2] * f[2], cam.R[3] * f[0] + cam.R[4] * f[1] + cam.R[5] * f[2],
+          cam.R[6] * f[0] + cam.R[7] * f[1] + cam.R[8] * f[2]};
+}
+
+double facing_error_deg(const BodyParams& truth, const Camera& truth_cam, const BodyFitResult& r) {
+  const auto a = camera_forward(truth, truth_cam), b = camera_forward(r.params, r.camera);
+  return std::acos(std::clamp(a[0] * b[0] + a[1] * b[1] + a[2] * b[2], -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+// The walk preset seen by a camera orbiting it by `yaw_deg`; keypoints of the face and of the far
+// side that a detector would not see (`hidden`) left out.
+PersonKeypoints orbit_keypoints(const BodyParams& truth, double yaw_deg, const std::vector<int>& hidden, Camera& cam) {
+  const Body& body = test_body();
+  const PosedBody posed = body.pose(truth);
+  cam = Camera::orbit_view(512, 512, {posed.joints[0], posed.joints[1], posed.joints[2]}, 1.9, yaw_deg);
+  const auto proj = project_body_keypoints(body, truth, cam);
+  PersonKeypoints kp;
+  for (int k = 0; k < kBody25Count; ++k)
+    if (std::isfinite(proj[k][0]) && std::find(hidden.begin(), hidden.end(), k) == hidden.end())
+      kp.points[k] = {float(proj[k][0]), float(proj[k][1]), 0.9f};
+  return kp;
+}
+
+}  // namespace
+
+TEST(BodyFit, BackAndSideViewsAreFittedFacingTheRightWay) {
+  BodyParams truth = pose_preset("walk");
+  truth.betas[0] = 0.3f;
+  const BodyFitOptions opt = load_body_fit_options();
+  ASSERT_GE(opt.init_yaws_deg.size(), 2u);
+  struct View {
+    double yaw;
+    std::vector<int> hidden;
+  };
+  // Back: no nose or eyes. Its left side (camera at +X): the right eye, ear and arm hidden.
+  for (const View& v : {View{180, {0, 15, 16}}, View{90, {3, 4, 15, 17}}, View{-90, {6, 7, 16, 18}}}) {
+    Camera cam;
+    const PersonKeypoints kp = orbit_keypoints(truth, v.yaw, v.hidden, cam);
+    const BodyFitResult r = fit_body(test_body(), kp, 512, 512, opt);
+    const double err = facing_error_deg(truth, cam, r);
+    std::printf("view %.0f deg: facing error %.1f deg, reproj %.2f px, flipped %d\n", v.yaw, err, r.reproj_px,
+                int(r.flipped));
+    EXPECT_LT(err, 35.0) << "view " << v.yaw;
+  }
+}
+
+TEST(BodyFit, StartingOrientationsAreChecked) {
+  const std::string dir = ::testing::TempDir();
+  for (const std::string bad : {"[]", "[0, 1, 2, 3, 4, 5, 6, 7, 8]", "[0, \"x\"]"}) {
+    const std::string path = dir + "/fit_body_yaws.json";
+    {
+      std::ofstream f(path);
+      f << "{\"version\": 1, \"init_yaws_deg\": " << bad << "}";
+    }
+    try {
+      load_body_fit_options(path);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("init_yaws_deg"), std::string::npos) << e.what();
+    }
+  }
 }

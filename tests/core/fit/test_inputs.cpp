@@ -220,6 +220,14 @@ TEST(Mask, IouCropAndOverlay) {
   a.data = {1, 1, 0, 0};
   b.data = {0, 1, 1, 0};
   EXPECT_NEAR(mask_iou(a, b), 1.0 / 3.0, 1e-12);
+  // a's pixels outside b: one of its two; b's outside a: one of two; nothing set: 0.
+  EXPECT_NEAR(mask_outside_fraction(a, b), 0.5, 1e-12);
+  Mask none = a;
+  none.data = {0, 0, 0, 0};
+  EXPECT_EQ(mask_outside_fraction(none, b), 0.0);
+  EXPECT_EQ(mask_outside_fraction(b, b), 0.0);
+  EXPECT_EQ(mask_outside_fraction(a, none), 1.0);
+  EXPECT_THROW(mask_outside_fraction(a, resize_mask(b, 8, 2)), Error);
   Mask c = resize_mask(a, 8, 2);
   EXPECT_EQ(c.count(), 8u);
   ImageU8 img = make_image(4, 1, 3, 100);

@@ -1,13 +1,18 @@
 // core/geom: the pinhole camera's project/unproject and the CPU rasteriser.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include "core/geom/camera.h"
+#include "core/geom/cloud_surface.h"
+#include "core/geom/point_index.h"
 #include "core/geom/raster.h"
 #include "core/geom/rotation.h"
+#include "core/util/error.h"
 
 namespace {
 
@@ -244,4 +249,107 @@ TEST(Camera, OrbitViewLooksAtItsTargetAndFramesTheExtent) {
   // Yaw 90: seen from +X, so a point at +X of the target is nearer the camera.
   pd::Camera side = pd::Camera::orbit_view(64, 64, target, 1.0, 90.0);
   EXPECT_LT(side.project({target[0] + 0.2, target[1], target[2]})[2], side.project(target)[2]);
+}
+
+// ---------------------------------------------------------------- cloud thickness and planes
+namespace {
+
+// N points on the square [-0.5, 0.5]^2 of the plane z = 0 (tilted by R), with Gaussian noise of
+// `sigma` metres along the plane's normal.
+std::vector<float> noisy_plane(int n, double sigma, unsigned seed, std::vector<double>* offsets = nullptr) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  std::normal_distribution<double> g(0.0, sigma);
+  const auto R = pd::axis_angle_to_matrix(0.4, -0.3, 0.2);
+  std::vector<float> p;
+  for (int i = 0; i < n; ++i) {
+    const double x = u(rng), y = u(rng), z = sigma > 0 ? g(rng) : 0.0;
+    if (offsets) offsets->push_back(z);
+    p.push_back(float(R[0] * x + R[1] * y + R[2] * z));
+    p.push_back(float(R[3] * x + R[4] * y + R[5] * z));
+    p.push_back(float(R[6] * x + R[7] * y + R[8] * z));
+  }
+  return p;
+}
+
+double plane_rms(const std::vector<float>& p) {  // RMS distance to the plane of noisy_plane
+  const auto R = pd::axis_angle_to_matrix(0.4, -0.3, 0.2);
+  double s = 0;
+  for (size_t i = 0; i < p.size() / 3; ++i) {
+    const double z = R[2] * p[3 * i] + R[5] * p[3 * i + 1] + R[8] * p[3 * i + 2];  // (R^T p).z
+    s += z * z;
+  }
+  return std::sqrt(s / double(p.size() / 3));
+}
+
+}  // namespace
+
+TEST(CloudSurface, ThicknessIsTheNoiseAcrossTheSurface) {
+  EXPECT_LT(pd::cloud_thickness(noisy_plane(4000, 0.0, 1)), 1e-6);
+  for (double sigma : {0.001, 0.004}) {
+    const double t = pd::cloud_thickness(noisy_plane(4000, sigma, 2));
+    // 16 neighbours' RMS to their own best plane: a little under sigma (the plane fits the noise).
+    EXPECT_GT(t, 0.6 * sigma) << sigma;
+    EXPECT_LT(t, 1.1 * sigma) << sigma;
+  }
+  std::vector<float> per;
+  pd::cloud_thickness(noisy_plane(500, 0.002, 3), 16, &per);
+  EXPECT_EQ(per.size(), 500u);
+}
+
+TEST(CloudSurface, ThicknessOfASmoothCurvedSurfaceIsSmall) {
+  // A sphere of radius 0.3 m, 6000 points: curvature over a 16-point patch only.
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<float> p;
+  for (int i = 0; i < 6000; ++i) {
+    double x = g(rng), y = g(rng), z = g(rng), r = std::sqrt(x * x + y * y + z * z);
+    for (double c : {x, y, z}) p.push_back(float(0.3 * c / r));
+  }
+  EXPECT_LT(pd::cloud_thickness(p), 6e-4);  // the sag of a 16-point patch of the sphere
+  // Projected onto their local surfaces, points stay on the sphere (to 1 mm) and are not shrunk
+  // toward the centre (a plane through 24 neighbours' mean would take ~1 mm off the radius).
+  const auto q = pd::project_to_local_surfaces(p, 24);
+  double worst = 0, mean_r = 0;
+  for (size_t i = 0; i < q.size() / 3; ++i) {
+    const double r = std::sqrt(q[3 * i] * q[3 * i] + q[3 * i + 1] * q[3 * i + 1] + q[3 * i + 2] * q[3 * i + 2]);
+    worst = std::max(worst, std::abs(r - 0.3));
+    mean_r += r / double(q.size() / 3);
+  }
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_NEAR(mean_r, 0.3, 2e-4);
+}
+
+TEST(CloudSurface, ProjectionOntoLocalSurfacesSharpensANoisyPlane) {
+  const std::vector<float> p = noisy_plane(4000, 0.004, 5);
+  const std::vector<float> q = pd::project_to_local_surfaces(p, 24);
+  ASSERT_EQ(q.size(), p.size());
+  EXPECT_NEAR(plane_rms(p), 0.004, 4e-4);
+  EXPECT_LT(plane_rms(q), 0.5 * plane_rms(p));          // across the surface: much thinner
+  EXPECT_LT(pd::cloud_thickness(q), 0.5 * pd::cloud_thickness(p));
+  const std::vector<float> half = pd::project_to_local_surfaces(p, 24, 0.5);
+  EXPECT_LT(plane_rms(half), plane_rms(p));
+  EXPECT_GT(plane_rms(half), plane_rms(q));            // half the step: in between
+  EXPECT_EQ(pd::project_to_local_surfaces(p, 24, 0.0), p);  // no step: unchanged
+  EXPECT_THROW(pd::project_to_local_surfaces(p, 2), pd::Error);
+  EXPECT_THROW(pd::project_to_local_surfaces(p, 16, 1.5), pd::Error);
+}
+
+TEST(PointIndex, NearestFindsTheClosestPointsInOrder) {
+  const std::vector<float> p = noisy_plane(300, 0.01, 6);
+  const pd::PointIndex index(p);
+  EXPECT_EQ(index.size(), 300u);
+  const float q[3] = {0.05f, -0.1f, 0.02f};
+  std::vector<uint32_t> ids;
+  std::vector<float> d2;
+  index.nearest(q, 5, ids, d2);
+  ASSERT_EQ(ids.size(), 5u);
+  std::vector<float> all;
+  for (size_t i = 0; i < 300; ++i) {
+    const float dx = p[3 * i] - q[0], dy = p[3 * i + 1] - q[1], dz = p[3 * i + 2] - q[2];
+    all.push_back(dx * dx + dy * dy + dz * dz);
+  }
+  std::sort(all.begin(), all.end());
+  for (int k = 0; k < 5; ++k) EXPECT_NEAR(d2[k], all[k], 1e-9f);
+  EXPECT_NEAR(index.nearest_dist2(q), all[0], 1e-9f);
 }
