@@ -520,6 +520,8 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
     }
     if (!std::isfinite(best_loss)) throw_error("body fit", "no starting orientation gave a finite fit");
     loss = best_loss;
+    // The live preview last showed the last start tried: show the one kept.
+    if (opt.init_yaws_deg.size() > 1) publish(best, 4, loss);
   }
 
   BodyFitResult r;

@@ -154,8 +154,14 @@ TEST(BodyFit, BackAndSideViewsAreFittedFacingTheRightWay) {
   for (const View& v : {View{180, {0, 15, 16}}, View{90, {3, 4, 15, 17}}, View{-90, {6, 7, 16, 18}}}) {
     Camera cam;
     const PersonKeypoints kp = orbit_keypoints(truth, v.yaw, v.hidden, cam);
-    const BodyFitResult r = fit_body(test_body(), kp, 512, 512, opt);
+    Snapshot<BodyFitState> snap;
+    const BodyFitResult r = fit_body(test_body(), kp, 512, 512, opt, nullptr, &snap);
     const double err = facing_error_deg(truth, cam, r);
+    // The live preview ends on the body kept, not on the last starting orientation tried.
+    unsigned long seen = 0;
+    BodyFitState last;
+    ASSERT_TRUE(snap.take_if_newer(seen, last));
+    for (int i = 0; i < 72; ++i) EXPECT_FLOAT_EQ(last.params.pose[i], r.params.pose[i]) << "view " << v.yaw << ", pose " << i;
     std::printf("view %.0f deg: facing error %.1f deg, reproj %.2f px, flipped %d\n", v.yaw, err, r.reproj_px,
                 int(r.flipped));
     EXPECT_LT(err, 35.0) << "view " << v.yaw;
