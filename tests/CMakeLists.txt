@@ -26,11 +26,14 @@ function(pd_test_folder dir)
       math(EXPR _index "${_shard} - 1")
       add_test(NAME ${_name}.shard${_shard} COMMAND ${_name})
       set_tests_properties(${_name}.shard${_shard} PROPERTIES TIMEOUT 3600 ENVIRONMENT
-        "OMP_NUM_THREADS=2;OMP_WAIT_POLICY=passive;GTEST_TOTAL_SHARDS=${POINTDRAPE_SANITIZE_SHARDS};GTEST_SHARD_INDEX=${_index}")
+        "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive;GTEST_TOTAL_SHARDS=${POINTDRAPE_SANITIZE_SHARDS};GTEST_SHARD_INDEX=${_index}")
     endforeach()
   else()
+    # One OpenMP thread per test: ctest runs two tests at once on two cores, and two threads each
+    # oversubscribe them; on a loaded host the barrier waits made one video test 2.4x slower
+    # (81 s -> 194 s beside another test) and push it past the timeout.
     gtest_discover_tests(${_name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-      PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=2;OMP_WAIT_POLICY=passive")
+      PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive")
   endif()
 endfunction()
 set(POINTDRAPE_SANITIZE_SHARDS 2 CACHE STRING "Processes per test binary in a POINTDRAPE_SANITIZE build")
