@@ -5,7 +5,9 @@
 #include <set>
 #include <sstream>
 
+#include "core/body/body.h"
 #include "core/fit/fit_pipeline.h"
+#include "core/fit/limb_torso.h"
 #include "core/io/image.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
@@ -82,7 +84,7 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
   }
   if (!o.overlays.empty()) fs::create_directories(o.overlays);
   nlohmann::json rows = nlohmann::json::array();
-  std::vector<double> iou, outside, kp_crop, kp_image, secs;
+  std::vector<double> iou, outside, kp_crop, kp_image, secs, limb_torso;
   std::string worst;
   double worst_iou = 2;
   int failed = 0;
@@ -109,6 +111,9 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
       row["keypoint_error_image_px"] = s.reproj_px;
       row["crop_px"] = s.camera.width;
       row["seconds"] = s.seconds;
+      // Arms through the torso (core/fit/limb_torso.h): the deepest arm point inside its core.
+      row["limb_torso_m"] = limb_torso_penetration_m(Body(s.body_path), s.body);
+      limb_torso.push_back(row["limb_torso_m"].get<double>());
       kp_crop.push_back(s.reproj_px_crop);
       kp_image.push_back(s.reproj_px);
       secs.push_back(s.seconds);
@@ -144,6 +149,7 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
   out["mean_keypoint_error_crop_px"] = mean_of(kp_crop);
   out["max_keypoint_error_crop_px"] = kp_crop.empty() ? 0.0 : *std::max_element(kp_crop.begin(), kp_crop.end());
   out["mean_keypoint_error_image_px"] = mean_of(kp_image);
+  out["max_limb_torso_m"] = limb_torso.empty() ? 0.0 : *std::max_element(limb_torso.begin(), limb_torso.end());
   out["photos_with_masks"] = iou.size();
   out["mean_seconds"] = mean_of(secs);
   out["targets"] = "issue 20: mean mask IoU >= 0.85, none below 0.75; keypoint error <= 8 px on a 512 crop";

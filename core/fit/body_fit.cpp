@@ -12,6 +12,7 @@
 #include <set>
 
 #include "core/body/body_model.h"
+#include "core/fit/limb_torso.h"
 #include "core/fit/pose_prior.h"
 #include "core/io/mask.h"
 #include "core/util/error.h"
@@ -282,6 +283,9 @@ BodyFitOptions load_body_fit_options(const std::string& path_in) {
   read_opt(j, "shape_weights", o.shape_weights, path);
   read_opt(j, "bending_weights", o.bending_weights, path);
   read_opt(j, "silhouette_weights", o.silhouette_weights, path);
+  read_opt(j, "torso_weights", o.torso_weights, path);
+  for (double w : o.torso_weights)
+    if (!(std::isfinite(w) && w >= 0)) throw_error(path + ": key 'torso_weights'", "expected 4 finite weights >= 0");
   read_opt(j, "stage_iterations", o.stage_iterations, path);
   read_opt(j, "camera_iterations", o.camera_iterations, path);
   read_opt(j, "depth_weight", o.depth_weight, path);
@@ -466,12 +470,13 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
     for (int s = 0; s < 4; ++s) {
       if (opt.stage_iterations[s] <= 0) continue;
       double wp = opt.pose_prior_weights[s], ws = opt.shape_weights[s], wb = opt.bending_weights[s];
-      double wsil = opt.silhouette_weights[s];
+      double wsil = opt.silhouette_weights[s], wtorso = opt.torso_weights[s];
       auto loss_fn = [&]() {
         auto rows = F.posed_rows(p);
         auto l = F.data_term(rows, p.cam_t, F.w_);
         l = l + wp * wp * prior(p.body_pose).sum() + ws * ws * p.betas.pow(2).sum() + wb * wb * Fitter::bending(p.body_pose);
         if (F.has_sil_ && wsil > 0) l = l + wsil * F.silhouette_term(rows, p.cam_t);
+        if (wtorso > 0) l = l + wtorso * (limb_torso_depth(rows.slice(1, F.n_vertex_rows_)) / 0.01f).pow(2).sum();
         if (start_pose.defined()) l = l + wt * (torch::cat({p.global, p.body_pose}, 1) - start_pose).pow(2).sum();
         return l;
       };
@@ -543,6 +548,7 @@ BodyFitResult fit_body(const Body& body, const PersonKeypoints& kp, int width, i
   }
   r.used_keypoints = n;
   r.reproj_px = n ? sum / n : 0.0;
+  r.limb_torso_m = limb_torso_penetration_m(body, r.params);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (snapshot) snapshot->publish(BodyFitState{r.params, r.camera, 4, loss});
   if (ctx) ctx->report(total, total, loss, "done");

@@ -35,6 +35,9 @@ struct BodyFitOptions {
   std::array<double, 4> shape_weights{100, 50, 10, 5};
   std::array<double, 4> bending_weights{32, 32, 8, 2};
   std::array<double, 4> silhouette_weights{0, 0.5, 1, 1};
+  // Limbs through the torso (core/fit/limb_torso.h): torso_weights[s] * sum over the limb points of
+  // (depth inside the torso's core / 1 cm)^2.
+  std::array<double, 4> torso_weights{0, 10, 10, 10};
   std::array<int, 4> stage_iterations{30, 30, 40, 60};  // L-BFGS iterations per stage
   int camera_iterations = 40;
   double depth_weight = 100.0;                  // keeps t_z near its torso-length estimate in the camera stage
@@ -75,6 +78,7 @@ struct BodyFitResult {
   double loss = 0;
   double seconds = 0;
   bool flipped = false;   // the start facing away (turned more than 90 degrees) won
+  double limb_torso_m = 0;  // deepest limb point inside the torso's core (limb_torso.h), metres
 };
 
 // A fit that starts from a known body and camera (the previous frame of a tracked video)

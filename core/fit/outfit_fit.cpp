@@ -100,12 +100,17 @@ OutfitFitOptions load_outfit_fit_options(const std::string& path_in) {
   read_opt(j, "init_std", o.init_std, path);
   read_opt(j, "seed", o.seed, path);
   read_opt(j, "start_pool", o.start_pool, path);
+  read_opt(j, "outside_weight", o.outside_weight, path);
   if (o.start_pool < 0) throw_error(path, "start_pool >= 0 expected");
+  if (!(std::isfinite(o.outside_weight) && o.outside_weight > 0)) throw_error(path, "outside_weight > 0 expected");
   if (o.starts < 1 || o.image_size < 16 || o.eval_every < 1) throw_error(path, "starts >= 1, image_size >= 16, eval_every >= 1 expected");
   return o;
 }
 
-MaskChamfer::MaskChamfer(const Mask& mask) : w_(mask.width), h_(mask.height) {
+MaskChamfer::MaskChamfer(const Mask& mask, double outside_weight)
+    : w_(mask.width), h_(mask.height), outside_weight_(outside_weight) {
+  if (!(std::isfinite(outside_weight) && outside_weight > 0))
+    throw_error("outfit fit", "outside_weight must be a finite number > 0");
   if (mask.count() == 0) throw_error("outfit fit", "the cloth mask is empty");
   scale_ = float(std::max(w_, h_)) / 10.0f;
   std::vector<int32_t> row_of(size_t(w_) * h_, -1);
@@ -170,7 +175,7 @@ torch::Tensor MaskChamfer::operator()(const torch::Tensor& uv, const std::vector
     // Every visible point is outside the image: pull the cloud's centre to the mask's.
     term2 = ((a.mean(0) - mask_xy_.mean(0)) / scale_).pow(2).sum();
   }
-  return term1 + term2;
+  return outside_weight_ == 1.0 ? term1 + term2 : outside_weight_ * term1 + term2;
 }
 
 Mask splat_points_mask(const std::vector<float>& points, const std::vector<uint8_t>& visible, const Camera& cam,
@@ -257,7 +262,7 @@ OutfitFitResult fit_outfit_code(const DrapeFunction& drape, int d, const Camera&
   if (depth.width != cam.width || depth.height != cam.height)
     throw_error("fit_outfit_code", "body depth map size differs from the camera image size");
   torch::AutoGradMode grad_on(true);
-  MaskChamfer chamfer(mask);
+  MaskChamfer chamfer(mask, opt.outside_weight);
   torch::Generator gen = at::detail::createCPUGenerator(opt.seed);
   auto codes = opt.start_pool > opt.starts ? select_starts(drape, d, cam, depth, chamfer, opt, gen)
                                            : torch::randn({opt.starts, d}, gen) * opt.init_std;
@@ -467,7 +472,7 @@ OutfitFitResult fit_outfit_code_views(const std::vector<OutfitView>& views, int 
     if (v.camera.width != v.mask.width || v.camera.height != v.mask.height || v.depth.width != v.camera.width ||
         v.depth.height != v.camera.height)
       throw_error("fit_outfit_code_views", "a view's camera, mask and depth map differ in size");
-    chamfers.emplace_back(v.mask);
+    chamfers.emplace_back(v.mask, opt.outside_weight);
   }
   // Mean Chamfer of codes z (1,d) over every view (differentiable when z requires grad).
   auto joint_loss = [&](const torch::Tensor& z) {

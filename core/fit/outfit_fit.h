@@ -36,6 +36,9 @@ struct OutfitFitOptions {
   // Candidates are drawn from start_candidates (e.g. the model's training codes, the GLO
   // prior) when set, otherwise from the random normal. start_pool 0 = FACTS' plain random starts.
   int start_pool = 0;
+  // Weight of the point -> mask direction of the Chamfer loss (1 = FACTS' plain sum): above 1,
+  // visible points outside the cloth mask cost more than mask pixels left uncovered.
+  double outside_weight = 1.0;
   torch::Tensor start_candidates;  // (K,d), not from the JSON
 };
 OutfitFitOptions load_outfit_fit_options(const std::string& path = "");  // assets/configs/fit_outfit.json
@@ -89,12 +92,12 @@ OutfitFitResult fit_outfit_code_views(const std::vector<OutfitView>& views, int 
                                       int joint_iterations = 100, JobContext* ctx = nullptr);
 
 // The 2D Chamfer loss of one cloud (differentiable in uv): uv (N,2) pixels, visible (N) bool.
-// Returns mean_i |p_i - nearest mask px|^2 + mean_m |m - nearest visible p|^2 in
-// coordinates divided by image_size/10. Internally uses distance transforms (nearest
-// pixel to the rounded position; exact distance to it).
+// Returns w * mean_i |p_i - nearest mask px|^2 + mean_m |m - nearest visible p|^2 in
+// coordinates divided by image_size/10 (w = outside_weight, 1 by default). Internally uses
+// distance transforms (nearest pixel to the rounded position; exact distance to it).
 class MaskChamfer {
  public:
-  explicit MaskChamfer(const Mask& mask);
+  explicit MaskChamfer(const Mask& mask, double outside_weight = 1.0);
   torch::Tensor operator()(const torch::Tensor& uv, const std::vector<uint8_t>& visible) const;
 
  private:
@@ -103,6 +106,7 @@ class MaskChamfer {
   torch::Tensor mask_xy_;         // (M,2) float pixel coordinates of the mask pixels
   std::vector<int32_t> mask_lin_;
   float scale_;
+  double outside_weight_;
 };
 
 // Splat visible points (discs of `radius_px`) into a mask of the camera's size.

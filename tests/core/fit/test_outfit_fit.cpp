@@ -116,6 +116,26 @@ TEST(OutfitFit, SlerpAverageAndChamferBasics) {
   EXPECT_NEAR(ch(uv, {1, 0}).item<float>(), 0.0, 1e-6);
 }
 
+TEST(OutfitFit, OutsideWeightScalesOnlyThePointToMaskDirection) {
+  Mask m;
+  m.width = m.height = 20;
+  m.data.assign(400, 0);
+  for (int x = 8; x <= 12; ++x) m.at(x, 10) = 1;
+  const MaskChamfer plain(m), heavy(m, 3.0);
+  // Points on the mask but not covering it: only the mask -> point direction, the same for both.
+  auto inside = torch::tensor({8.0f, 10.0f, 9.0f, 10.0f}).view({2, 2});
+  EXPECT_GT(plain(inside, {1, 1}).item<double>(), 0.0);
+  EXPECT_NEAR(heavy(inside, {1, 1}).item<double>(), plain(inside, {1, 1}).item<double>(), 1e-6);
+  // A point outside: its share is three times as large.
+  auto out = torch::tensor({8.0f, 10.0f, 9.0f, 10.0f, 10.0f, 10.0f, 11.0f, 10.0f, 12.0f, 10.0f, 10.0f, 14.0f}).view({6, 2});
+  const std::vector<uint8_t> all(6, 1);
+  const double p_out = plain(out, all).item<double>(), h_out = heavy(out, all).item<double>();
+  const double point_to_mask = (16.0 / 6.0) / 4.0;  // (4 px)^2 over 6 points, scaled by (20/10)^2
+  EXPECT_NEAR(h_out - p_out, 2.0 * point_to_mask, 1e-5);
+  EXPECT_THROW(MaskChamfer(m, 0.0), Error);
+  EXPECT_THROW(MaskChamfer(m, std::nan("")), Error);
+}
+
 // The mask is the splat of the true code's visible points, so IoU 1 is reachable;
 // 120 iterations reach ~0.9 and recover the shape to about a centimetre.
 TEST(OutfitFit, RecoversAKnownCodeOnASyntheticRender) {
