@@ -102,7 +102,9 @@ TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
 
 TEST(GuiFit, CancelStopsTheFitAndKeepsTheApp) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
-  GuiOptions opt = window_options(3000, 900, 640);
+  // A ceiling (the loop quits once the cancelled fit has reported), 10x under ASan like the other
+  // fit test's: there the body fit alone took the 3000 frames (89 s at 33 fps).
+  GuiOptions opt = window_options(3000 * kFrameBudgetScale, 900, 640);
   TempDir tmp("pd_gui_fit_cancel");
   opt.configure = [&](AppState& s) { s.fit.out_dir = (tmp.dir / "session").string(); };
   bool cancelled = false;
