@@ -25,7 +25,8 @@ function(pd_test_folder dir)
     foreach(_shard RANGE 1 ${POINTDRAPE_SANITIZE_SHARDS})
       math(EXPR _index "${_shard} - 1")
       add_test(NAME ${_name}.shard${_shard} COMMAND ${_name})
-      set_tests_properties(${_name}.shard${_shard} PROPERTIES TIMEOUT 3600 ENVIRONMENT
+      # 7200 s: test_core_eval's first shard ran past 3600 s in the whole-suite run (BENCHMARKS).
+      set_tests_properties(${_name}.shard${_shard} PROPERTIES TIMEOUT 7200 ENVIRONMENT
         "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive;GTEST_TOTAL_SHARDS=${POINTDRAPE_SANITIZE_SHARDS};GTEST_SHARD_INDEX=${_index}")
     endforeach()
   else()

@@ -327,7 +327,13 @@ class Mat5Walker {
     if (total > room / per)
       return fail(where + " declares dims " + shape + (cls == 2 ? " x " + std::to_string(fields) + " fields" : "") +
                   " in " + std::to_string(room) + " bytes");
-    if (cls == 1 || cls == 2) elements(b, q, e, where, depth + 1);
+    if (cls == 1 || cls == 2) return elements(b, q, e, where, depth + 1);
+    // Numeric and character arrays: the real part's data, and the imaginary part's when the flags
+    // say complex, must fit in the array too (matio allocates what the data's tag declares: a 1 x 6
+    // char array declaring 822083590 bytes of UTF-8 in a 56-byte array took 11 s under ASan).
+    Sub data;
+    if (q + 8 <= e && sub(b, q, e, "real part", where, data) && (u32(b, flags.data) & 0x800u) && data.next + 8 <= e)
+      sub(b, data.next, e, "imaginary part", where, data);
   }
 
   // A miCOMPRESSED element of n bytes at b[c]: zlib data of one or more elements.

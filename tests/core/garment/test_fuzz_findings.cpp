@@ -161,3 +161,35 @@ TEST(GarmentFuzzFindings, MatlabV4RecordsAreCheckedAgainstTheFileSize) {
   EXPECT_EQ(e.find("corrupt MATLAB"), std::string::npos) << e;
   EXPECT_NE(e.find(path), std::string::npos) << e;
 }
+
+// The cloth3d_info fuzz target's third finding (the whole-suite sanitizer run of 2026-12-22): a
+// character array whose data subelement declares far more bytes than the array holds; matio
+// allocated and cleared the 822 MB (11 s under ASan) before failing. Its data must fit the array.
+TEST(GarmentFuzzFindings, AnArraysDataDeclaringMoreThanTheArrayHoldsIsRefused) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat_data");
+  const std::string path = (tmp.dir / "info.mat").string();
+  pd::Cloth3dInfo info;
+  info.num_frames = 2;
+  info.poses.assign(2 * 72, 0.1f);
+  info.shape.assign(10, 0.0f);
+  info.trans.assign(2 * 3, 0.0f);
+  info.garments = {"Trousers"};
+  pd::write_cloth3d_info(path, info);
+  std::string b = pd::read_file(path);
+  EXPECT_NO_THROW((void)pd::read_cloth3d_info(path));
+  // The garment's fabric name ('cotton', a 1 x 6 char array): its 6 bytes of UTF-8 right behind a
+  // tag that declares 6 bytes.
+  const size_t at = b.find("cotton");
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_GE(at, 8u);
+  uint32_t n;
+  std::memcpy(&n, &b[at - 4], 4);
+  ASSERT_EQ(n, 6u);
+  const uint32_t huge = 822083590u;
+  std::memcpy(&b[at - 4], &huge, 4);
+  pd::write_file_atomic(path, b);
+  const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte "), std::string::npos) << e;
+  EXPECT_NE(e.find("declares a 822083590-byte subelement (its real part)"), std::string::npos) << e;
+}
