@@ -15,6 +15,19 @@
 
 // A .pc2 cache of 0 frames reads as an empty cache (it used to memcpy from a null pointer:
 // undefined behaviour, reported by UBSan).
+namespace {
+// A 2-frame info.mat's content as write_cloth3d_info writes it, with one garment.
+pd::Cloth3dInfo two_frame_info(const std::string& garment) {
+  pd::Cloth3dInfo info;
+  info.num_frames = 2;
+  info.poses.assign(2 * 72, 0.1f);
+  info.shape.assign(10, 0.0f);
+  info.trans.assign(2 * 3, 0.0f);
+  info.garments = {garment};
+  return info;
+}
+}  // namespace
+
 TEST(GarmentFuzzFindings, PointCacheOfZeroFramesReadsEmpty) {
   const TempDir tmp("pd_fuzz_findings_pc2");
   const std::string path = (tmp.dir / "empty.pc2").string();
@@ -38,13 +51,7 @@ TEST(GarmentFuzzFindings, InfoMatDeclaringHugeDimsIsRefusedBeforeMatioReadsIt) {
   if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
   const TempDir tmp("pd_fuzz_findings_mat");
   const std::string path = (tmp.dir / "info.mat").string();
-  pd::Cloth3dInfo info;
-  info.num_frames = 2;
-  info.poses.assign(2 * 72, 0.1f);
-  info.shape.assign(10, 0.0f);
-  info.trans.assign(2 * 3, 0.0f);
-  info.garments = {"Top"};
-  pd::write_cloth3d_info(path, info);
+  pd::write_cloth3d_info(path, two_frame_info("Top"));
   EXPECT_EQ(pd::read_cloth3d_info(path).num_frames, 2);  // as written: fine
   std::string b = pd::read_file(path);
   // The first element is the struct (miMATRIX = 14); its second subelement is the dims (miINT32).
@@ -71,13 +78,7 @@ namespace {
 // cloth3d_info fuzz target's second finding: a field nested in the 'info' struct, which the
 // top-level tag check did not reach; matio asked malloc for the 1.5 TB before reading the data).
 std::string info_mat_with_huge_field_dims(const std::string& path) {
-  pd::Cloth3dInfo info;
-  info.num_frames = 2;
-  info.poses.assign(2 * 72, 0.1f);
-  info.shape.assign(10, 0.0f);
-  info.trans.assign(2 * 3, 0.0f);
-  info.garments = {"Top"};
-  pd::write_cloth3d_info(path, info);
+  pd::write_cloth3d_info(path, two_frame_info("Top"));
   std::string b = pd::read_file(path);
   // The dims subelement of 'trans': miINT32 (5), 8 bytes, 3, 2 (the only (3, 2) array).
   const uint32_t dims[4] = {5, 8, 3, 2};
@@ -169,13 +170,7 @@ TEST(GarmentFuzzFindings, AnArraysDataDeclaringMoreThanTheArrayHoldsIsRefused) {
   if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
   const TempDir tmp("pd_fuzz_findings_mat_data");
   const std::string path = (tmp.dir / "info.mat").string();
-  pd::Cloth3dInfo info;
-  info.num_frames = 2;
-  info.poses.assign(2 * 72, 0.1f);
-  info.shape.assign(10, 0.0f);
-  info.trans.assign(2 * 3, 0.0f);
-  info.garments = {"Trousers"};
-  pd::write_cloth3d_info(path, info);
+  pd::write_cloth3d_info(path, two_frame_info("Trousers"));
   std::string b = pd::read_file(path);
   EXPECT_NO_THROW((void)pd::read_cloth3d_info(path));
   // The garment's fabric name ('cotton', a 1 x 6 char array): its 6 bytes of UTF-8 right behind a
