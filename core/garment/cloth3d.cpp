@@ -300,7 +300,17 @@ class Mat5Walker {
     if (!sub(b, c, e, "array flags", where, flags) || !sub(b, flags.next, e, "dims", where, dims) ||
         !sub(b, dims.next, e, "name", where, name))
       return;
-    if (flags.bytes < 4) return fail(where + ": array flags of " + std::to_string(flags.bytes) + " bytes");
+    // matio reads the flags as a fixed 16 bytes (the tag, then 8 bytes) and the dims tag right
+    // behind them, whatever the flags' tag declares: a file whose flags declared 136 bytes was
+    // walked here with other dims than matio read (1.5e13 struct fields went to calloc). So the
+    // flags must be what every writer writes: 8 bytes of miUINT32 in a full tag; the dims a full
+    // miINT32 element.
+    if (flags.type != 6 || flags.bytes != 8)  // (a small element holds at most 4 bytes)
+      return fail(where + ": its array flags are " + std::to_string(flags.bytes) + " bytes of type " +
+                  std::to_string(flags.type) + " (expected 8 bytes of miUINT32)");
+    if (dims.type != 5 || dims.data != flags.next + 8)
+      return fail(where + ": its dims are " + std::to_string(dims.bytes) + " bytes of type " + std::to_string(dims.type) +
+                  " (expected miINT32 in a full element)");
     const uint32_t cls = u32(b, flags.data) & 0xffu;
     if (cls == 3 || cls == 5) return;  // object, sparse: not sized by the dims
     const size_t room = e - c;

@@ -188,3 +188,46 @@ TEST(GarmentFuzzFindings, AnArraysDataDeclaringMoreThanTheArrayHoldsIsRefused) {
   EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte "), std::string::npos) << e;
   EXPECT_NE(e.find("declares a 822083590-byte subelement (its real part)"), std::string::npos) << e;
 }
+
+// The cloth3d_info fuzz target's fourth finding (its 20 s re-run after the fix above): an array
+// whose flags subelement declares 136 bytes instead of 8. matio reads the flags as a fixed 16 bytes
+// and the dims right behind them, whatever the tag says, so it saw other dims than the walker did
+// and asked calloc for 1.5e13 struct fields (ASan: allocation-size-too-big). The flags must be 8
+// bytes of miUINT32 and the dims a full miINT32 element, as every writer writes them.
+TEST(GarmentFuzzFindings, ArrayFlagsOfAnotherSizeOrTypeAreRefused) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat_flags");
+  const std::string path = (tmp.dir / "info.mat").string();
+  pd::write_cloth3d_info(path, two_frame_info("Top"));
+  const std::string good = pd::read_file(path);
+  ASSERT_NO_THROW((void)pd::read_cloth3d_info(path));
+  // The top-level array (the struct 'info') starts at byte 128: its tag, then the flags' tag.
+  uint32_t tag[4];
+  std::memcpy(tag, &good[128], sizeof tag);
+  ASSERT_EQ(tag[0], 14u);  // miMATRIX
+  ASSERT_EQ(tag[2], 6u);   // miUINT32
+  ASSERT_EQ(tag[3], 8u);
+  auto refused_with = [&](uint32_t type, uint32_t bytes, const std::string& expect) {
+    std::string b = good;
+    std::memcpy(&b[136], &type, 4);
+    std::memcpy(&b[140], &bytes, 4);
+    pd::write_file_atomic(path, b);
+    const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+    EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte 128"), std::string::npos) << e;
+    EXPECT_NE(e.find(expect), std::string::npos) << e;
+  };
+  // Declaring more bytes: what sits behind the 8 real ones (the dims) is then taken as flags.
+  refused_with(6, 136, "its array flags are 136 bytes of type 6 (expected 8 bytes of miUINT32)");
+  refused_with(6, 0, "");  // an empty flags element: the dims are read as flags, refused one way or another
+  refused_with(9, 8, "its array flags are 8 bytes of type 9 (expected 8 bytes of miUINT32)");
+  // The dims element of another type (miDOUBLE for miINT32): its tag at byte 152.
+  std::string b = good;
+  uint32_t dims_type;
+  std::memcpy(&dims_type, &b[152], 4);
+  ASSERT_EQ(dims_type, 5u);
+  const uint32_t dbl = 9;
+  std::memcpy(&b[152], &dbl, 4);
+  pd::write_file_atomic(path, b);
+  const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_NE(e.find("its dims are 8 bytes of type 9 (expected miINT32 in a full element)"), std::string::npos) << e;
+}
