@@ -17,6 +17,21 @@ namespace pd::ui::testing {
 
 using ::TempDir;  // tests/temp_dir.h
 
+// Frame budgets in the GUI tests are ceilings: a test ends as soon as what it waits for has
+// happened. Under ASan + UBSan (POINTDRAPE_SANITIZE) the fits and the drapes they wait for take
+// 4-10x the CPU, so the ceilings are this many times larger there; what is checked is the same.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kFrameBudgetScale = 10;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr int kFrameBudgetScale = 10;
+#else
+constexpr int kFrameBudgetScale = 1;
+#endif
+#else
+constexpr int kFrameBudgetScale = 1;
+#endif
+
 inline bool have_display() {
   const char* d = std::getenv("DISPLAY");
   return d && *d;

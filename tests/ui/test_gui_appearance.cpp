@@ -30,7 +30,7 @@ TEST(GuiAppearance, TheAppearanceStepCapturesTheSessionAsAJobThatResumesAndShows
   const std::string out = dir + "/look.pt";
 
   auto options = [&](const char* screenshot) {
-    GuiOptions opt = window_options(30000, 1400, 900);
+    GuiOptions opt = window_options(30000 * pd::ui::testing::kFrameBudgetScale, 1400, 900);
     opt.configure = [&](AppState& s) {
       s.current_step = Step::Appearance;
       s.appearance.session = session;

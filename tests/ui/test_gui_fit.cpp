@@ -20,20 +20,6 @@ using pd::ui::testing::window_options;
 
 using pd::ui::testing::TempDir;
 
-// Frame budgets here are ceilings: a test ends as soon as what it waits for has happened. Under
-// ASan + UBSan (POINTDRAPE_SANITIZE) the fit and the drapes they wait for take 4-10x the CPU, so
-// the ceilings are 10x there; what is checked is the same.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr int kFrameBudgetScale = 10;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr int kFrameBudgetScale = 10;
-#else
-constexpr int kFrameBudgetScale = 1;
-#endif
-#else
-constexpr int kFrameBudgetScale = 1;
-#endif
 
 TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
@@ -41,7 +27,7 @@ TEST(GuiFit, FitsTheSampleLiveAndOpensTheSession) {
   // A short outfit schedule keeps the test fast (the full one takes about a minute).
   std::ofstream(tmp.dir / "short.json") << R"({"starts": 2, "coarse_iterations": 8, "refine_iterations": 8, "eval_every": 4})";
   GuiOptions opt;
-  opt.frames = 6000 * kFrameBudgetScale;  // ends early (quit) once the session is open
+  opt.frames = 6000 * pd::ui::testing::kFrameBudgetScale;  // ends early (quit) once the session is open
   opt.width = 1000;
   opt.height = 700;
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_fit.png");
@@ -104,7 +90,7 @@ TEST(GuiFit, CancelStopsTheFitAndKeepsTheApp) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   // A ceiling (the loop quits once the cancelled fit has reported), 10x under ASan like the other
   // fit test's: there the body fit alone took the 3000 frames (89 s at 33 fps).
-  GuiOptions opt = window_options(3000 * kFrameBudgetScale, 900, 640);
+  GuiOptions opt = window_options(3000 * pd::ui::testing::kFrameBudgetScale, 900, 640);
   TempDir tmp("pd_gui_fit_cancel");
   opt.configure = [&](AppState& s) { s.fit.out_dir = (tmp.dir / "session").string(); };
   bool cancelled = false;

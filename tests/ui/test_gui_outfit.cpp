@@ -20,27 +20,13 @@ using pd::ui::testing::have_display;
 using pd::ui::testing::max_abs_diff;
 using pd::ui::testing::window_options;
 
-// Frame budgets here are ceilings: a test ends as soon as what it waits for has happened. Under
-// ASan + UBSan (POINTDRAPE_SANITIZE) the fit and the drapes they wait for take 4-10x the CPU, so
-// the ceilings are 10x there; what is checked is the same.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr int kFrameBudgetScale = 10;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr int kFrameBudgetScale = 10;
-#else
-constexpr int kFrameBudgetScale = 1;
-#endif
-#else
-constexpr int kFrameBudgetScale = 1;
-#endif
 
 
 TEST(GuiOutfit, CodeChangesRedrapeLiveOnTheWorker) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY (run under xvfb-run)";
   // 80 frames of slider drag, then frames for the last drape to land (it must, by the end).
   const int drag_frames = 80;
-  const int frames = drag_frames + 80 * kFrameBudgetScale;
+  const int frames = drag_frames + 80 * pd::ui::testing::kFrameBudgetScale;
   std::vector<float> first_points, first_code, final_code;
   GuiOptions opt = window_options(frames, 1100, 760);
   opt.screenshot_path = pd::ui::testing::screenshot_path("gui_outfit.png");

@@ -213,7 +213,7 @@ TEST(GuiVideo, FittingAVideoFromTheInputStepOpensItsSessionWithTheTimeline) {
   pd::make_capture(pd_test::small_capture(dir + "/capture", "skirt", 4, 6, 128, 1, pd_test::fast_garment_config(dir)));
   ASSERT_EQ(pd::write_capture_as_video(dir + "/capture", dir + "/video"), 6);
   const std::string out = dir + "/session";
-  GuiOptions opt = window_options(30000, 1200, 800);
+  GuiOptions opt = window_options(30000 * pd::ui::testing::kFrameBudgetScale, 1200, 800);  // a ceiling: quits when fitted
   opt.configure = [&](AppState& s) {
     s.current_step = Step::Input;
     s.fit.video = dir + "/video/frames";
