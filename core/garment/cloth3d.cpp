@@ -483,7 +483,13 @@ Cloth3dInfo read_cloth3d_info(const std::string& path) {
     for (int k = 0; k < 3; ++k) out.trans[fr * 3 + k] = static_cast<float>(rows3 ? t[k + 3 * fr] : t[fr + out.num_frames * k]);
   if (matvar_t* g = field("gender")) {
     std::vector<double> gv = numeric(g, path + ": field 'gender'");
-    if (!gv.empty()) out.gender = static_cast<int>(gv[0]);
+    // CLOTH3D writes 0 (female) or 1 (male); anything else (a NaN, 1e300: converting those to int
+    // is undefined behaviour, as the fuzzer found) is a corrupt file.
+    if (!gv.empty()) {
+      if (gv[0] != 0.0 && gv[0] != 1.0)
+        throw_error(path + ": field 'gender'", "expected 0 (female) or 1 (male), got " + std::to_string(gv[0]));
+      out.gender = static_cast<int>(gv[0]);
+    }
   }
   matvar_t* outfit = field("outfit");
   if (!outfit || outfit->class_type != MAT_C_STRUCT) throw_error(path, "field 'outfit' missing or not a struct of garments");

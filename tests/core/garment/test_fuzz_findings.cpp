@@ -231,3 +231,30 @@ TEST(GarmentFuzzFindings, ArrayFlagsOfAnotherSizeOrTypeAreRefused) {
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
   EXPECT_NE(e.find("its dims are 8 bytes of type 9 (expected miINT32 in a full element)"), std::string::npos) << e;
 }
+
+// The cloth3d_info fuzz target's fifth finding (its 10-minute re-run after the flags fix): a
+// 'gender' of a double out of int's range; converting it to int was undefined behaviour (UBSan).
+// CLOTH3D writes 0 or 1; anything else is a clear error naming the field.
+TEST(GarmentFuzzFindings, AGenderOtherThanZeroOrOneIsRefused) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat_gender");
+  const std::string path = (tmp.dir / "info.mat").string();
+  pd::Cloth3dInfo info = two_frame_info("Top");
+  info.gender = 1;
+  pd::write_cloth3d_info(path, info);
+  EXPECT_EQ(pd::read_cloth3d_info(path).gender, 1);
+  const std::string good = pd::read_file(path);
+  // The gender's one double, 1.0: the only 1.0 in the file (poses 0.1, shape and trans 0).
+  const double one = 1.0;
+  const std::string pattern(reinterpret_cast<const char*>(&one), 8);
+  const size_t at = good.find(pattern);
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_EQ(good.find(pattern, at + 1), std::string::npos);
+  for (double bad : {1e300, -3e9, 0.5, 2.0}) {
+    std::string b = good;
+    std::memcpy(&b[at], &bad, 8);
+    pd::write_file_atomic(path, b);
+    const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+    EXPECT_NE(e.find(path + ": field 'gender': expected 0 (female) or 1 (male), got "), std::string::npos) << bad << ": " << e;
+  }
+}
