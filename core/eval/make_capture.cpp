@@ -131,10 +131,25 @@ Fabric random_fabric(std::mt19937_64& rng) {
   Fabric f;
   f.kind = Fabric::Kind(std::min(3, int(U(rng) * 4)));
   const double hue = U(rng);
-  f.base = hsv(hue, 0.35 + 0.5 * U(rng), 0.35 + 0.5 * U(rng));
+  // Each colour's draws are made one statement at a time, value first, then saturation, then hue:
+  // the order GCC gave the arguments of the hsv() calls these were (a call's arguments are
+  // unsequenced, and clang, drawing them the other way round, made another capture from a seed).
+  {
+    const double v = 0.35 + 0.5 * U(rng);
+    const double s = 0.35 + 0.5 * U(rng);
+    f.base = hsv(hue, s, v);
+  }
   // The second colour: a contrasting hue or a light/dark version of the base.
-  f.second = U(rng) < 0.5 ? hsv(hue + 0.35 + 0.3 * U(rng), 0.2 + 0.6 * U(rng), 0.55 + 0.4 * U(rng))
-                          : hsv(hue, 0.1 + 0.2 * U(rng), 0.9 + 0.08 * U(rng));
+  if (U(rng) < 0.5) {
+    const double v = 0.55 + 0.4 * U(rng);
+    const double s = 0.2 + 0.6 * U(rng);
+    const double h = hue + 0.35 + 0.3 * U(rng);
+    f.second = hsv(h, s, v);
+  } else {
+    const double v = 0.9 + 0.08 * U(rng);
+    const double s = 0.1 + 0.2 * U(rng);
+    f.second = hsv(hue, s, v);
+  }
   f.period = f.kind == Fabric::Print ? 0.035 + 0.03 * U(rng) : 0.03 + 0.06 * U(rng);
   f.dot_radius = f.period * (0.18 + 0.12 * U(rng));
   f.stripe_axis = U(rng) < 0.7 ? 1 : 0;
@@ -371,8 +386,15 @@ nlohmann::json make_capture(const MakeCaptureOptions& o, JobContext* ctx) {
     const double t = U(look);  // light to dark skin tones
     return std::array<float, 3>{float(0.93 - 0.55 * t), float(0.76 - 0.5 * t), float(0.64 - 0.45 * t)};
   }();
-  const std::array<float, 3> hair = hsv(0.05 + 0.06 * U(look), 0.5 + 0.3 * U(look), 0.08 + 0.4 * U(look));
-  const std::array<float, 3> shoes = hsv(U(look), 0.3 * U(look), 0.1 + 0.25 * U(look));
+  // Value, saturation, hue: one draw a statement, in random_fabric's order.
+  auto draw_hsv = [&](double h0, double hr, double s0, double sr, double v0, double vr) {
+    const double v = v0 + vr * U(look);
+    const double s = s0 + sr * U(look);
+    const double h = h0 + hr * U(look);
+    return hsv(h, s, v);
+  };
+  const std::array<float, 3> hair = draw_hsv(0.05, 0.06, 0.5, 0.3, 0.08, 0.4);
+  const std::array<float, 3> shoes = draw_hsv(0, 1, 0, 0.3, 0.1, 0.25);
   const size_t Vb = size_t(body.num_vertices());
   std::vector<float> body_colours(Vb * 3);
   {
@@ -393,7 +415,7 @@ nlohmann::json make_capture(const MakeCaptureOptions& o, JobContext* ctx) {
       for (int q = 0; q < 3; ++q) body_colours[3 * v + q] = c[q];
     }
   }
-  const std::array<float, 3> backdrop = hsv(U(look), 0.05 + 0.15 * U(look), 0.55 + 0.3 * U(look));
+  const std::array<float, 3> backdrop = draw_hsv(0, 1, 0.05, 0.15, 0.55, 0.3);
   // Light: travels right, down and away from the training camera (a key light from the
   // upper front), fixed in the world while the person turns.
   std::array<double, 3> light_world{0.3 + 0.3 * (U(look) - 0.5), -0.5 - 0.2 * U(look), -1.0};
