@@ -175,13 +175,18 @@ std::vector<double> numeric(const matvar_t* v, const std::string& where) {
   size_t n = 1;
   for (int k = 0; k < v->rank; ++k)
     if (__builtin_mul_overflow(n, v->dims[k], &n)) throw_error(where, "array size overflows");
-  // matio allocated and read the data: its size must hold the declared dims.
+  if (n == 0) return {};
+  // The class first, then the data's size against the dims, and only then the copy's allocation
+  // (a sparse array, whose dims the file walk does not bound, declaring 1e9 elements took over a
+  // second to allocate before the class was refused).
   const bool is_numeric = v->class_type >= MAT_C_DOUBLE && v->class_type <= MAT_C_UINT64;
-  if (is_numeric && n > 0 && v->data_size > 0 && v->nbytes / static_cast<size_t>(v->data_size) < n)
+  if (!is_numeric)
+    throw_error(where, "expected a numeric array (class " + std::to_string(static_cast<int>(v->class_type)) + ")");
+  // matio allocated and read the data: its size must hold the declared dims.
+  if (v->data_size <= 0 || v->nbytes / static_cast<size_t>(v->data_size) < n)
     throw_error(where, "truncated array (dims " + std::to_string(n) + " elements, data " + std::to_string(v->nbytes) +
                            " bytes)");
   std::vector<double> out(n);
-  if (n == 0) return out;
   if (!v->data) throw_error(where, "no data");
   switch (v->class_type) {
 #define PD_CASE(C, T) \
@@ -312,7 +317,17 @@ class Mat5Walker {
       return fail(where + ": its dims are " + std::to_string(dims.bytes) + " bytes of type " + std::to_string(dims.type) +
                   " (expected miINT32 in a full element)");
     const uint32_t cls = u32(b, flags.data) & 0xffu;
-    if (cls == 3 || cls == 5) return;  // object, sparse: not sized by the dims
+    if (cls == 3) return;  // object: not sized by the dims; matio's own checks apply
+    if (cls == 5) {
+      // Sparse: not sized by the dims, but matio allocates what the row indices', column indices'
+      // and values' tags declare (a 1.5 KB file declaring 2.4 GB of them went to malloc), so each
+      // must fit in the array, as a real or imaginary part does below.
+      Sub ir, jc, pr;
+      if (sub(b, name.next, e, "row indices", where, ir) && sub(b, ir.next, e, "column indices", where, jc) &&
+          sub(b, jc.next, e, "values", where, pr) && (u32(b, flags.data) & 0x800u) && pr.next + 8 <= e)
+        sub(b, pr.next, e, "imaginary values", where, pr);
+      return;
+    }
     const size_t room = e - c;
     size_t count = 1;
     std::string shape = "(";
@@ -337,13 +352,34 @@ class Mat5Walker {
     if (total > room / per)
       return fail(where + " declares dims " + shape + (cls == 2 ? " x " + std::to_string(fields) + " fields" : "") +
                   " in " + std::to_string(room) + " bytes");
-    if (cls == 1 || cls == 2) return elements(b, q, e, where, depth + 1);
+    if (cls == 1 || cls == 2) return members(b, q, e, total, cls == 2 ? "field" : "cell", where, depth + 1);
     // Numeric and character arrays: the real part's data, and the imaginary part's when the flags
     // say complex, must fit in the array too (matio allocates what the data's tag declares: a 1 x 6
     // char array declaring 822083590 bytes of UTF-8 in a 56-byte array took 11 s under ASan).
     Sub data;
     if (q + 8 <= e && sub(b, q, e, "real part", where, data) && (u32(b, flags.data) & 0x800u) && data.next + 8 <= e)
       sub(b, data.next, e, "imaginary part", where, data);
+  }
+
+  // The `count` cells or struct fields of an array, from b[q] on: matio reads that many miMATRIX
+  // elements one after another whatever the array's own byte count says (a struct declaring 98
+  // bytes, its 5 fields behind it, had matio read a field declaring 2.4 GB of int16 that the walk
+  // of the 98 bytes never saw), so all of them must lie in [q, e).
+  void members(const std::string& b, size_t q, size_t e, size_t count, const char* what, const std::string& where,
+               int depth) {
+    for (size_t k = 0; k < count && problem.empty(); ++k) {
+      if (q + 8 > e)
+        return fail(where + " declares " + std::to_string(count) + " " + what + "s and holds " + std::to_string(k));
+      const uint32_t type = u32(b, q), n = u32(b, q + 4);
+      if (type != 14)
+        return fail(where + ": its " + what + " " + std::to_string(k) + " is an element of type " +
+                    std::to_string(type) + " (expected an array, miMATRIX)");
+      if (n > e - q - 8)
+        return fail(where + ": its " + what + " " + std::to_string(k) + " declares " + std::to_string(n) +
+                    " bytes, more than the " + std::to_string(e - q - 8) + " left in it");
+      if (n > 0) matrix(b, q + 8, q + 8 + n, what + std::string(" ") + std::to_string(k) + at(where, q), depth);
+      q = std::min(e, q + 8 + (static_cast<size_t>(n) + 7) / 8 * 8);
+    }
   }
 
   // A miCOMPRESSED element of n bytes at b[c]: zlib data of one or more elements.

@@ -101,8 +101,9 @@ TEST(GarmentFuzzFindings, InfoMatFieldDeclaringHugeDimsIsRefusedBeforeMatioReads
   const std::string b = info_mat_with_huge_field_dims(path);
   pd::write_file_atomic(path, b);
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  // The field's array, inside the struct at byte 128: its dims' product against its byte count.
-  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte "), std::string::npos) << e;
+  // The field's array (the struct's third field, 'trans'), inside the struct at byte 128: its
+  // dims' product against its byte count.
+  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (field 2 at byte "), std::string::npos) << e;
   EXPECT_NE(e.find(" (in array at byte 128) declares dims (3113851296, 63) in "), std::string::npos) << e;
 }
 
@@ -185,7 +186,9 @@ TEST(GarmentFuzzFindings, AnArraysDataDeclaringMoreThanTheArrayHoldsIsRefused) {
   std::memcpy(&b[at - 4], &huge, 4);
   pd::write_file_atomic(path, b);
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte "), std::string::npos) << e;
+  // The fabric: field 0 of the garment (field 0 of 'outfit', field 4 of 'info').
+  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (field 0 at byte "), std::string::npos) << e;
+  EXPECT_NE(e.find("(in field 4 at byte "), std::string::npos) << e;
   EXPECT_NE(e.find("declares a 822083590-byte subelement (its real part)"), std::string::npos) << e;
 }
 
@@ -257,4 +260,38 @@ TEST(GarmentFuzzFindings, AGenderOtherThanZeroOrOneIsRefused) {
     const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
     EXPECT_NE(e.find(path + ": field 'gender': expected 0 (female) or 1 (male), got "), std::string::npos) << bad << ": " << e;
   }
+}
+
+// The cloth3d_info fuzz target's sixth finding (a timeout: 2.4 GB asked of malloc): the struct
+// 'info' declaring 98 bytes, only its header, with its 5 fields behind it. The walk checked the 98
+// bytes, then took the fields for top-level elements; matio reads a struct's fields one after
+// another whatever its byte count says, and the first declared (9, 134217733) int16 values. A
+// struct's fields (and a cell array's cells) must all lie inside it.
+TEST(GarmentFuzzFindings, AStructsFieldsMustLieInsideIt) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat_fields");
+  const std::string path = (tmp.dir / "info.mat").string();
+  pd::write_cloth3d_info(path, two_frame_info("Top"));
+  const std::string good = pd::read_file(path);
+  uint32_t n;
+  std::memcpy(&n, &good[132], 4);  // the struct's byte count
+  ASSERT_GT(n, 200u);
+  // Its header: flags (16), dims (16), name "info" (8), field name length (8), 5 names of 8 (48).
+  for (uint32_t cut : {96u, 104u, n - 8}) {
+    std::string b = good;
+    std::memcpy(&b[132], &cut, 4);
+    pd::write_file_atomic(path, b);
+    const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+    EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte 128"), std::string::npos) << cut << ": " << e;
+    EXPECT_TRUE(e.find("declares 5 fields and holds ") != std::string::npos ||
+                e.find("bytes, more than the ") != std::string::npos)
+        << cut << ": " << e;
+  }
+  // A field that is not an array.
+  std::string b = good;
+  const uint32_t other = 9;
+  std::memcpy(&b[128 + 8 + 96], &other, 4);
+  pd::write_file_atomic(path, b);
+  const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_NE(e.find("its field 0 is an element of type 9 (expected an array, miMATRIX)"), std::string::npos) << e;
 }
