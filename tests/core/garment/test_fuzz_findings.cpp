@@ -295,3 +295,27 @@ TEST(GarmentFuzzFindings, AStructsFieldsMustLieInsideIt) {
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
   EXPECT_NE(e.find("its field 0 is an element of type 9 (expected an array, miMATRIX)"), std::string::npos) << e;
 }
+
+// A sparse array is not sized by its dims, but matio allocates what its row indices', column
+// indices' and values' tags declare: each must fit in the array (found by reading the walk after
+// the finding above, which skipped sparse arrays). Here a sparse variable behind 'info' whose row
+// indices declare 2 GB.
+TEST(GarmentFuzzFindings, ASparseArraysIndicesMustFitInIt) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat_sparse");
+  const std::string path = (tmp.dir / "info.mat").string();
+  pd::write_cloth3d_info(path, two_frame_info("Top"));
+  std::string b = pd::read_file(path);
+  auto put = [&](std::initializer_list<uint32_t> words) {
+    for (uint32_t w : words) b.append(reinterpret_cast<const char*>(&w), 4);
+  };
+  put({14, 48});                  // miMATRIX of 48 bytes
+  put({6, 8, 5, 1});              // flags: class 5 (sparse), nzmax 1
+  put({5, 8, 2, 2});              // dims 2 x 2
+  put({(2u << 16) | 1u, 0x7073});  // name "sp" (small element)
+  put({5, 0x7fffff00u});          // row indices: 2 GB declared
+  pd::write_file_atomic(path, b);
+  const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte "), std::string::npos) << e;
+  EXPECT_NE(e.find("declares a 2147483392-byte subelement (its row indices) in 0 bytes"), std::string::npos) << e;
+}
