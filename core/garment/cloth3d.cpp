@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -522,8 +523,11 @@ Cloth3dInfo read_cloth3d_info(const std::string& path) {
     // CLOTH3D writes 0 (female) or 1 (male); anything else (a NaN, 1e300: converting those to int
     // is undefined behaviour, as the fuzzer found) is a corrupt file.
     if (!gv.empty()) {
-      if (gv[0] != 0.0 && gv[0] != 1.0)
-        throw_error(path + ": field 'gender'", "expected 0 (female) or 1 (male), got " + std::to_string(gv[0]));
+      if (gv[0] != 0.0 && gv[0] != 1.0) {
+        char got[32];
+        std::snprintf(got, sizeof got, "%.6g", gv[0]);
+        throw_error(path + ": field 'gender'", std::string("expected 0 (female) or 1 (male), got ") + got);
+      }
       out.gender = static_cast<int>(gv[0]);
     }
   }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <string>
 
@@ -258,7 +259,10 @@ TEST(GarmentFuzzFindings, AGenderOtherThanZeroOrOneIsRefused) {
     std::memcpy(&b[at], &bad, 8);
     pd::write_file_atomic(path, b);
     const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-    EXPECT_NE(e.find(path + ": field 'gender': expected 0 (female) or 1 (male), got "), std::string::npos) << bad << ": " << e;
+    char got[32];
+    std::snprintf(got, sizeof got, "%.6g", bad);
+    EXPECT_NE(e.find(path + ": field 'gender': expected 0 (female) or 1 (male), got " + std::string(got)), std::string::npos)
+        << bad << ": " << e;
   }
 }
 
