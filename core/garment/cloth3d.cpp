@@ -412,31 +412,44 @@ class Mat5Walker {
 };
 
 // A file without a v5 header is read by matio as MATLAB v4: records of a 20-byte header (type,
-// rows, columns, imaginary flag, name length: int32 in the byte order the type's M digit says),
-// the name, then the data. matio allocates the name's length before reading it (a 174-byte file
-// declaring a 775 MB name took over a second under ASan): the name and the data must fit in the
-// file. A first word that is no v4 type in either byte order is left to matio, which refuses it.
+// rows, columns, imaginary flag, name length: int32), the name, then the data. matio allocates the
+// name's length before reading it (a 174-byte file declaring a 775 MB name took over a second under
+// ASan): the name and the data must fit in the file. The header is read as matio reads it: the
+// type word is byte-swapped when it is negative or above 4052, but the byte order of the rest is
+// the one its M digit names (0 little-endian, 1 big-endian), not the one the type needed (a
+// 133-byte file whose big-endian type says "little-endian" had its name length, 89 read as
+// 1493172224, allocated: 15 s under ASan). A record matio refuses ends the walk (matio stops there).
 std::string mat4_problem(const std::string& b) {
+  constexpr bool host_little = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
   for (size_t p = 0; p + 20 <= b.size();) {
     uint32_t h[5];
     std::memcpy(h, b.data() + p, sizeof h);
-    auto valid = [](uint32_t t) { return t < 5000 && (t / 100) % 10 == 0 && (t / 10) % 10 <= 5 && t % 10 <= 2; };
-    if (!valid(h[0])) {
-      for (uint32_t& v : h) v = __builtin_bswap32(v);
-      if (!valid(h[0])) return "";
+    int32_t type = static_cast<int32_t>(h[0]);
+    if (type < 0 || type > 4052) {
+      type = static_cast<int32_t>(__builtin_bswap32(h[0]));
+      if (type > 4052) return "";
     }
+    if (type < 0) return "";
+    const int M = type / 1000, O = (type / 100) % 10, P = (type / 10) % 10, T = type % 10;
+    if (M > 1 || O != 0 || P > 5 || T > 2) return "";
+    const bool swap = (M == 0) != host_little;
+    auto word = [&](int k) { return swap ? __builtin_bswap32(h[k]) : h[k]; };
+    const uint32_t rows = word(1), cols = word(2), name_len = word(4);
+    const bool complex = h[3] != 0;  // matio reads the flag in the host's order: any non-zero word
+    if (static_cast<int32_t>(name_len) < 1) return "";
     const size_t left = b.size() - p - 20;
-    if (h[4] > left)
-      return "MATLAB v4 record at byte " + std::to_string(p) + " declares a " + std::to_string(h[4]) + "-byte name in " +
-             std::to_string(left) + " bytes";
+    if (name_len > left)
+      return "MATLAB v4 record at byte " + std::to_string(p) + " declares a " + std::to_string(name_len) +
+             "-byte name in " + std::to_string(left) + " bytes";
     static const size_t kElementBytes[6] = {8, 4, 4, 2, 2, 1};  // the P digit: double, single, int32, int16, uint16, uint8
-    size_t bytes = kElementBytes[(h[0] / 10) % 10];
-    if (__builtin_mul_overflow(bytes, static_cast<size_t>(h[1]), &bytes) ||
-        __builtin_mul_overflow(bytes, static_cast<size_t>(h[2]), &bytes) ||
-        __builtin_mul_overflow(bytes, static_cast<size_t>(h[3] ? 2 : 1), &bytes) || bytes > left - h[4])
-      return "MATLAB v4 record at byte " + std::to_string(p) + " declares " + std::to_string(h[1]) + " x " +
-             std::to_string(h[2]) + (h[3] ? " complex" : "") + " values in " + std::to_string(left - h[4]) + " bytes";
-    p += 20 + h[4] + bytes;
+    size_t bytes = kElementBytes[P];
+    if (__builtin_mul_overflow(bytes, static_cast<size_t>(rows), &bytes) ||
+        __builtin_mul_overflow(bytes, static_cast<size_t>(cols), &bytes) ||
+        __builtin_mul_overflow(bytes, static_cast<size_t>(complex ? 2 : 1), &bytes) || bytes > left - name_len)
+      return "MATLAB v4 record at byte " + std::to_string(p) + " declares " + std::to_string(rows) + " x " +
+             std::to_string(cols) + (complex ? " complex" : "") + " values in " + std::to_string(left - name_len) +
+             " bytes";
+    p += 20 + name_len + bytes;
   }
   return "";
 }

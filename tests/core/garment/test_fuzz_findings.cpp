@@ -163,6 +163,27 @@ TEST(GarmentFuzzFindings, MatlabV4RecordsAreCheckedAgainstTheFileSize) {
   e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
   EXPECT_EQ(e.find("corrupt MATLAB"), std::string::npos) << e;
   EXPECT_NE(e.find(path), std::string::npos) << e;
+
+  // The byte order of the header is the one the type's M digit names, not the one the type word
+  // needed: a type of 1 written big-endian (M = 0, "little-endian") has matio read the name length's
+  // bytes 00 00 00 59 as 1493172224, not 89 (the cloth3d_info fuzzer's 133-byte timeout).
+  auto be = [](uint32_t v) { return __builtin_bswap32(v); };
+  {
+    const uint32_t h[5] = {be(1), 0, be(6), 0, be(89)};
+    pd::write_file_atomic(path, std::string(reinterpret_cast<const char*>(h), sizeof h) + std::string(113, 'x'));
+    e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+    EXPECT_NE(e.find("MATLAB v4 record at byte 0 declares a 1493172224-byte name in 113 bytes"), std::string::npos) << e;
+  }
+  // A real big-endian file (M = 1: type 1000, every field big-endian) is walked in its order and
+  // reaches matio: 72 x 1 doubles named "poses".
+  {
+    const uint32_t h[5] = {be(1000), be(72), be(1), 0, be(6)};
+    pd::write_file_atomic(path, std::string(reinterpret_cast<const char*>(h), sizeof h) + std::string("poses\0", 6) +
+                                    std::string(72 * 8, '\0'));
+    e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+    EXPECT_EQ(e.find("corrupt MATLAB"), std::string::npos) << e;
+    EXPECT_NE(e.find(path), std::string::npos) << e;
+  }
 }
 
 // The cloth3d_info fuzz target's third finding (the whole-suite sanitizer run of 2026-12-22): a
