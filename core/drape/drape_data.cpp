@@ -1,10 +1,12 @@
 // Garment dataset -> DrapeData (see drape_data.h).
 #include "core/drape/drape_data.h"
 
+#include <ATen/Parallel.h>
 #include <torch/torch.h>
 
 #include "core/body/body_model.h"
 #include "core/garment/dataset.h"
+#include "core/geom/cloud_surface.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
 
@@ -69,10 +71,30 @@ DrapeBatch make_drape_batch(const DrapeData& d, const torch::Tensor& rows, int64
     body = body.index_select(1, idx);
   }
   const int64_t M = tgt.size(1);
-  if (sample_targets && P > 0 && P < M) tgt = tgt.index_select(1, torch::randperm(M, torch::kInt64).narrow(0, 0, P));
+  torch::Tensor nrm = d.target_normals.defined() ? d.target_normals.index_select(0, rows) : torch::Tensor();
+  if (sample_targets && P > 0 && P < M) {
+    const torch::Tensor tidx = torch::randperm(M, torch::kInt64).narrow(0, 0, P);
+    tgt = tgt.index_select(1, tidx);
+    if (nrm.defined()) nrm = nrm.index_select(1, tidx);
+  }
   b.body_c = b.frame.to_canonical(body);
   b.target = tgt;
+  b.target_normal = nrm;
   return b;
+}
+
+void compute_target_normals(DrapeData& d, int k) {
+  const int64_t S = d.targets.size(0), M = d.targets.size(1);
+  torch::Tensor t = d.targets.contiguous();
+  torch::Tensor out = torch::empty_like(t);
+  at::parallel_for(0, S, 1, [&](int64_t s0, int64_t s1) {
+    for (int64_t s = s0; s < s1; ++s) {
+      const float* p = t[s].data_ptr<float>();
+      const std::vector<float> n = cloud_normals(std::vector<float>(p, p + 3 * M), k);
+      std::copy(n.begin(), n.end(), out[s].data_ptr<float>());
+    }
+  });
+  d.target_normals = out;
 }
 
 std::vector<std::vector<int64_t>> rows_by_outfit(const DrapeData& d) {

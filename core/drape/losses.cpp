@@ -237,6 +237,19 @@ torch::Tensor chamfer_squared(const torch::Tensor& a, const torch::Tensor& b) {
   return ChamferFn::apply(a, b);
 }
 
+torch::Tensor surface_squared(const torch::Tensor& pred, const torch::Tensor& target, const torch::Tensor& normals) {
+  check_cloud(pred, "pred");
+  check_cloud(target, "target");
+  check_cloud(normals, "normals");
+  if (!normals.sizes().equals(target.sizes())) throw_error("surface_squared", "normals must have the target's shape");
+  auto [d2, idx] = nearest_squared(pred, target);
+  (void)d2;
+  const torch::Tensor gather = idx.unsqueeze(2).expand({idx.size(0), idx.size(1), 3});
+  const torch::Tensor t = target.detach().gather(1, gather), n = normals.detach().gather(1, gather);
+  const torch::Tensor across = ((pred - t) * n).sum(2);  // (B,N) signed distance to the local plane
+  return across.square().mean(1);
+}
+
 torch::Tensor emd_assignment(const torch::Tensor& pred_in, const torch::Tensor& gt_in, const AuctionOptions& opt) {
   check_cloud(pred_in, "pred");
   check_cloud(gt_in, "gt");

@@ -10,6 +10,13 @@ namespace pd {
 // Brute-force nearest neighbours; differentiable in a and b.
 torch::Tensor chamfer_squared(const torch::Tensor& a, const torch::Tensor& b);
 
+// Squared distance of each predicted point to the target's local surface, the plane through its
+// nearest target point with that point's unit normal: mean_i ((p_i - t_nn(i)) . n_nn(i))^2 per
+// batch item (B), m^2. pred (B,N,3), target and normals (B,M,3); differentiable in pred (the
+// nearest neighbours are found without autograd). Unlike the Chamfer, it does not pull a point
+// towards the nearest target sample along the surface, only onto it: a thin-surface term.
+torch::Tensor surface_squared(const torch::Tensor& pred, const torch::Tensor& target, const torch::Tensor& normals);
+
 // Nearest-neighbour squared distances a -> b: (B,N) values and (B,N) int64 indices (no autograd).
 std::pair<torch::Tensor, torch::Tensor> nearest_squared(const torch::Tensor& a, const torch::Tensor& b);
 

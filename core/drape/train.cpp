@@ -47,6 +47,7 @@ DrapeTrainOptions parse_train_options(const std::string& config_json, const std:
     else if (k == "lr_decay") o.lr_decay = num();
     else if (k == "chamfer_weight") o.chamfer_weight = num();
     else if (k == "emd_weight") o.emd_weight = num();
+    else if (k == "surface_weight") o.surface_weight = num();
     else if (k == "emd_eps") o.emd.eps = static_cast<float>(num());
     else if (k == "emd_iterations") o.emd.iterations = static_cast<int>(num());
     else if (k == "code_init_std") o.code_init_std = num();
@@ -59,12 +60,20 @@ DrapeTrainOptions parse_train_options(const std::string& config_json, const std:
   }
   if (o.epochs < 1 || o.batch < 1 || o.points < 1)
     throw_error(where + ": field 'train'", "epochs, batch and points must be >= 1");
+  if (!(o.surface_weight >= 0) || !std::isfinite(o.surface_weight))
+    throw_error(where + ": field 'train.surface_weight'", "expected a finite number >= 0");
   return o;
 }
 
-DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const DrapeData* val,
+DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train_data, const DrapeData* val,
                           const DrapeTrainOptions& opt, JobContext* ctx) {
   const auto t0 = Clock::now();
+  DrapeData train = train_data;  // a shallow copy: the tensors are shared
+  if (opt.surface_weight > 0 && !train.target_normals.defined() && train.num_samples() > 0) {
+    compute_target_normals(train);
+    log_info("train-drape: target normals of ", train.num_samples(), " samples (16 neighbours) in ",
+             seconds_since(t0), " s");
+  }
   const int64_t S = train.num_samples(), K = train.num_outfits();
   if (S == 0 || K == 0) throw_error("train-drape", "the training data has no samples");
   if (model.codes.size(0) != K)
@@ -152,6 +161,7 @@ DrapeTrainLog train_drape(DrapeModel& model, const DrapeData& train, const Drape
       torch::Tensor pred = b.frame.to_world(net->forward(b.body_c, z));
       torch::Tensor loss = opt.chamfer_weight * chamfer_squared(pred, b.target).mean();
       if (opt.emd_weight > 0) loss = loss + opt.emd_weight * emd_loss(pred, b.target, opt.emd).mean();
+      if (opt.surface_weight > 0) loss = loss + opt.surface_weight * surface_squared(pred, b.target, b.target_normal).mean();
       const double lv = loss.item<double>();
       opt_net.zero_grad();
       opt_codes.zero_grad();

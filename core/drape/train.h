@@ -23,6 +23,7 @@ struct DrapeTrainOptions {
   double lr_decay = 1.0;     // per epoch
   double chamfer_weight = 1.0;
   double emd_weight = 0.0;   // weight of the auction EMD (metres) term
+  double surface_weight = 0.0;  // weight of the thin-surface term (losses.h surface_squared; target normals from 16 neighbours)
   AuctionOptions emd;        // training auction settings
   double code_init_std = 0.1;
   uint64_t seed = 0;

@@ -60,6 +60,22 @@ double cloud_thickness(const std::vector<float>& points, int k, std::vector<floa
   return t[n / 2];
 }
 
+std::vector<float> cloud_normals(const std::vector<float>& points, int k) {
+  check_cloud(points, k, "cloud normals");
+  const size_t n = points.size() / 3;
+  std::vector<float> out(points.size(), 0.0f);
+  if (n < 3) return out;
+  const PointIndex index(points);
+  std::vector<uint32_t> ids;
+  std::vector<float> d2;
+  for (size_t i = 0; i < n; ++i) {
+    index.nearest(&points[3 * i], k, ids, d2);
+    const Eigen::Vector3d nrm = fit_plane(points, ids).normal.normalized();
+    for (int c = 0; c < 3; ++c) out[3 * i + c] = float(nrm[c]);
+  }
+  return out;
+}
+
 std::vector<float> project_to_local_surfaces(const std::vector<float>& points, int k, double strength,
                                              int iterations) {
   check_cloud(points, k, "surface projection");

@@ -12,6 +12,10 @@ namespace pd {
 // noise across the surface adds its RMS. `per_point` (optional) receives the N values.
 double cloud_thickness(const std::vector<float>& points, int k = 16, std::vector<float>* per_point = nullptr);
 
+// Per point, the unit normal of its k nearest points' best-fit plane (itself included), N*3 floats;
+// the sign is arbitrary (a plane's two sides). Fewer than 3 points: all zero.
+std::vector<float> cloud_normals(const std::vector<float>& points, int k = 16);
+
 // Moves each point by `strength` (0..1) of its distance to the local surface of its k nearest
 // points (itself included): a quadric height field z = f(x, y) fitted by least squares in their
 // PCA frame (the plane when the neighbours are too few or degenerate for a quadric), so that a

@@ -37,7 +37,9 @@ TEST(GuiSequence, LoadingAndSteppingASequencePosesTheBodyAndRedrapesTheOutfit) {
   const pd::PoseSequence seq = pd::pose_sequence_preset({"walk", "arms-raised", "squat"}, 90, 30);
   pd::save_pose_sequence(path, seq);
 
-  const int frames = 70;
+  // A ceiling: the test quits at frame 70 once the last drape has landed (later under the
+  // sanitizers, where a drape takes several frames' worth of time).
+  const int frames = 70 * pd::ui::testing::kFrameBudgetScale;
   std::vector<float> verts0, verts_scrub, outfit0;
   bool pose0_ok = false, scrub_ok = false;
   int played_from = -1, played_to = -1;
@@ -79,6 +81,8 @@ TEST(GuiSequence, LoadingAndSteppingASequencePosesTheBodyAndRedrapesTheOutfit) {
       s.sequence.clock.step(-1);  // the "Previous frame" button
     } else if (s.drape_worker.busy()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(30));  // let the last frame's drape land
+    } else if (i >= 69) {
+      s.quit = true;
     }
   };
   bool checked = false;

@@ -164,3 +164,28 @@ TEST(DrapeLosses, EmdGradientMatchesFiniteDifferences) {
 }
 
 }  // namespace
+
+TEST(DrapeLosses, SurfaceTermIsTheDistanceAcrossTheTargetsPlaneOnly) {
+  // Target: a 20 x 20 grid (1 cm spacing) on the plane z = 0, normals +z (or -z: the sign does not
+  // matter). Prediction: the grid moved 3 mm along the plane and 4 mm across it.
+  std::vector<float> t;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) t.insert(t.end(), {0.01f * i, 0.01f * j, 0.0f});
+  const torch::Tensor target = torch::tensor(t).view({1, 400, 3});
+  torch::Tensor normals = torch::zeros({1, 400, 3});
+  normals.select(2, 2).fill_(1.0f);
+  normals.narrow(1, 0, 200).select(2, 2).fill_(-1.0f);
+  torch::Tensor pred = (target + torch::tensor({0.003f, 0.0f, 0.004f})).requires_grad_(true);
+  const torch::Tensor s = pd::surface_squared(pred, target, normals);
+  ASSERT_EQ(s.sizes(), torch::IntArrayRef({1}));
+  EXPECT_NEAR(s.item<float>(), 0.004f * 0.004f, 1e-9);
+  s.sum().backward();
+  const torch::Tensor g = pred.grad();
+  // Only across the plane: d/dz of mean(z^2) = 2 z / N; nothing along it (the Chamfer pulls along too).
+  EXPECT_LT(g.narrow(2, 0, 2).abs().max().item<float>(), 1e-12);
+  EXPECT_NEAR(g.select(2, 2).mean().item<float>(), 2 * 0.004f / 400, 1e-9);
+  torch::Tensor along = (target + torch::tensor({0.003f, 0.002f, 0.0f})).requires_grad_(true);
+  EXPECT_LT(pd::surface_squared(along, target, normals).item<float>(), 1e-12);
+  EXPECT_GT(pd::chamfer_squared(along, target).item<float>(), 1e-5);
+  EXPECT_THROW(pd::surface_squared(pred, target, normals.narrow(1, 0, 10)), std::exception);
+}

@@ -252,3 +252,60 @@ TEST(DrapeTrain, InitFromModelStartsNewOutfitsFromTheirBestFittingCode) {
         << "outfit " << k << ": expected source code " << best;
   }
 }
+
+namespace {
+// tiny_data with its targets moved onto surfaces: each sample's body points projected radially onto
+// a vertical cylinder around the body (radius 0.12 + 0.05 per outfit), a cloth-like sheet whose
+// local planes are well defined.
+pd::DrapeData tiny_surface_data() {
+  pd::DrapeData d = tiny_data(2, 2, 256, 1);
+  torch::Tensor t = d.body_points.clone();
+  for (int64_t s = 0; s < t.size(0); ++s) {
+    const float r = 0.12f + 0.05f * float(d.outfit[s].item<int64_t>());
+    torch::Tensor xz = t[s].index_select(1, torch::tensor({0, 2}));
+    const torch::Tensor rho = xz.norm(2, 1, true).clamp_min(1e-4);
+    t[s].select(1, 0).copy_((r * xz.select(1, 0).unsqueeze(1) / rho).squeeze(1));
+    t[s].select(1, 2).copy_((r * xz.select(1, 1).unsqueeze(1) / rho).squeeze(1));
+  }
+  d.targets = t;
+  return d;
+}
+
+double mean_surface_distance(pd::DrapeModel& model, const pd::DrapeData& data) {
+  pd::DrapeData d = data;
+  pd::compute_target_normals(d);
+  torch::NoGradGuard ng;
+  model.net->eval();
+  const torch::Tensor rows = torch::arange(d.num_samples(), torch::kInt64);
+  const pd::DrapeBatch b = pd::make_drape_batch(d, rows, 0, false);
+  const torch::Tensor pred = b.frame.to_world(model.net->forward(b.body_c, model.codes.index_select(0, d.outfit)));
+  return pd::surface_squared(pred, b.target, b.target_normal).mean().item<double>();
+}
+}  // namespace
+
+// The thin-surface term (train.surface_weight): the same training with it puts the predicted
+// points closer to the targets' local planes; without it the run is the plain Chamfer one.
+TEST(DrapeTrain, SurfaceTermPullsThePredictionOntoTheTargetSurface) {
+  const pd::DrapeData data = tiny_surface_data();
+  auto trained = [&](double surface_weight) {
+    pd::DrapeModel model = pd::make_drape_model(tiny_config(), 2, 0.1, 7);
+    pd::DrapeTrainOptions opt;
+    opt.epochs = 40;
+    opt.batch = 4;
+    opt.points = 128;
+    opt.lr = 3e-3;
+    opt.lr_codes = 3e-2;
+    opt.seed = 3;
+    opt.surface_weight = surface_weight;
+    const pd::DrapeTrainLog log = pd::train_drape(model, data, nullptr, opt);
+    EXPECT_TRUE(std::isfinite(log.train_loss.back()));
+    return mean_surface_distance(model, data);
+  };
+  const double plain = trained(0.0), with_term = trained(10.0);
+  std::printf("mean squared distance across the target surface: %.3g m^2 plain, %.3g m^2 with the term\n", plain,
+              with_term);
+  EXPECT_LT(with_term, 0.8 * plain);
+  // The option is read from a config and checked.
+  EXPECT_EQ(pd::parse_train_options(R"({"train": {"surface_weight": 2.5}})", "t.json").surface_weight, 2.5);
+  EXPECT_THROW(pd::parse_train_options(R"({"train": {"surface_weight": -1}})", "t.json"), pd::Error);
+}

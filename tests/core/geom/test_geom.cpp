@@ -353,3 +353,35 @@ TEST(PointIndex, NearestFindsTheClosestPointsInOrder) {
   for (int k = 0; k < 5; ++k) EXPECT_NEAR(d2[k], all[k], 1e-9f);
   EXPECT_NEAR(index.nearest_dist2(q), all[0], 1e-9f);
 }
+
+TEST(CloudSurface, NormalsAreThoseOfTheLocalPlane) {
+  // The tilted plane of noisy_plane: every normal is its normal, up to the sign.
+  const auto R = pd::axis_angle_to_matrix(0.4, -0.3, 0.2);
+  const std::vector<float> plane = noisy_plane(2000, 0.0, 4);
+  const std::vector<float> n = pd::cloud_normals(plane, 16);
+  ASSERT_EQ(n.size(), plane.size());
+  double worst = 1;
+  for (size_t i = 0; i < n.size() / 3; ++i) {
+    const double len = std::sqrt(n[3 * i] * n[3 * i] + n[3 * i + 1] * n[3 * i + 1] + n[3 * i + 2] * n[3 * i + 2]);
+    EXPECT_NEAR(len, 1.0, 1e-5);
+    worst = std::min(worst, std::abs(R[2] * n[3 * i] + R[5] * n[3 * i + 1] + R[8] * n[3 * i + 2]));  // . R e_z
+  }
+  EXPECT_GT(worst, 0.999);
+  // A sphere of radius 0.3: the normals are radial.
+  std::mt19937 rng(5);
+  std::normal_distribution<float> g(0.f, 1.f);
+  std::vector<float> sphere;
+  for (int i = 0; i < 3000; ++i) {
+    float v[3] = {g(rng), g(rng), g(rng)};
+    const float l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    for (float c : v) sphere.push_back(0.3f * c / l);
+  }
+  const std::vector<float> sn = pd::cloud_normals(sphere, 16);
+  worst = 1;
+  for (size_t i = 0; i < sn.size() / 3; ++i) {
+    const double d = (sphere[3 * i] * sn[3 * i] + sphere[3 * i + 1] * sn[3 * i + 1] + sphere[3 * i + 2] * sn[3 * i + 2]) / 0.3;
+    worst = std::min(worst, std::abs(d));
+  }
+  EXPECT_GT(worst, 0.98);
+  EXPECT_EQ(pd::cloud_normals({0, 0, 0, 1, 0, 0}, 16), std::vector<float>(6, 0.0f));
+}
