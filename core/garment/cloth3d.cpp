@@ -314,9 +314,12 @@ class Mat5Walker {
     if (flags.type != 6 || flags.bytes != 8)  // (a small element holds at most 4 bytes)
       return fail(where + ": its array flags are " + std::to_string(flags.bytes) + " bytes of type " +
                   std::to_string(flags.type) + " (expected 8 bytes of miUINT32)");
-    if (dims.type != 5 || dims.data != flags.next + 8)
+    // matio takes bytes / 4 dims and skips 4 bytes of padding after an odd number of them, so a
+    // byte count that is no multiple of 4 (9: 2 dims read, the name looked for 8 bytes early) would
+    // again have it read other elements than the walk.
+    if (dims.type != 5 || dims.data != flags.next + 8 || dims.bytes % 4 != 0 || dims.bytes < 8)
       return fail(where + ": its dims are " + std::to_string(dims.bytes) + " bytes of type " + std::to_string(dims.type) +
-                  " (expected miINT32 in a full element)");
+                  " (expected two or more miINT32 in a full element)");
     const uint32_t cls = u32(b, flags.data) & 0xffu;
     if (cls == 3) return;  // object: not sized by the dims; matio's own checks apply
     if (cls == 5) {
@@ -341,10 +344,19 @@ class Mat5Walker {
     size_t q = name.next;
     size_t fields = 1;
     if (cls == 2) {  // struct: the field name length, the field names, then count x fields arrays
+      // As matio reads them: the name length a small miINT32 element (matio takes the tag's second
+      // word as the length), the names one miINT8 element of whole names.
       Sub len, names;
       if (!sub(b, q, e, "field name length", where, len) || !sub(b, len.next, e, "field names", where, names)) return;
-      const uint32_t l = len.bytes >= 4 ? u32(b, len.data) : 0;
-      fields = l ? names.bytes / l : 0;
+      if (len.type != 5 || len.bytes != 4 || len.data != q + 4)
+        return fail(where + ": its field name length is " + std::to_string(len.bytes) + " bytes of type " +
+                    std::to_string(len.type) + " (expected a small miINT32 element)");
+      const uint32_t l = u32(b, len.data);
+      if (l == 0 || names.type != 1 || names.bytes % l != 0)
+        return fail(where + ": its field names are " + std::to_string(names.bytes) + " bytes of type " +
+                    std::to_string(names.type) + " for names of " + std::to_string(l) +
+                    " bytes (expected miINT8, a whole number of names)");
+      fields = names.bytes / l;
       q = names.next;
     }
     size_t total = count;

@@ -254,7 +254,7 @@ TEST(GarmentFuzzFindings, ArrayFlagsOfAnotherSizeOrTypeAreRefused) {
   std::memcpy(&b[152], &dbl, 4);
   pd::write_file_atomic(path, b);
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_NE(e.find("its dims are 8 bytes of type 9 (expected miINT32 in a full element)"), std::string::npos) << e;
+  EXPECT_NE(e.find("its dims are 8 bytes of type 9 (expected two or more miINT32 in a full element)"), std::string::npos) << e;
 }
 
 // The cloth3d_info fuzz target's fifth finding (its 10-minute re-run after the flags fix): a
@@ -343,4 +343,43 @@ TEST(GarmentFuzzFindings, ASparseArraysIndicesMustFitInIt) {
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
   EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte "), std::string::npos) << e;
   EXPECT_NE(e.find("declares a 2147483392-byte subelement (its row indices) in 0 bytes"), std::string::npos) << e;
+}
+
+// The cloth3d_info fuzz target's 10-minute re-run after the v4 fix: the struct 'info''s dims
+// declaring 9 bytes. matio takes 9 / 4 = 2 dims and looks for the name right behind their 8 bytes;
+// the walk, padding 9 to 16, looked 8 bytes later, and matio went on to read other elements than
+// the walk checked (a 2 KB file: a timeout in malloc). Every subelement whose size matio does not
+// take from its tag must be what writers write: dims a multiple of 4 bytes, the struct's field
+// name length a small miINT32 element, its names one miINT8 element of whole names.
+TEST(GarmentFuzzFindings, SubelementsAreReadAsMatioReadsThem) {
+  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+  const TempDir tmp("pd_fuzz_findings_mat_subs");
+  const std::string path = (tmp.dir / "info.mat").string();
+  pd::write_cloth3d_info(path, two_frame_info("Top"));
+  const std::string good = pd::read_file(path);
+  // The struct 'info' at byte 128: tag (8), flags (16), dims tag at 152 with 8 bytes of dims,
+  // name "info" small at 168, field name length small at 176, field names tag at 184.
+  auto word = [&](size_t at) {
+    uint32_t w;
+    std::memcpy(&w, &good[at], 4);
+    return w;
+  };
+  ASSERT_EQ(word(152), 5u);
+  ASSERT_EQ(word(156), 8u);
+  ASSERT_EQ(word(176), (4u << 16) | 5u);
+  ASSERT_EQ(word(184), 1u);
+  auto refused = [&](size_t at, uint32_t value, const std::string& expect) {
+    std::string b = good;
+    std::memcpy(&b[at], &value, 4);
+    pd::write_file_atomic(path, b);
+    const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+    EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte 128: " + expect), std::string::npos) << e;
+  };
+  refused(156, 9, "its dims are 9 bytes of type 5 (expected two or more miINT32 in a full element)");
+  refused(156, 4, "its dims are 4 bytes of type 5");
+  // The name length as a full element (its tag's second word, the 8, then read as its byte count):
+  // refused, whichever of its neighbours the walk then finds wrong first.
+  refused(176, 5, "its field");
+  refused(188, word(188) + 1, "its field names are 41 bytes of type 1 for names of 8 bytes");
+  refused(184, 2, "its field names are 40 bytes of type 2");
 }
