@@ -44,18 +44,6 @@ target_compile_options(pd_geom PRIVATE -Wall -Wextra)
 pd_stage(pd_io io pd_util pd_geom ZLIB::ZLIB)
 pd_stage(pd_body body pd_io)
 pd_stage(pd_garment garment pd_body)
-# CLOTH3D info.mat reading (libmatio, optional).
-find_package(PkgConfig QUIET)
-if(PkgConfig_FOUND)
-  pkg_check_modules(MATIO QUIET IMPORTED_TARGET matio)
-endif()
-if(MATIO_FOUND AND TARGET pd_garment)
-  get_target_property(_pd_garment_type pd_garment TYPE)
-  if(NOT _pd_garment_type STREQUAL "INTERFACE_LIBRARY")
-    target_link_libraries(pd_garment PUBLIC PkgConfig::MATIO)
-    target_compile_definitions(pd_garment PRIVATE POINTDRAPE_HAVE_MATIO=1)
-  endif()
-endif()
 pd_stage(pd_drape drape pd_garment)
 # The draping kernels (core/drape/ops.cpp) are built for AVX2 + FMA on x86-64; every DrapeNet
 # checks the CPU first (drape_ops::kernel_isa_problem: a clear error, not SIGILL).

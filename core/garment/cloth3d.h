@@ -32,11 +32,11 @@ struct Cloth3dInfo {
   int gender = 0;
   std::vector<std::string> garments;  // outfit field names ("Top", "Trousers", ...)
 };
-// Throws pd::Error naming the file and the field when something is missing or malformed.
+// Read with core/io/mat5.h (our own MATLAB v5 reader). Throws pd::Error naming the file and the
+// field when something is missing or malformed.
 Cloth3dInfo read_cloth3d_info(const std::string& path);
 // Writes an info.mat with a struct variable "info" (tests, round trips).
 void write_cloth3d_info(const std::string& path, const Cloth3dInfo& info);
-bool have_matio();  // false when built without libmatio (reading then throws)
 
 struct ImportCloth3dOptions {
   std::string src;       // a sequence folder or a folder of sequence folders

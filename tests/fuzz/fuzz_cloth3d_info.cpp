@@ -1,5 +1,5 @@
 // libFuzzer target: CLOTH3D info.mat (core/garment/cloth3d.h read_cloth3d_info, MATLAB v5 through
-// libmatio); an accepted info's arrays must match its frame count.
+// core/io/mat5.h); an accepted info's arrays must match its frame count.
 #include "core/garment/cloth3d.h"
 #include "tests/fuzz/fuzz_util.h"
 

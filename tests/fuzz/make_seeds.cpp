@@ -3,6 +3,8 @@
 // renderer files), one folder per target under OUT_DIR; make_seeds.py writes the others.
 // tests/fuzz/run_fuzzers.sh calls both. Nothing here is committed: the seeds are rebuilt.
 //   fuzz_make_seeds OUT_DIR
+#include <zlib.h>
+
 #include <torch/torch.h>
 
 #include <filesystem>
@@ -95,15 +97,25 @@ int main(int argc, char** argv) {
   for (auto& v : binary.data) v = v > 127 ? 255 : 0;
   seed("image", "mask.png", prefixed(4, tmp_bytes("m.png", [&](const std::string& p) { pd::save_image(p, binary); })));
 
-  // info.mat (libmatio).
-  if (pd::have_matio()) {
+  // info.mat (core/io/mat5.h), as written and with its variable in a zlib-compressed element (as
+  // MATLAB writes by default).
+  {
     pd::Cloth3dInfo info;
     info.num_frames = 2;
     info.poses.assign(2 * 72, 0.1f);
     info.shape.assign(10, 0.0f);
     info.trans.assign(2 * 3, 0.0f);
     info.garments = {"Top", "Trousers"};
-    seed("cloth3d_info", "info.mat", tmp_bytes("info.mat", [&](const std::string& p) { pd::write_cloth3d_info(p, info); }));
+    const std::string plain = tmp_bytes("info.mat", [&](const std::string& p) { pd::write_cloth3d_info(p, info); });
+    seed("cloth3d_info", "info.mat", plain);
+    uLongf n = compressBound(static_cast<uLong>(plain.size() - 128));
+    std::string z(n, '\0');
+    if (compress(reinterpret_cast<Bytef*>(&z[0]), &n, reinterpret_cast<const Bytef*>(plain.data() + 128),
+                 static_cast<uLong>(plain.size() - 128)) == Z_OK) {
+      z.resize(n);
+      const uint32_t tag[2] = {15, static_cast<uint32_t>(n)};  // miCOMPRESSED
+      seed("cloth3d_info", "info_z.mat", plain.substr(0, 128) + std::string(reinterpret_cast<const char*>(tag), sizeof tag) + z);
+    }
   }
 
   // A session folder (the files in fuzz_session's order).

@@ -74,7 +74,6 @@ TEST(Cloth3d, CorruptPointCachesAreClearErrors) {
 }
 
 TEST(Cloth3d, InfoMatRoundTripAndErrors) {
-  if (!have_matio()) GTEST_SKIP() << "built without libmatio";
   const std::string dir = temp_dir("mat");
   Cloth3dInfo in;
   in.num_frames = 5;
@@ -105,7 +104,6 @@ TEST(Cloth3d, InfoMatRoundTripAndErrors) {
 }
 
 TEST(Cloth3d, ImportWritesTheDatasetFormat) {
-  if (!have_matio()) GTEST_SKIP() << "built without libmatio";
   const std::string src = temp_dir("src"), out = temp_dir("out");
   const std::string seq = src + "/00017";
   fs::create_directories(seq);

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
 
 #include <zlib.h>
@@ -46,10 +47,10 @@ TEST(GarmentFuzzFindings, PointCacheOfZeroFramesReadsEmpty) {
   EXPECT_TRUE(c.xyz.empty());
 }
 
-// An info.mat whose first array declares 3 GB of dims in a 2 KB file is refused before matio reads
-// it (matio allocated and cleared the declared dims first: over a second to fail).
-TEST(GarmentFuzzFindings, InfoMatDeclaringHugeDimsIsRefusedBeforeMatioReadsIt) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+// An info.mat whose first array declares 3 GB of dims in a 2 KB file is refused before anything is
+// allocated (the libmatio reader of the time allocated and cleared the declared dims first: over a
+// second to fail).
+TEST(GarmentFuzzFindings, InfoMatDeclaringHugeDimsIsRefusedBeforeItIsRead) {
   const TempDir tmp("pd_fuzz_findings_mat");
   const std::string path = (tmp.dir / "info.mat").string();
   pd::write_cloth3d_info(path, two_frame_info("Top"));
@@ -67,7 +68,7 @@ TEST(GarmentFuzzFindings, InfoMatDeclaringHugeDimsIsRefusedBeforeMatioReadsIt) {
   std::memcpy(&b[dims_tag + 4], &huge, 4);
   pd::write_file_atomic(path, b);
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte 128 declares a 3113851296-byte subelement"),
+  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte 128: its dims declares 3113851296 bytes, the array holds "),
             std::string::npos)
       << e;
 }
@@ -77,8 +78,9 @@ namespace {
 // A 2-frame info.mat as write_cloth3d_info writes it, with the dims of the struct field 'trans'
 // (3, 2) replaced by (3113851296, 63): 196 billion doubles, 1.5 TB, in a 2 KB file (the
 // cloth3d_info fuzz target's second finding: a field nested in the 'info' struct, which the
-// top-level tag check did not reach; matio asked malloc for the 1.5 TB before reading the data).
-std::string info_mat_with_huge_field_dims(const std::string& path) {
+// top-level tag check did not reach; libmatio asked malloc for the 1.5 TB before reading the data).
+// A dim is a signed int32: 3113851296 is -1181116000.
+std::string info_mat_with_huge_field_dims(const std::string& path, uint32_t rows = 3113851296u) {
   pd::write_cloth3d_info(path, two_frame_info("Top"));
   std::string b = pd::read_file(path);
   // The dims subelement of 'trans': miINT32 (5), 8 bytes, 3, 2 (the only (3, 2) array).
@@ -88,30 +90,32 @@ std::string info_mat_with_huge_field_dims(const std::string& path) {
   EXPECT_NE(at, std::string::npos);
   EXPECT_EQ(b.find(pattern, at + 1), std::string::npos);
   if (at == std::string::npos) return b;
-  const uint32_t huge[2] = {3113851296u, 63u};
+  const uint32_t huge[2] = {rows, 63u};
   std::memcpy(&b[at + 8], huge, sizeof huge);
   return b;
 }
 
 }  // namespace
 
-TEST(GarmentFuzzFindings, InfoMatFieldDeclaringHugeDimsIsRefusedBeforeMatioReadsIt) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+TEST(GarmentFuzzFindings, InfoMatFieldDeclaringHugeDimsIsRefusedBeforeItIsRead) {
   const TempDir tmp("pd_fuzz_findings_mat_field");
   const std::string path = (tmp.dir / "info.mat").string();
-  const std::string b = info_mat_with_huge_field_dims(path);
-  pd::write_file_atomic(path, b);
-  const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  // The field's array (the struct's third field, 'trans'), inside the struct at byte 128: its
-  // dims' product against its byte count.
+  pd::write_file_atomic(path, info_mat_with_huge_field_dims(path));
+  std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  // The field's array (the struct's third field, 'trans'), inside the struct at byte 128.
   EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (field 2 at byte "), std::string::npos) << e;
-  EXPECT_NE(e.find(" (in array at byte 128) declares dims (3113851296, 63) in "), std::string::npos) << e;
+  EXPECT_NE(e.find(" (in array at byte 128): its dimension 0 is -1181116000"), std::string::npos) << e;
+  // A positive 2e9 x 63: the values against the data that holds them (6 doubles).
+  pd::write_file_atomic(path, info_mat_with_huge_field_dims(path, 2000000000u));
+  e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+  EXPECT_NE(e.find(" (in array at byte 128): its real part holds 48 bytes of type 9 for dims of 126000000000 values"),
+            std::string::npos)
+      << e;
 }
 
 // The same struct inside a zlib-compressed element (miCOMPRESSED, as MATLAB writes by default):
 // inflated and walked the same way. The uncorrupted file, compressed, still reads.
 TEST(GarmentFuzzFindings, CompressedInfoMatIsCheckedInsideAndStillReads) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
   const TempDir tmp("pd_fuzz_findings_mat_z");
   const std::string path = (tmp.dir / "info.mat").string();
   auto compress_body = [](const std::string& b) {
@@ -132,57 +136,34 @@ TEST(GarmentFuzzFindings, CompressedInfoMatIsCheckedInsideAndStillReads) {
   EXPECT_EQ(ok.garments, (std::vector<std::string>{"Top"}));
   pd::write_file_atomic(path, compress_body(bad));
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_NE(e.find("(in compressed element at byte 128)) declares dims (3113851296, 63) in "), std::string::npos)
+  EXPECT_NE(e.find("(in array at byte 0 (in the compressed element at byte 128)): its dimension 0 is -1181116000"), std::string::npos)
       << e;
 }
 
-// A file without a v5 header is read by matio as MATLAB v4, whose record header declares the
-// name's length: matio allocated it before reading (the cloth3d_info target's third finding: a
-// 174-byte file declaring a 775 MB name, over 1 s under ASan). Name and data are checked against
-// the file first; a well-formed v4 record still reaches matio. (Its fields are top-level variables,
-// the reader's second way in: keeping them in a vector freed the first one when the vector grew, a
-// use after free and a double free that ASan reported here.)
-TEST(GarmentFuzzFindings, MatlabV4RecordsAreCheckedAgainstTheFileSize) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+// A file without a v5 header was read by libmatio as MATLAB v4, whose record header declares the
+// name's length, allocated before reading (the cloth3d_info target's third finding: a 174-byte file
+// declaring a 775 MB name, over 1 s under ASan), in a byte order it took from the type's M digit (a
+// 133-byte file whose name length read as 1493172224). CLOTH3D writes v5: v4 files, well-formed or
+// not, either byte order, are one clear error, read no further than the header.
+TEST(GarmentFuzzFindings, MatlabV4FilesAreAClearError) {
   const TempDir tmp("pd_fuzz_findings_mat4");
   const std::string path = (tmp.dir / "info.mat").string();
-  auto v4 = [](uint32_t rows, uint32_t cols, uint32_t namlen, const std::string& rest) {
-    const uint32_t h[5] = {0, rows, cols, 0, namlen};  // type 0: little-endian doubles, full matrix
+  auto v4 = [](uint32_t type, uint32_t rows, uint32_t cols, uint32_t namlen, const std::string& rest) {
+    const uint32_t h[5] = {type, rows, cols, 0, namlen};
     return std::string(reinterpret_cast<const char*>(h), sizeof h) + rest;
   };
-  pd::write_file_atomic(path, v4(0, 0x4d000000u, 775233602u, std::string(154, 'x')));
-  std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (MATLAB v4 record at byte 0 declares a 775233602-byte name in 154 bytes)"),
-            std::string::npos)
-      << e;
-  pd::write_file_atomic(path, v4(100000, 100000, 6, std::string("poses\0", 6) + std::string(200, '\0')));
-  e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_NE(e.find("MATLAB v4 record at byte 0 declares 100000 x 100000 values in 200 bytes"), std::string::npos) << e;
-  // 72 x 1 doubles named "poses", whole: past the check, and matio reads it (no 'shape' follows).
-  pd::write_file_atomic(path, v4(72, 1, 6, std::string("poses\0", 6) + std::string(72 * 8, '\0')));
-  e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_EQ(e.find("corrupt MATLAB"), std::string::npos) << e;
-  EXPECT_NE(e.find(path), std::string::npos) << e;
-
-  // The byte order of the header is the one the type's M digit names, not the one the type word
-  // needed: a type of 1 written big-endian (M = 0, "little-endian") has matio read the name length's
-  // bytes 00 00 00 59 as 1493172224, not 89 (the cloth3d_info fuzzer's 133-byte timeout).
   auto be = [](uint32_t v) { return __builtin_bswap32(v); };
-  {
-    const uint32_t h[5] = {be(1), 0, be(6), 0, be(89)};
-    pd::write_file_atomic(path, std::string(reinterpret_cast<const char*>(h), sizeof h) + std::string(113, 'x'));
-    e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-    EXPECT_NE(e.find("MATLAB v4 record at byte 0 declares a 1493172224-byte name in 113 bytes"), std::string::npos) << e;
-  }
-  // A real big-endian file (M = 1: type 1000, every field big-endian) is walked in its order and
-  // reaches matio: 72 x 1 doubles named "poses".
-  {
-    const uint32_t h[5] = {be(1000), be(72), be(1), 0, be(6)};
-    pd::write_file_atomic(path, std::string(reinterpret_cast<const char*>(h), sizeof h) + std::string("poses\0", 6) +
-                                    std::string(72 * 8, '\0'));
-    e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-    EXPECT_EQ(e.find("corrupt MATLAB"), std::string::npos) << e;
-    EXPECT_NE(e.find(path), std::string::npos) << e;
+  for (const std::string& b :
+       {v4(0, 0, 0x4d000000u, 775233602u, std::string(154, 'x')),
+        v4(0, 100000, 100000, 6, std::string("poses\0", 6) + std::string(200, '\0')),
+        v4(0, 72, 1, 6, std::string("poses\0", 6) + std::string(72 * 8, '\0')),
+        v4(be(1), 0, be(6), be(89), std::string(113, 'x')),
+        v4(be(1000), be(72), be(1), be(6), std::string("poses\0", 6) + std::string(72 * 8, '\0'))}) {
+    pd::write_file_atomic(path, b);
+    const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+    EXPECT_NE(e.find(path + ": not a MATLAB v5 .mat file (no 'IM' or 'MI' byte-order mark at byte 126; MATLAB v4 files are not read)"),
+              std::string::npos)
+        << e;
   }
 }
 
@@ -190,7 +171,6 @@ TEST(GarmentFuzzFindings, MatlabV4RecordsAreCheckedAgainstTheFileSize) {
 // character array whose data subelement declares far more bytes than the array holds; matio
 // allocated and cleared the 822 MB (11 s under ASan) before failing. Its data must fit the array.
 TEST(GarmentFuzzFindings, AnArraysDataDeclaringMoreThanTheArrayHoldsIsRefused) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
   const TempDir tmp("pd_fuzz_findings_mat_data");
   const std::string path = (tmp.dir / "info.mat").string();
   pd::write_cloth3d_info(path, two_frame_info("Trousers"));
@@ -211,7 +191,7 @@ TEST(GarmentFuzzFindings, AnArraysDataDeclaringMoreThanTheArrayHoldsIsRefused) {
   // The fabric: field 0 of the garment (field 0 of 'outfit', field 4 of 'info').
   EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (field 0 at byte "), std::string::npos) << e;
   EXPECT_NE(e.find("(in field 4 at byte "), std::string::npos) << e;
-  EXPECT_NE(e.find("declares a 822083590-byte subelement (its real part)"), std::string::npos) << e;
+  EXPECT_NE(e.find("its real part declares 822083590 bytes, the array holds 8 after its tag"), std::string::npos) << e;
 }
 
 // The cloth3d_info fuzz target's fourth finding (its 20 s re-run after the fix above): an array
@@ -220,7 +200,6 @@ TEST(GarmentFuzzFindings, AnArraysDataDeclaringMoreThanTheArrayHoldsIsRefused) {
 // and asked calloc for 1.5e13 struct fields (ASan: allocation-size-too-big). The flags must be 8
 // bytes of miUINT32 and the dims a full miINT32 element, as every writer writes them.
 TEST(GarmentFuzzFindings, ArrayFlagsOfAnotherSizeOrTypeAreRefused) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
   const TempDir tmp("pd_fuzz_findings_mat_flags");
   const std::string path = (tmp.dir / "info.mat").string();
   pd::write_cloth3d_info(path, two_frame_info("Top"));
@@ -254,14 +233,13 @@ TEST(GarmentFuzzFindings, ArrayFlagsOfAnotherSizeOrTypeAreRefused) {
   std::memcpy(&b[152], &dbl, 4);
   pd::write_file_atomic(path, b);
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_NE(e.find("its dims are 8 bytes of type 9 (expected two or more miINT32 in a full element)"), std::string::npos) << e;
+  EXPECT_NE(e.find("its dims are 8 bytes of type 9 (expected two or more miINT32)"), std::string::npos) << e;
 }
 
 // The cloth3d_info fuzz target's fifth finding (its 10-minute re-run after the flags fix): a
 // 'gender' of a double out of int's range; converting it to int was undefined behaviour (UBSan).
 // CLOTH3D writes 0 or 1; anything else is a clear error naming the field.
 TEST(GarmentFuzzFindings, AGenderOtherThanZeroOrOneIsRefused) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
   const TempDir tmp("pd_fuzz_findings_mat_gender");
   const std::string path = (tmp.dir / "info.mat").string();
   pd::Cloth3dInfo info = two_frame_info("Top");
@@ -293,7 +271,6 @@ TEST(GarmentFuzzFindings, AGenderOtherThanZeroOrOneIsRefused) {
 // another whatever its byte count says, and the first declared (9, 134217733) int16 values. A
 // struct's fields (and a cell array's cells) must all lie inside it.
 TEST(GarmentFuzzFindings, AStructsFieldsMustLieInsideIt) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
   const TempDir tmp("pd_fuzz_findings_mat_fields");
   const std::string path = (tmp.dir / "info.mat").string();
   pd::write_cloth3d_info(path, two_frame_info("Top"));
@@ -308,8 +285,8 @@ TEST(GarmentFuzzFindings, AStructsFieldsMustLieInsideIt) {
     pd::write_file_atomic(path, b);
     const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
     EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte 128"), std::string::npos) << cut << ": " << e;
-    EXPECT_TRUE(e.find("declares 5 fields and holds ") != std::string::npos ||
-                e.find("bytes, more than the ") != std::string::npos)
+    EXPECT_TRUE(e.find(": declares dims (1, 1) x 5 fields in ") != std::string::npos ||
+                e.find(": its field 4 declares ") != std::string::npos)
         << cut << ": " << e;
   }
   // A field that is not an array.
@@ -321,16 +298,15 @@ TEST(GarmentFuzzFindings, AStructsFieldsMustLieInsideIt) {
   EXPECT_NE(e.find("its field 0 is an element of type 9 (expected an array, miMATRIX)"), std::string::npos) << e;
 }
 
-// A sparse array is not sized by its dims, but matio allocates what its row indices', column
-// indices' and values' tags declare: each must fit in the array (found by reading the walk after
-// the finding above, which skipped sparse arrays). Here a sparse variable behind 'info' whose row
-// indices declare 2 GB.
-TEST(GarmentFuzzFindings, ASparseArraysIndicesMustFitInIt) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+// A sparse array is not sized by its dims; libmatio allocated what its row indices', column
+// indices' and values' tags declared. CLOTH3D has none: a sparse variable (here behind 'info', its
+// row indices declaring 2 GB) is a clear error before its indices are looked at.
+TEST(GarmentFuzzFindings, ASparseArrayIsAClearError) {
   const TempDir tmp("pd_fuzz_findings_mat_sparse");
   const std::string path = (tmp.dir / "info.mat").string();
   pd::write_cloth3d_info(path, two_frame_info("Top"));
   std::string b = pd::read_file(path);
+  const size_t at = b.size();
   auto put = [&](std::initializer_list<uint32_t> words) {
     for (uint32_t w : words) b.append(reinterpret_cast<const char*>(&w), 4);
   };
@@ -341,8 +317,10 @@ TEST(GarmentFuzzFindings, ASparseArraysIndicesMustFitInIt) {
   put({5, 0x7fffff00u});          // row indices: 2 GB declared
   pd::write_file_atomic(path, b);
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
-  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte "), std::string::npos) << e;
-  EXPECT_NE(e.find("declares a 2147483392-byte subelement (its row indices) in 0 bytes"), std::string::npos) << e;
+  EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte " + std::to_string(at) +
+                   ": it is a sparse array (class 5), which is not read)"),
+            std::string::npos)
+      << e;
 }
 
 // The cloth3d_info fuzz target's 10-minute re-run after the v4 fix: the struct 'info''s dims
@@ -351,8 +329,7 @@ TEST(GarmentFuzzFindings, ASparseArraysIndicesMustFitInIt) {
 // the walk checked (a 2 KB file: a timeout in malloc). Every subelement whose size matio does not
 // take from its tag must be what writers write: dims a multiple of 4 bytes, the struct's field
 // name length a small miINT32 element, its names one miINT8 element of whole names.
-TEST(GarmentFuzzFindings, SubelementsAreReadAsMatioReadsThem) {
-  if (!pd::have_matio()) GTEST_SKIP() << "built without libmatio";
+TEST(GarmentFuzzFindings, SubelementsMustBeWhatTheFormatSays) {
   const TempDir tmp("pd_fuzz_findings_mat_subs");
   const std::string path = (tmp.dir / "info.mat").string();
   pd::write_cloth3d_info(path, two_frame_info("Top"));
@@ -375,11 +352,29 @@ TEST(GarmentFuzzFindings, SubelementsAreReadAsMatioReadsThem) {
     const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
     EXPECT_NE(e.find(path + ": corrupt MATLAB .mat file (array at byte 128: " + expect), std::string::npos) << e;
   };
-  refused(156, 9, "its dims are 9 bytes of type 5 (expected two or more miINT32 in a full element)");
+  refused(156, 9, "its dims are 9 bytes of type 5 (expected two or more miINT32)");
   refused(156, 4, "its dims are 4 bytes of type 5");
   // The name length as a full element (its tag's second word, the 8, then read as its byte count):
   // refused, whichever of its neighbours the walk then finds wrong first.
   refused(176, 5, "its field");
   refused(188, word(188) + 1, "its field names are 41 bytes of type 1 for names of 8 bytes");
-  refused(184, 2, "its field names are 40 bytes of type 2");
+  refused(184, 9, "its field names are 40 bytes of type 9");
+}
+
+// The cloth3d_info fuzz target's last finding under the libmatio reader, kept in
+// tests/fuzz/findings/ with any later ones: libmatio asked calloc for 0xffffffffa0000000 bytes, a
+// negative int32 sign-extended to a size. Every kept input is a clear error naming the file (under
+// the sanitizer build: with no report).
+TEST(GarmentFuzzFindings, TheKeptFuzzInputsAreClearErrors) {
+  const TempDir tmp("pd_fuzz_findings_kept");
+  int n = 0;
+  for (const auto& f : std::filesystem::directory_iterator(std::string(PD_SOURCE_DIR) + "/tests/fuzz/findings")) {
+    if (f.path().filename().string().rfind("cloth3d_info-", 0) != 0) continue;
+    const std::string path = (tmp.dir / "info.mat").string();
+    pd::write_file_atomic(path, pd::read_file(f.path().string()));
+    const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
+    EXPECT_EQ(e.rfind(path + ": ", 0), 0u) << f.path() << ": " << e;
+    ++n;
+  }
+  EXPECT_GE(n, 1);
 }

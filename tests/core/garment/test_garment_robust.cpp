@@ -79,7 +79,6 @@ bool has_failure(const nlohmann::json& j, const std::string& text) {
 }  // namespace
 
 TEST(GarmentRobust, EmptyOrNonFiniteInfoMatIsAClearError) {
-  if (!have_matio()) GTEST_SKIP() << "built without libmatio";
   const std::string dir = process_temp_dir("pd_garment_robust_mat");
   write_file_atomic(dir + "/info.mat", "");
   std::string e = error_of([&] { read_cloth3d_info(dir + "/info.mat"); });
@@ -88,7 +87,7 @@ TEST(GarmentRobust, EmptyOrNonFiniteInfoMatIsAClearError) {
   EXPECT_EQ(e.find("missing"), std::string::npos) << e;
   write_file_atomic(dir + "/short.mat", std::string(200, '\0'));
   e = error_of([&] { read_cloth3d_info(dir + "/short.mat"); });
-  EXPECT_NE(e.find("not a readable MATLAB"), std::string::npos) << e;
+  EXPECT_NE(e.find("not a MATLAB v5 .mat file"), std::string::npos) << e;
   fs::create_directories(dir + "/folder.mat");
   EXPECT_NE(error_of([&] { read_cloth3d_info(dir + "/folder.mat"); }).find("is a directory"), std::string::npos);
   Cloth3dInfo in = small_info(3);
@@ -127,7 +126,6 @@ TEST(GarmentRobust, PointCachesWithNonFiniteValuesOrAbsurdHeadersAreErrors) {
 }
 
 TEST(GarmentRobust, ImportCloth3dRefusesNaNVertices) {
-  if (!have_matio()) GTEST_SKIP() << "built without libmatio";
   const std::string src = process_temp_dir("pd_garment_robust_imp"), out = process_temp_dir("pd_garment_robust_impout");
   const std::string seq = src + "/00001";
   fs::create_directories(seq);
