@@ -324,6 +324,14 @@ std::string element(uint32_t type, const std::string& data) {
   return s;
 }
 
+// 1-4 bytes in the small element format (in the tag), as MATLAB and libmatio write short names.
+std::string small_or_full(uint32_t type, const std::string& data) {
+  if (data.empty() || data.size() > 4) return element(type, data);
+  std::string s;
+  put32(s, (static_cast<uint32_t>(data.size()) << 16) | type);
+  return s + data + std::string(4 - data.size(), '\0');
+}
+
 std::string matrix_bytes(const MatArray& a, const std::string& name, const std::string& path) {
   const std::string where = path + ": variable '" + name + "'";
   const bool numeric = a.is_numeric();
@@ -341,7 +349,7 @@ std::string matrix_bytes(const MatArray& a, const std::string& name, const std::
     put32(d, static_cast<uint32_t>(x));
   }
   body += element(miINT32, d);
-  body += element(miINT8, name);
+  body += small_or_full(miINT8, name);
   const size_t n = a.numel();
   if (numeric) {
     if (a.values.size() != n) throw_error(where, std::to_string(a.values.size()) + " values for dims " + a.dims_string());
@@ -353,6 +361,7 @@ std::string matrix_bytes(const MatArray& a, const std::string& name, const std::
     size_t l = 1;
     if (a.cls == MatClass::Struct) {
       for (const auto& f : a.fields) l = std::max(l, f.size() + 1);
+      l = (l + 7) / 8 * 8;  // names padded to 8 bytes, as libmatio writes them
       put32(body, (4u << 16) | miINT32);  // the field name length: a small element
       put32(body, static_cast<uint32_t>(l));
       std::string names;
