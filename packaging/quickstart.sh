@@ -58,14 +58,14 @@ case "$mode" in
     # times and the rule: docs/BENCHMARKS.md, "Fuzzing and sanitizers".
     # POINTDRAPE_TEST_BUDGET_MIN: the budget in minutes from the start of this script (default 85,
     # CI's 90 less a margin); POINTDRAPE_SANITIZE_MIN_MIN: the least time left to start the stage
-    # (default 20). The stage is opt-in (POINTDRAPE_SANITIZE_IN_TEST=1) until the whole sanitizer
-    # suite passes: its open findings are in docs/RELIABILITY.md; CI does not run it yet.
+    # (default 20). The stage is opt-in (POINTDRAPE_SANITIZE_IN_TEST=1) and CI does not run it: on
+    # a 2-core host its cold build and core tests take longer than CI's 90 minutes (BENCHMARKS).
     budget_s=$(( ${POINTDRAPE_TEST_BUDGET_MIN:-85} * 60 ))
     need_s=$(( ${POINTDRAPE_SANITIZE_MIN_MIN:-20} * 60 ))
     left_s=$(( budget_s - ($(date +%s) - t_start) ))
     skip=""
     if [ "${POINTDRAPE_SANITIZE_IN_TEST:-0}" != 1 ]; then
-      skip="opt-in: POINTDRAPE_SANITIZE_IN_TEST=1; its open findings: docs/RELIABILITY.md"
+      skip="opt-in: POINTDRAPE_SANITIZE_IN_TEST=1; on 2 cores it takes longer than CI's 90 minutes: docs/BENCHMARKS.md"
     elif ! command -v clang++ >/dev/null; then
       skip="no clang++ (Debian: clang-14 libclang-rt-14-dev libomp-14-dev)"
     elif [ "$left_s" -lt "$need_s" ]; then
