@@ -23,7 +23,8 @@ std::array<uint8_t, 3> outfit_class_color(const std::string& c) {
       {"skirt", {196, 62, 88}},        {"dress", {150, 72, 170}},      {"tshirt", {54, 132, 196}},
       {"top", {40, 160, 150}},         {"trousers", {70, 86, 120}},    {"shorts", {214, 140, 52}},
       {"jumpsuit", {96, 140, 60}},     {"tshirt+skirt", {40, 100, 150}}, {"top+trousers", {30, 120, 112}},
-      {"tshirt+shorts", {44, 110, 170}}, {"top+skirt", {34, 136, 128}}};
+      {"tshirt+shorts", {44, 110, 170}}, {"top+skirt", {34, 136, 128}}, {"gown", {112, 44, 132}},
+      {"coat+trousers", {132, 96, 60}}};
   for (const auto& [name, rgb] : k)
     if (name == c) return rgb;
   return {170, 170, 170};

@@ -10,6 +10,7 @@
 #include "core/body/body.h"
 #include "core/body/body_model.h"
 #include "core/garment/dataset_io.h"
+#include "core/garment/templates.h"
 #include "core/garment/mesh_collider.h"
 #include "core/util/error.h"
 
@@ -76,7 +77,7 @@ nlohmann::json check_garment_dataset(const std::string& dir, const CheckDataOpti
         std::vector<int32_t> faces;
         if (body) faces.assign(body->faces().begin(), body->faces().end());
         MeshCollider col;
-        const bool skirtlike = o.garment_class.find("skirt") != std::string::npos || o.garment_class.find("dress") != std::string::npos;
+        const bool skirtlike = outfit_has_hem(o.garment_class);
         for (const auto& s : o.samples) {
           ++a.samples;
           for (float v : s.pose) a.nan += !std::isfinite(v);

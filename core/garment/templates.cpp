@@ -36,6 +36,7 @@ struct BodyInfo {
   // Joint heights.
   double y_ankle, y_knee, y_hip, y_pelvis, y_spine1, y_spine2, y_spine3, y_neck, y_shoulder, x_shoulder[2],
       x_wrist[2], y_crotch;
+  double y_floor = 0;  // the lowest body vertex (the soles)
   // Column data over x (1 cm bins): highest torso/arm vertex, arm bottom/top.
   double x0 = -1.2, dx = 0.01;
   std::vector<double> col_top, arm_bot, arm_top;
@@ -104,6 +105,7 @@ struct BodyInfo {
         }
       }
     }
+    y_floor = ymin;
     // Crotch: lowest torso vertex near the centre line, else below the hips.
     y_crotch = y_hip - 0.06;
     {
@@ -550,6 +552,7 @@ struct TopSpec {
   bool legs = false;
   double leg_length = 1;      // fraction crotch->ankle
   double width = 0.02;        // legs: extra width
+  bool front_line = false;    // a grid line on the front centre (u = 0), where an open front is cut
 };
 
 PieceOut build_pillow_piece(const TopSpec& ts, const BodyInfo& bi, double ds, double thick, TriMesh& mesh, PillowResult* out_res) {
@@ -602,6 +605,7 @@ PieceOut build_pillow_piece(const TopSpec& ts, const BodyInfo& bi, double ds, do
   }
   if (sleeves) sp.ubreaks.insert(sp.ubreaks.end(), {-x_cuff, x_cuff});
   if (ts.legs) sp.ubreaks.insert(sp.ubreaks.end(), {-g, g});
+  if (ts.front_line) sp.ubreaks.push_back(0.0);
   sp.vbreaks = {ts.legs ? y_leghem : y_bot};
   if (ts.legs) sp.vbreaks.push_back(y_c);
   if (ts.shoulders) {
@@ -659,8 +663,6 @@ PieceOut build_pillow_piece(const TopSpec& ts, const BodyInfo& bi, double ds, do
   };
   PillowResult R = build_pillow(sp, bi, mesh);
   PieceOut out;
-  if (!ts.legs && !ts.shoulders) {
-  }
   if (!ts.shoulders) {
     out.attached = R.row_vertices(R.nv - 1);
   } else {
@@ -690,15 +692,64 @@ double top_hem_height(const BodyInfo& bi, double length) {
   return (bi.y_spine2 - 0.02) + length * ((bi.y_crotch - 0.04) - (bi.y_spine2 - 0.02));
 }
 
+// A dress's (or gown's) hem: 0 = just above the knee, 1 = the ankle; beyond 1 on down to 1.5 cm
+// above the soles (floor length: a gown).
+double dress_hem_height(const BodyInfo& bi, double length) {
+  const double len = std::clamp(length, 0.0, 1.5);
+  return std::max(bi.y_floor + 0.015, (bi.y_knee + 0.06) + len * ((bi.y_ankle + 0.04) - (bi.y_knee + 0.06)));
+}
+
+// A coat's hem: 0 = at the hips (a jacket), 1 = below the knee.
+double coat_hem_height(const BodyInfo& bi, double length) {
+  return (bi.y_crotch - 0.03) + std::clamp(length, 0.0, 1.0) * ((bi.y_knee - 0.12) - (bi.y_crotch - 0.03));
+}
+
+// Cuts a piece open along its front centre line (x = cx, in front of the body, z > cz), from its
+// lowest vertex there up to its neck: each vertex on the line from mesh vertex `first` on is split
+// in two, the faces right of the line (centroid x > cx) taking the copy, from face index
+// `first_face` on. Copies of hem vertices join the hem.
+void cut_open_front(TriMesh& mesh, int first, size_t first_face, double cx, double cz, std::vector<int32_t>& hem) {
+  const int nv = mesh.num_vertices();
+  std::vector<int32_t> copy(static_cast<size_t>(nv - first), -1);
+  for (int v = first; v < nv; ++v) {
+    const float* p = &mesh.vertices[3 * static_cast<size_t>(v)];
+    if (std::abs(p[0] - cx) < 1e-5 && p[2] > cz) {
+      copy[v - first] = mesh.num_vertices();
+      const float q[3] = {p[0], p[1], p[2]};
+      mesh.vertices.insert(mesh.vertices.end(), q, q + 3);
+    }
+  }
+  for (size_t f = first_face; f + 2 < mesh.faces.size(); f += 3) {
+    double x = 0;
+    for (int k = 0; k < 3; ++k) x += mesh.vertices[3 * static_cast<size_t>(mesh.faces[f + k])] / 3.0;
+    if (x <= cx) continue;
+    for (int k = 0; k < 3; ++k) {
+      const int32_t v = mesh.faces[f + k];
+      if (v >= first && v < nv && copy[v - first] >= 0) mesh.faces[f + k] = copy[v - first];
+    }
+  }
+  const size_t nh = hem.size();
+  for (size_t k = 0; k < nh; ++k)
+    if (hem[k] >= first && hem[k] < nv && copy[hem[k] - first] >= 0) hem.push_back(copy[hem[k] - first]);
+}
+
 
 }  // namespace
 
 // ---------------------------------------------------------------------------
 
 const std::vector<std::string>& outfit_classes() {
-  static const std::vector<std::string> k = {"skirt", "dress", "tshirt", "top", "trousers", "shorts", "jumpsuit",
-                                             "tshirt+skirt", "top+trousers", "tshirt+shorts", "top+skirt"};
+  static const std::vector<std::string> k = {"skirt",        "dress",        "tshirt",        "top",
+                                             "trousers",     "shorts",       "jumpsuit",      "tshirt+skirt",
+                                             "top+trousers", "tshirt+shorts", "top+skirt",    "gown",
+                                             "coat+trousers"};
   return k;
+}
+
+bool outfit_has_hem(const std::string& c) {
+  for (const char* t : {"skirt", "dress", "gown", "coat"})
+    if (c.find(t) != std::string::npos) return true;
+  return false;
 }
 
 json load_garment_config(const std::string& path) {
@@ -811,7 +862,8 @@ GarmentBuild build_outfit(const json& params, const TemplateBody& body) {
       const std::string type = p.value("type", std::string());
       const int first = g.mesh.num_vertices();
       // Outer layers (tops over bottoms) keep a little more distance.
-      const double extra = (np > 1 && (type == "tshirt" || type == "top")) ? 0.008 : 0.0;
+      const double extra = np == 1 ? 0.0 : type == "tshirt" || type == "top" ? 0.008 : type == "coat" ? 0.012 : 0.0;
+      const size_t first_face = g.mesh.faces.size();
       PieceOut po;
       if (type == "skirt") {
         po = build_skirt(p, bi, body, ds, thick, g.mesh);
@@ -822,16 +874,37 @@ GarmentBuild build_outfit(const json& params, const TemplateBody& body) {
         ts.sleeve = type == "tshirt" ? num(p, "sleeve_length", 0.3) : sleeve_of(p);
         ts.looseness = num(p, "looseness", 0.02) + extra;
         po = build_pillow_piece(ts, bi, ds, thick, g.mesh, nullptr);
-      } else if (type == "dress") {
+      } else if (type == "dress" || type == "gown") {
         TopSpec ts;
         ts.y_hem = waist_height(bi, 0.8);
         ts.sleeve = sleeve_of(p);
         ts.looseness = num(p, "looseness", 0.02);
         po = build_pillow_piece(ts, bi, ds, thick, g.mesh, nullptr);
-        const double len = std::clamp(num(p, "length", 0.5), 0.0, 1.0);
-        const double y_hem = (bi.y_knee + 0.06) + len * ((bi.y_ankle + 0.04) - (bi.y_knee + 0.06));
+        const double y_hem = dress_hem_height(bi, num(p, "length", type == "gown" ? 1.3 : 0.5));
         Envelope env(body, bi.cx, bi.cz, ts.y_hem + 0.01);
         po.hem = extend_skirt(g.mesh, po.hem, y_hem, num(p, "flare_deg", 10), 0.006 + ts.looseness, thick, ds, env);
+      } else if (type == "coat") {
+        // Long sleeves, a torso to the hips, then (longer coats) a tube hanging over the legs, clear
+        // of trousers beneath; open coats are cut along the front from the hem to the neck.
+        TopSpec ts;
+        const double y_hem = coat_hem_height(bi, num(p, "length", 0.5));
+        const double y_torso = waist_height(bi, 0.0);
+        ts.y_hem = std::max(y_hem, y_torso);
+        ts.sleeve = num(p, "sleeve_length", 0.95);
+        ts.looseness = num(p, "looseness", 0.03) + extra;
+        ts.front_line = true;
+        po = build_pillow_piece(ts, bi, ds, thick, g.mesh, nullptr);
+        if (y_hem < ts.y_hem - 2 * ds) {
+          double under = 0;  // trousers beneath: their legs' outer margin and width
+          for (const auto& q : params["pieces"])
+            if (q.value("type", std::string()) == "trousers") under = std::max(under, 0.03 + num(q, "width", 0.02));
+          Envelope env(body, bi.cx, bi.cz, ts.y_hem + 0.01);
+          po.hem = extend_skirt(g.mesh, po.hem, y_hem, num(p, "flare_deg", 4), 0.006 + ts.looseness + under, thick, ds, env);
+        }
+        const std::string front = p.value("front", std::string("closed"));
+        if (front != "open" && front != "closed")
+          throw_error("outfit parameters: pieces[" + std::to_string(k) + "].front", "expected \"open\" or \"closed\", got \"" + front + "\"");
+        if (front == "open") cut_open_front(g.mesh, first, first_face, bi.cx, bi.cz, po.hem);
       } else if (type == "trousers" || type == "shorts") {
         TopSpec ts;
         ts.shoulders = false;
@@ -853,11 +926,11 @@ GarmentBuild build_outfit(const json& params, const TemplateBody& body) {
         po.hem.clear();
       } else {
         throw_error("outfit parameters: pieces[" + std::to_string(k) + "].type",
-                    "unknown garment type '" + type + "' (expected skirt, dress, tshirt, top, trousers, shorts, jumpsuit)");
+                    "unknown garment type '" + type + "' (expected skirt, dress, gown, coat, tshirt, top, trousers, shorts, jumpsuit)");
       }
       const int count = g.mesh.num_vertices() - first;
       g.pieces.push_back({type, first, count});
-      if (type == "skirt" || type == "dress") g.hem.insert(g.hem.end(), po.hem.begin(), po.hem.end());
+      if (type == "skirt" || type == "dress" || type == "gown" || type == "coat") g.hem.insert(g.hem.end(), po.hem.begin(), po.hem.end());
       g.attached.insert(g.attached.end(), po.attached.begin(), po.attached.end());
       g.shoulder.insert(g.shoulder.end(), po.shoulder.begin(), po.shoulder.end());
       g.extra_thickness.resize(g.mesh.num_vertices(), static_cast<float>(extra));

@@ -4,9 +4,11 @@
 //    a front and a back sheet over a warped (u,v) grid of the front view
 //    (x right, y up), sewn together along the seams, each sheet lifted off
 //    the body by the body's depth map plus ease, rounding to zero at the seams;
-//  * rings for skirts and the skirt of dresses: a cone/cylinder hanging from
-//    the waist loop (or the bodice hem), radius max(flare line, body envelope
-//    going down + ease), so it is a proper tube of cloth, not a body offset.
+//  * rings for skirts and the skirt of dresses, gowns and coats: a cone/cylinder
+//    hanging from the waist loop (or the bodice hem), radius max(flare line, body
+//    envelope going down + ease), so it is a proper tube of cloth, not a body offset.
+//    Gowns are dresses to the floor; coats have long sleeves, hang clear of trousers
+//    beneath, and open ones are cut along the front centre from the hem to the neck.
 // Parameter ranges live in assets/configs/garments.json ("classes"); the
 // sampled values are stored with each outfit (docs/FORMATS.md).
 #pragma once
@@ -42,6 +44,8 @@ struct GarmentBuild {
 
 // The outfit classes make-garments draws from.
 const std::vector<std::string>& outfit_classes();
+// Whether an outfit class has a hem hanging free (a skirt, dress, gown or coat: GarmentBuild::hem).
+bool outfit_has_hem(const std::string& outfit_class);
 
 // Draws a class with the config's "class_weights".
 std::string sample_outfit_class(const nlohmann::json& config, std::mt19937_64& rng);
