@@ -198,8 +198,9 @@ TEST(Templates, GownsReachTheFloorWithAWideHem) {
   EXPECT_LE(gown.mesh.num_vertices(), 10000);
 }
 
-// Coats: long sleeves, a hem from the hips to below the knee, hanging clear of trousers beneath;
-// an open coat is cut along the front centre from the hem to the neck.
+// Coats: long sleeves, a hem from the hips to below the knee, hanging clear of trousers beneath
+// (wide-leg ones here: regular legs lie within the hips' envelope anyway, so only these show the
+// coat's extra ease at work); an open coat is cut along the front centre from the hem to the neck.
 TEST(Templates, CoatsHangOverTrousersAndOpenOnesAreCutAtTheFront) {
   Body body(test::garment_test_body());
   PosedBody rest;
@@ -208,8 +209,8 @@ TEST(Templates, CoatsHangOverTrousersAndOpenOnesAreCutAtTheFront) {
   auto build = [&](const std::string& front, double length) {
     return build_outfit(json{{"pieces", json::array({{{"type", "coat"}, {"front", front}, {"length", length}, {"sleeve_length", 0.95},
                                                        {"flare_deg", 4.0}, {"looseness", 0.03}},
-                                                      {{"type", "trousers"}, {"style", "regular"}, {"length", 0.95},
-                                                       {"width", 0.05}, {"waist_pos", 0.5}}})},
+                                                      {{"type", "trousers"}, {"style", "wide"}, {"length", 0.95},
+                                                       {"width", 0.13}, {"waist_pos", 0.5}}})},
                              {"target_vertices", 4500}},
                         tb);
   };
