@@ -205,6 +205,9 @@ class Mat5Parser {
         if (__builtin_mul_overflow(numel, nf, &count) || count > (e - q) / 8)
           fail(at, "declares dims " + a.dims_string() + (cls == 2 ? " x " + std::to_string(nf) + " fields" : "") +
                        " in " + std::to_string(room) + " bytes");
+        // Bounded by the arrays a file may hold before anything is reserved (a 16 MiB inflated
+        // element has room for 2 million empty cells' tags).
+        if (count > kMaxArrays - arrays_) fail(at, "more than " + std::to_string(kMaxArrays) + " arrays in the file");
         a.members.reserve(count);
         const char* what = cls == 2 ? "field" : "cell";
         for (size_t k = 0; k < count; ++k) {
@@ -217,6 +220,7 @@ class Mat5Parser {
             fail(at, std::string("its ") + what + " " + std::to_string(k) + " declares " + std::to_string(n) +
                          " bytes, more than the " + std::to_string(e - q - 8) + " left in it");
           if (n == 0) {
+            ++arrays_;                 // counted as matrix() counts the others (the check above bounds it)
             a.members.emplace_back();  // an empty array: [] (0 x 0 double)
           } else {
             a.members.push_back(

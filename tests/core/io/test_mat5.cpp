@@ -245,6 +245,35 @@ TEST(Mat5, DeclaredSizesAreBoundedByTheBytesThatHoldThem) {
   EXPECT_NE(e.find("arrays nested more than 32 deep"), std::string::npos) << e;
 }
 
+// A cell array of 200000 empty cells (8-byte tags, 1.6 MB that compress to a few KB): over the
+// limit of 100000 arrays a file may hold, refused before its cells are reserved.
+TEST(Mat5, ArraysPerFileAreBounded) {
+  MatBuilder m;
+  std::string cells;
+  for (int k = 0; k < 200000; ++k) cells += m.u32(14) + m.u32(0);
+  const std::string body = m.matrix(m.flags(1) + m.dims({1, 200000}) + m.small(1, "c") + cells);
+  const std::string z = compress_all(body);
+  ASSERT_LT(z.size(), 20000u);
+  const std::string e =
+      error_of([&] { pd::parse_mat5(m.header() + m.u32(15) + m.u32(static_cast<uint32_t>(z.size())) + z, "f.mat"); });
+  EXPECT_NE(e.find("array at byte 0 (in the compressed element at byte 128): more than 100000 arrays in the file"),
+            std::string::npos)
+      << e;
+  // Empty cells count: two arrays of 60000 each are over the limit together.
+  std::string half;
+  for (int k = 0; k < 60000; ++k) half += m.u32(14) + m.u32(0);
+  const std::string two = m.matrix(m.flags(1) + m.dims({1, 60000}) + m.small(1, "a") + half) +
+                          m.matrix(m.flags(1) + m.dims({1, 60000}) + m.small(1, "b") + half);
+  EXPECT_NE(error_of([&] { pd::parse_mat5(m.header() + two, "f.mat"); }).find("more than 100000 arrays in the file"),
+            std::string::npos);
+  // 1000 cells read.
+  std::string few;
+  for (int k = 0; k < 1000; ++k) few += m.u32(14) + m.u32(0);
+  const auto v = pd::parse_mat5(m.header() + m.matrix(m.flags(1) + m.dims({1, 1000}) + m.small(1, "c") + few), "f.mat");
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].members.size(), 1000u);
+}
+
 TEST(Mat5, RefusesWhatItDoesNotRead) {
   MatBuilder m;
   const std::string x = m.small(1, "x");
