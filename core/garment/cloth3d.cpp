@@ -9,7 +9,6 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-
 #include "core/garment/dataset_io.h"
 #include "core/garment/garment_mesh.h"
 #include "core/io/mat5.h"

@@ -18,6 +18,11 @@ using json = nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPi = 3.14159265358979323846;
 
+// The piece types whose hem hangs free (GarmentBuild::hem gathers theirs).
+bool piece_has_hem(const std::string& type) {
+  return type == "skirt" || type == "dress" || type == "gown" || type == "coat";
+}
+
 double smoothstep(double t) {
   t = std::clamp(t, 0.0, 1.0);
   return t * t * (3 - 2 * t);
@@ -747,9 +752,13 @@ const std::vector<std::string>& outfit_classes() {
 }
 
 bool outfit_has_hem(const std::string& c) {
-  for (const char* t : {"skirt", "dress", "gown", "coat"})
-    if (c.find(t) != std::string::npos) return true;
-  return false;
+  // A class names its pieces' types joined by '+'.
+  for (size_t start = 0;;) {
+    const size_t plus = c.find('+', start);
+    if (piece_has_hem(c.substr(start, plus == std::string::npos ? std::string::npos : plus - start))) return true;
+    if (plus == std::string::npos) return false;
+    start = plus + 1;
+  }
 }
 
 json load_garment_config(const std::string& path) {
@@ -930,7 +939,7 @@ GarmentBuild build_outfit(const json& params, const TemplateBody& body) {
       }
       const int count = g.mesh.num_vertices() - first;
       g.pieces.push_back({type, first, count});
-      if (type == "skirt" || type == "dress" || type == "gown" || type == "coat") g.hem.insert(g.hem.end(), po.hem.begin(), po.hem.end());
+      if (piece_has_hem(type)) g.hem.insert(g.hem.end(), po.hem.begin(), po.hem.end());
       g.attached.insert(g.attached.end(), po.attached.begin(), po.attached.end());
       g.shoulder.insert(g.shoulder.end(), po.shoulder.begin(), po.shoulder.end());
       g.extra_thickness.resize(g.mesh.num_vertices(), static_cast<float>(extra));

@@ -175,63 +175,11 @@ class Mat5Parser {
       fail(at, "its name is of type " + std::to_string(name.type) + " (expected miINT8)");
     a.name.assign(b, name.data, name.bytes);
     a.name.resize(std::strlen(a.name.c_str()));  // up to a NUL, if any
-    const size_t room = e - name.next;  // bytes left for the array's content
     switch (cls) {
-      case 1: case 2: {
+      case 1: case 2:
         a.cls = static_cast<MatClass>(cls);
-        size_t q = name.next, nf = 1;
-        if (cls == 2) {
-          const Sub len = sub(b, q, e, "field name length", at);
-          if (len.type != miINT32 || len.bytes != 4)
-            fail(at, "its field name length is " + std::to_string(len.bytes) + " bytes of type " + std::to_string(len.type) +
-                         " (expected one miINT32)");
-          const uint32_t l = u32(b, len.data);
-          const Sub names = sub(b, len.next, e, "field names", at);
-          if ((names.type != miINT8 && names.type != miUINT8 && names.type != miUTF8) || (l == 0 && names.bytes != 0) ||
-              (l != 0 && names.bytes % l != 0))
-            fail(at, "its field names are " + std::to_string(names.bytes) + " bytes of type " + std::to_string(names.type) +
-                         " for names of " + std::to_string(l) + " bytes (expected miINT8, a whole number of names)");
-          nf = l ? names.bytes / l : 0;
-          for (size_t k = 0; k < nf; ++k) {
-            std::string f(b, names.data + k * l, l);
-            f.resize(std::strlen(f.c_str()));
-            if (f.empty()) fail(at, "its field " + std::to_string(k) + " has no name");
-            a.fields.push_back(std::move(f));
-          }
-          q = names.next;
-        }
-        size_t count = numel;
-        // Every cell and field is an element of at least its 8-byte tag.
-        if (__builtin_mul_overflow(numel, nf, &count) || count > (e - q) / 8)
-          fail(at, "declares dims " + a.dims_string() + (cls == 2 ? " x " + std::to_string(nf) + " fields" : "") +
-                       " in " + std::to_string(room) + " bytes");
-        // Bounded by the arrays a file may hold before anything is reserved (a 16 MiB inflated
-        // element has room for 2 million empty cells' tags).
-        if (count > kMaxArrays - arrays_) fail(at, "more than " + std::to_string(kMaxArrays) + " arrays in the file");
-        a.members.reserve(count);
-        const char* what = cls == 2 ? "field" : "cell";
-        for (size_t k = 0; k < count; ++k) {
-          if (q + 8 > e) fail(at, "declares " + std::to_string(count) + " " + what + "s and holds " + std::to_string(k));
-          const uint32_t type = u32(b, q), n = u32(b, q + 4);
-          if (type != miMATRIX)
-            fail(at, std::string("its ") + what + " " + std::to_string(k) + " is an element of type " +
-                         std::to_string(type) + " (expected an array, miMATRIX)");
-          if (n > e - q - 8)
-            fail(at, std::string("its ") + what + " " + std::to_string(k) + " declares " + std::to_string(n) +
-                         " bytes, more than the " + std::to_string(e - q - 8) + " left in it");
-          if (n == 0) {
-            ++arrays_;                 // counted as matrix() counts the others (the check above bounds it)
-            a.members.emplace_back();  // an empty array: [] (0 x 0 double)
-          } else {
-            a.members.push_back(
-                matrix(b, q + 8, q + 8 + n, what + std::string(" ") + std::to_string(k) + " at byte " + std::to_string(q) + " (in " + at + ")",
-                       depth + 1));
-            a.members.back().name.clear();
-          }
-          q = std::min(e, q + 8 + pad8(n));
-        }
+        members(a, b, name.next, e, numel, at, depth);
         return a;
-      }
       case 3: fail(at, "it is a MATLAB object (class 3), which is not read");
       case 5: fail(at, "it is a sparse array (class 5), which is not read");
       case 4: case 6: case 7: case 8: case 9: case 10: case 11: case 12: case 13: case 14: case 15:
@@ -249,6 +197,62 @@ class Mat5Parser {
       if (a.complex) (void)numbers(b, sub(b, re.next, e, "imaginary part", at), numel, "imaginary part", at);
     }
     return a;
+  }
+
+  // A cell's cells or a struct's field names and fields, from byte c of the content [.., e) of the
+  // array `a` (of numel elements, at `at`).
+  void members(MatArray& a, const std::string& b, size_t c, size_t e, size_t numel, const std::string& at, int depth) {
+    size_t q = c, nf = 1;
+    if (a.cls == MatClass::Struct) {
+      const Sub len = sub(b, q, e, "field name length", at);
+      if (len.type != miINT32 || len.bytes != 4)
+        fail(at, "its field name length is " + std::to_string(len.bytes) + " bytes of type " + std::to_string(len.type) +
+                     " (expected one miINT32)");
+      const uint32_t l = u32(b, len.data);
+      const Sub names = sub(b, len.next, e, "field names", at);
+      if ((names.type != miINT8 && names.type != miUINT8 && names.type != miUTF8) || (l == 0 && names.bytes != 0) ||
+          (l != 0 && names.bytes % l != 0))
+        fail(at, "its field names are " + std::to_string(names.bytes) + " bytes of type " + std::to_string(names.type) +
+                     " for names of " + std::to_string(l) + " bytes (expected miINT8, a whole number of names)");
+      nf = l ? names.bytes / l : 0;
+      for (size_t k = 0; k < nf; ++k) {
+        std::string f(b, names.data + k * l, l);
+        f.resize(std::strlen(f.c_str()));
+        if (f.empty()) fail(at, "its field " + std::to_string(k) + " has no name");
+        a.fields.push_back(std::move(f));
+      }
+      q = names.next;
+    }
+    size_t count = numel;
+    // Every cell and field is an element of at least its 8-byte tag.
+    if (__builtin_mul_overflow(numel, nf, &count) || count > (e - q) / 8)
+      fail(at, "declares dims " + a.dims_string() + (a.cls == MatClass::Struct ? " x " + std::to_string(nf) + " fields" : "") +
+                   " in " + std::to_string(e - c) + " bytes");
+    // Bounded by the arrays a file may hold before anything is reserved (a 16 MiB inflated
+    // element has room for 2 million empty cells' tags).
+    if (count > kMaxArrays - arrays_) fail(at, "more than " + std::to_string(kMaxArrays) + " arrays in the file");
+    a.members.reserve(count);
+    const char* what = a.cls == MatClass::Struct ? "field" : "cell";
+    for (size_t k = 0; k < count; ++k) {
+      if (q + 8 > e) fail(at, "declares " + std::to_string(count) + " " + what + "s and holds " + std::to_string(k));
+      const uint32_t type = u32(b, q), n = u32(b, q + 4);
+      if (type != miMATRIX)
+        fail(at, std::string("its ") + what + " " + std::to_string(k) + " is an element of type " +
+                     std::to_string(type) + " (expected an array, miMATRIX)");
+      if (n > e - q - 8)
+        fail(at, std::string("its ") + what + " " + std::to_string(k) + " declares " + std::to_string(n) +
+                     " bytes, more than the " + std::to_string(e - q - 8) + " left in it");
+      if (n == 0) {
+        ++arrays_;                 // counted as matrix() counts the others (the check above bounds it)
+        a.members.emplace_back();  // an empty array: [] (0 x 0 double)
+      } else {
+        a.members.push_back(
+            matrix(b, q + 8, q + 8 + n, what + std::string(" ") + std::to_string(k) + " at byte " + std::to_string(q) + " (in " + at + ")",
+                   depth + 1));
+        a.members.back().name.clear();
+      }
+      q = std::min(e, q + 8 + pad8(n));
+    }
   }
 
   std::vector<double> numbers(const std::string& b, const Sub& d, size_t numel, const char* what, const std::string& at) const {

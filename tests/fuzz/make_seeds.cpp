@@ -3,7 +3,6 @@
 // renderer files), one folder per target under OUT_DIR; make_seeds.py writes the others.
 // tests/fuzz/run_fuzzers.sh calls both. Nothing here is committed: the seeds are rebuilt.
 //   fuzz_make_seeds OUT_DIR
-#include <zlib.h>
 
 #include <torch/torch.h>
 
@@ -25,6 +24,7 @@
 #include "core/io/mask.h"
 #include "core/util/files.h"
 #include "tests/fuzz/fuzz_util.h"
+#include "tests/mat5_compress.h"
 
 namespace fs = std::filesystem;
 using pd::ImageU8;
@@ -108,14 +108,7 @@ int main(int argc, char** argv) {
     info.garments = {"Top", "Trousers"};
     const std::string plain = tmp_bytes("info.mat", [&](const std::string& p) { pd::write_cloth3d_info(p, info); });
     seed("cloth3d_info", "info.mat", plain);
-    uLongf n = compressBound(static_cast<uLong>(plain.size() - 128));
-    std::string z(n, '\0');
-    if (compress(reinterpret_cast<Bytef*>(&z[0]), &n, reinterpret_cast<const Bytef*>(plain.data() + 128),
-                 static_cast<uLong>(plain.size() - 128)) == Z_OK) {
-      z.resize(n);
-      const uint32_t tag[2] = {15, static_cast<uint32_t>(n)};  // miCOMPRESSED
-      seed("cloth3d_info", "info_z.mat", plain.substr(0, 128) + std::string(reinterpret_cast<const char*>(tag), sizeof tag) + z);
-    }
+    seed("cloth3d_info", "info_z.mat", pd_test::compress_mat5_body(plain));
   }
 
   // A session folder (the files in fuzz_session's order).

@@ -7,6 +7,7 @@
 
 #include "core/drape/drape_data.h"
 #include "core/drape/model_file.h"
+#include "core/drape/train.h"
 
 namespace {
 
@@ -43,6 +44,18 @@ pd::DrapeData tiny_data(int K, int P, int N, uint64_t seed) {
   d.global_orient = torch::zeros({K * P, 3});
   d.outfit = torch::tensor(outfit, torch::kInt64);
   return d;
+}
+
+// Training options under which the tiny model learns the tiny data within tens of epochs (lr 3e-3,
+// the codes 3e-2).
+inline pd::DrapeTrainOptions tiny_train_options(int epochs, int batch, int points) {
+  pd::DrapeTrainOptions opt;
+  opt.epochs = epochs;
+  opt.batch = batch;
+  opt.points = points;
+  opt.lr = 3e-3;
+  opt.lr_codes = 3e-2;
+  return opt;
 }
 
 }  // namespace

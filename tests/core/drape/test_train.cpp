@@ -31,12 +31,7 @@ namespace fs = std::filesystem;
 TEST(DrapeTrain, TinyModelOverfitsTinyDataset) {
   pd::DrapeData data = tiny_data(2, 2, 256, 1);
   pd::DrapeModel model = pd::make_drape_model(tiny_config(), 2, 0.1, 7);
-  pd::DrapeTrainOptions opt;
-  opt.epochs = 150;
-  opt.batch = 4;
-  opt.points = 256;
-  opt.lr = 3e-3;
-  opt.lr_codes = 3e-2;
+  pd::DrapeTrainOptions opt = tiny_train_options(150, 4, 256);
   opt.seed = 3;
   pd::DrapeTrainLog log = pd::train_drape(model, data, nullptr, opt);
   ASSERT_EQ(log.train_loss.size(), 150u);
@@ -289,12 +284,7 @@ TEST(DrapeTrain, SurfaceTermPullsThePredictionOntoTheTargetSurface) {
   const pd::DrapeData data = tiny_surface_data();
   auto trained = [&](double surface_weight) {
     pd::DrapeModel model = pd::make_drape_model(tiny_config(), 2, 0.1, 7);
-    pd::DrapeTrainOptions opt;
-    opt.epochs = 40;
-    opt.batch = 4;
-    opt.points = 128;
-    opt.lr = 3e-3;
-    opt.lr_codes = 3e-2;
+    pd::DrapeTrainOptions opt = tiny_train_options(40, 4, 128);
     opt.seed = 3;
     opt.surface_weight = surface_weight;
     const pd::DrapeTrainLog log = pd::train_drape(model, data, nullptr, opt);

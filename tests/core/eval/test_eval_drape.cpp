@@ -14,13 +14,7 @@
 TEST(EvalDrape, FitCodeRecoversATrainingOutfit) {
   pd::DrapeData data = tiny_data(2, 2, 256, 1);
   pd::DrapeModel model = pd::make_drape_model(tiny_config(), 2, 0.1, 7);
-  pd::DrapeTrainOptions opt;
-  opt.epochs = 60;
-  opt.batch = 4;
-  opt.points = 256;
-  opt.lr = 3e-3;
-  opt.lr_codes = 3e-2;
-  pd::train_drape(model, data, nullptr, opt);
+  pd::train_drape(model, data, nullptr, tiny_train_options(60, 4, 256));
   pd::CodeFitOptions fo;
   fo.steps = 10;
   fo.points = 256;

@@ -8,10 +8,9 @@
 #include <filesystem>
 #include <string>
 
-#include <zlib.h>
-
 #include "core/garment/cloth3d.h"
 #include "core/util/files.h"
+#include "tests/mat5_compress.h"
 #include "tests/temp_dir.h"
 #include "tests/test_util.h"
 
@@ -118,23 +117,13 @@ TEST(GarmentFuzzFindings, InfoMatFieldDeclaringHugeDimsIsRefusedBeforeItIsRead) 
 TEST(GarmentFuzzFindings, CompressedInfoMatIsCheckedInsideAndStillReads) {
   const TempDir tmp("pd_fuzz_findings_mat_z");
   const std::string path = (tmp.dir / "info.mat").string();
-  auto compress_body = [](const std::string& b) {
-    uLongf n = compressBound(static_cast<uLong>(b.size() - 128));
-    std::string z(n, '\0');
-    EXPECT_EQ(compress(reinterpret_cast<Bytef*>(&z[0]), &n, reinterpret_cast<const Bytef*>(b.data() + 128),
-                       static_cast<uLong>(b.size() - 128)),
-              Z_OK);
-    z.resize(n);
-    const uint32_t tag[2] = {15, static_cast<uint32_t>(n)};  // miCOMPRESSED
-    return b.substr(0, 128) + std::string(reinterpret_cast<const char*>(tag), sizeof tag) + z;
-  };
   const std::string bad = info_mat_with_huge_field_dims(path);
   const std::string good = pd::read_file(path);  // as written, before the corruption
-  pd::write_file_atomic(path, compress_body(good));
+  pd::write_file_atomic(path, pd_test::compress_mat5_body(good));
   const pd::Cloth3dInfo ok = pd::read_cloth3d_info(path);
   EXPECT_EQ(ok.num_frames, 2);
   EXPECT_EQ(ok.garments, (std::vector<std::string>{"Top"}));
-  pd::write_file_atomic(path, compress_body(bad));
+  pd::write_file_atomic(path, pd_test::compress_mat5_body(bad));
   const std::string e = pd_test::error_of([&] { (void)pd::read_cloth3d_info(path); });
   EXPECT_NE(e.find("(in array at byte 0 (in the compressed element at byte 128)): its dimension 0 is -1181116000"), std::string::npos)
       << e;

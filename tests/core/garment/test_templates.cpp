@@ -15,6 +15,14 @@
 using namespace pd;
 using nlohmann::json;
 
+namespace {
+// The body at rest (T-pose) as the templates take it; `rest` gets its posed vertices and joints.
+TemplateBody rest_template_body(const Body& body, PosedBody& rest) {
+  rest = body.pose(BodyParams{});
+  return TemplateBody{rest.vertices, std::vector<int32_t>(body.faces().begin(), body.faces().end()), body.parts(), rest.joints};
+}
+}  // namespace
+
 TEST(Templates, SampledParametersStayWithinDocumentedRanges) {
   const json cfg = load_garment_config();
   std::mt19937_64 rng(11);
@@ -56,13 +64,8 @@ TEST(Templates, SampledParametersStayWithinDocumentedRanges) {
 
 TEST(Templates, RestMeshesFitAroundTheTPosedBody) {
   Body body(test::garment_test_body());
-  BodyParams bp;
-  PosedBody rest = body.pose(bp);
-  TemplateBody tb;
-  tb.vertices = rest.vertices;
-  tb.faces.assign(body.faces().begin(), body.faces().end());
-  tb.parts = body.parts();
-  tb.joints = rest.joints;
+  PosedBody rest;
+  const TemplateBody tb = rest_template_body(body, rest);
   MeshCollider col;
   col.build(tb.vertices.data(), static_cast<int>(tb.vertices.size() / 3), tb.faces, 0.05f);
   const json cfg = load_garment_config();
@@ -102,8 +105,8 @@ TEST(Templates, RestMeshesFitAroundTheTPosedBody) {
 
 TEST(Templates, FlareWidensTheHem) {
   Body body(test::garment_test_body());
-  PosedBody rest = body.pose(BodyParams{});
-  TemplateBody tb{rest.vertices, std::vector<int32_t>(body.faces().begin(), body.faces().end()), body.parts(), rest.joints};
+  PosedBody rest;
+  const TemplateBody tb = rest_template_body(body, rest);
   auto hem_radius = [&](double flare) {
     json p = {{"pieces", json::array({{{"type", "skirt"}, {"style", "a-line"}, {"length", 0.6}, {"flare_deg", flare},
                                        {"waist_pos", 0.5}, {"ease", 0.01}}})},
@@ -124,8 +127,8 @@ TEST(Templates, FlareWidensTheHem) {
 // off one when an arm moves) and it has shoulder-seam vertices for the simulation to bind.
 TEST(Templates, NeckOpeningsAreNarrowerThanTheShoulders) {
   Body body(test::garment_test_body());
-  PosedBody rest = body.pose(BodyParams{});
-  TemplateBody tb{rest.vertices, std::vector<int32_t>(body.faces().begin(), body.faces().end()), body.parts(), rest.joints};
+  PosedBody rest;
+  const TemplateBody tb = rest_template_body(body, rest);
   const double cx = rest.joints[0];
   const double x_shoulder = 0.5 * (std::abs(rest.joints[3 * 16] - cx) + std::abs(rest.joints[3 * 17] - cx));
   const json cfg = load_garment_config();
@@ -157,10 +160,6 @@ TEST(Templates, NeckOpeningsAreNarrowerThanTheShoulders) {
 }
 
 namespace {
-TemplateBody rest_template_body(const Body& body, PosedBody& rest) {
-  rest = body.pose(BodyParams{});
-  return TemplateBody{rest.vertices, std::vector<int32_t>(body.faces().begin(), body.faces().end()), body.parts(), rest.joints};
-}
 float lowest_y(const std::vector<float>& v) {
   float y = 1e9f;
   for (size_t k = 1; k < v.size(); k += 3) y = std::min(y, v[k]);

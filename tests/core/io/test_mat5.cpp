@@ -4,7 +4,6 @@
 #include "core/io/mat5.h"
 
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <cstring>
 #include <string>
@@ -16,12 +15,14 @@
 
 #include "core/util/error.h"
 #include "core/util/files.h"
+#include "tests/mat5_compress.h"
 #include "tests/temp_dir.h"
 #include "tests/test_util.h"
 
 using pd::MatArray;
 using pd::MatClass;
 using pd_test::error_of;
+using pd_test::zlib_compress;
 
 namespace {
 
@@ -61,16 +62,6 @@ struct MatBuilder {
   }
   std::string matrix(const std::string& content) const { return element(14, content); }
 };
-
-std::string compress_all(const std::string& body) {
-  uLongf n = compressBound(static_cast<uLong>(body.size()));
-  std::string z(n, '\0');
-  EXPECT_EQ(compress(reinterpret_cast<Bytef*>(&z[0]), &n, reinterpret_cast<const Bytef*>(body.data()),
-                     static_cast<uLong>(body.size())),
-            Z_OK);
-  z.resize(n);
-  return z;
-}
 
 // The arrays of the round-trip test: a struct of numbers, text, a cell and a nested struct array.
 MatArray sample_struct() {
@@ -171,7 +162,7 @@ TEST(Mat5, ReadsCompressedElementsAndRefusesBrokenOnes) {
   pd::write_mat5(path, {sample_struct()});
   const std::string plain = pd::read_file(path);
   MatBuilder m;
-  const std::string z = compress_all(plain.substr(128));
+  const std::string z = zlib_compress(plain.substr(128));
   std::vector<MatArray> v = pd::parse_mat5(m.header() + m.u32(15) + m.u32(static_cast<uint32_t>(z.size())) + z, "z.mat");
   ASSERT_EQ(v.size(), 1u);
   expect_sample(v[0]);
@@ -183,13 +174,13 @@ TEST(Mat5, ReadsCompressedElementsAndRefusesBrokenOnes) {
   e = error_of([&] { pd::parse_mat5(m.header() + m.u32(15) + m.u32(8) + std::string(8, 'x'), "z.mat"); });
   EXPECT_NE(e.find("element at byte 128: its zlib stream is corrupt"), std::string::npos) << e;
   // A bomb: 20 MiB of zeros in a few KB.
-  const std::string bomb = compress_all(std::string(size_t(20) << 20, '\0'));
+  const std::string bomb = zlib_compress(std::string(size_t(20) << 20, '\0'));
   ASSERT_LT(bomb.size(), 100000u);
   e = error_of([&] { pd::parse_mat5(m.header() + m.u32(15) + m.u32(static_cast<uint32_t>(bomb.size())) + bomb, "z.mat"); });
   EXPECT_NE(e.find("a compressed element inflating to over 16 MiB"), std::string::npos) << e;
   // A compressed element inside a compressed one is not MATLAB's.
   const std::string inner = m.u32(15) + m.u32(static_cast<uint32_t>(z.size())) + z;
-  const std::string outer = compress_all(inner);
+  const std::string outer = zlib_compress(inner);
   e = error_of([&] { pd::parse_mat5(m.header() + m.u32(15) + m.u32(static_cast<uint32_t>(outer.size())) + outer, "z.mat"); });
   EXPECT_NE(e.find("element at byte 0 (in the compressed element at byte 128): is of type 15 (expected an array, miMATRIX)"),
             std::string::npos)
@@ -252,7 +243,7 @@ TEST(Mat5, ArraysPerFileAreBounded) {
   std::string cells;
   for (int k = 0; k < 200000; ++k) cells += m.u32(14) + m.u32(0);
   const std::string body = m.matrix(m.flags(1) + m.dims({1, 200000}) + m.small(1, "c") + cells);
-  const std::string z = compress_all(body);
+  const std::string z = zlib_compress(body);
   ASSERT_LT(z.size(), 20000u);
   const std::string e =
       error_of([&] { pd::parse_mat5(m.header() + m.u32(15) + m.u32(static_cast<uint32_t>(z.size())) + z, "f.mat"); });
