@@ -3,6 +3,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <map>
 #include <sstream>
 
@@ -65,15 +66,21 @@ InitFromModel init_from_model(DrapeModel& model, const DrapeModel& src, const st
   if (train->num_outfits() != model.codes.size(0))
     throw_error(where, "the training data has " + std::to_string(train->num_outfits()) + " outfits for " +
                            std::to_string(model.codes.size(0)) + " codes");
-  // Candidates: the source codes of outfits of the same class (all when it has none).
+  // Candidates: the source codes of outfits of the same class; when it has none, at most
+  // kInitAnyClassCandidates of all codes, evenly spaced (each candidate is a forward pass).
   std::map<std::string, torch::Tensor> by_class;
   const auto candidates_for = [&](const std::string& cls) {
     auto it = by_class.find(cls);
     if (it != by_class.end()) return it->second;
     std::vector<int64_t> rows;
-    for (size_t k = 0; k < src.outfit_classes.size() && k < static_cast<size_t>(src.codes.size(0)); ++k)
+    const int64_t n = src.codes.size(0);
+    for (size_t k = 0; k < src.outfit_classes.size() && k < static_cast<size_t>(n); ++k)
       if (src.outfit_classes[k] == cls) rows.push_back(static_cast<int64_t>(k));
-    torch::Tensor c = rows.empty() ? src.codes : src.codes.index_select(0, torch::tensor(rows, torch::kInt64));
+    if (rows.empty()) {
+      const int64_t m = std::min<int64_t>(n, kInitAnyClassCandidates);
+      for (int64_t k = 0; k < m; ++k) rows.push_back(k * n / m);
+    }
+    torch::Tensor c = src.codes.index_select(0, torch::tensor(rows, torch::kInt64));
     by_class[cls] = c;
     return c;
   };

@@ -248,6 +248,39 @@ TEST(DrapeTrain, InitFromModelStartsNewOutfitsFromTheirBestFittingCode) {
   }
 }
 
+// A class the source has none of tries kInitAnyClassCandidates source codes, evenly spaced, not all
+// of them: the new outfit's code is the best of exactly those.
+TEST(DrapeTrain, InitFromModelTriesABoundedSetOfCodesForANewClass) {
+  const pd::DrapeData data = tiny_data(1, 1, 128, 6);
+  const int64_t n = 3 * pd::kInitAnyClassCandidates;
+  pd::DrapeModel src = pd::make_drape_model(tiny_config(), n, 0.8, 11);
+  src.outfit_ids.assign(static_cast<size_t>(n), "src");
+  src.outfit_classes.assign(static_cast<size_t>(n), "dress");
+  ASSERT_NE(data.outfit_classes[0], "dress");
+  pd::DrapeModel dst = pd::make_drape_model(tiny_config(), 1, 0.1, 5);
+  dst.outfit_ids = data.outfit_ids;
+  dst.outfit_classes = data.outfit_classes;
+  ASSERT_EQ(pd::init_from_model(dst, src, "--init a.pt", &data).nearest, 1);
+  torch::NoGradGuard ng;
+  dst.net->eval();
+  const torch::Tensor body = data.body_points[0].unsqueeze(0);
+  const pd::CanonicalFrame frame = pd::canonical_frame(body, data.global_orient[0].unsqueeze(0));
+  const auto loss_of = [&](int64_t c) {
+    return pd::chamfer_squared(frame.to_world(dst.net->forward(frame.to_canonical(body), src.codes.narrow(0, c, 1))),
+                               data.targets[0].unsqueeze(0)).item<double>();
+  };
+  std::vector<double> loss;
+  for (int64_t c = 0; c < n; ++c) loss.push_back(loss_of(c));
+  int64_t best_tried = 0, best_all = 0;
+  for (int64_t c = 0; c < n; ++c) {
+    if (loss[c] < loss[best_all]) best_all = c;
+    if (c % 3 == 0 && loss[c] < loss[best_tried]) best_tried = c;  // the rows k * n / 128
+  }
+  EXPECT_TRUE(torch::allclose(dst.codes[0], pd::project_to_unit_ball(src.codes.narrow(0, best_tried, 1)).squeeze(0)));
+  // Had every code been tried, the best of all would have been taken (the test needs them to differ).
+  EXPECT_NE(best_all % 3, 0) << "the seeds happen to put the best code among the tried ones";
+}
+
 namespace {
 // tiny_data with its targets moved onto surfaces: each sample's body points projected radially onto
 // a vertical cylinder around the body (radius 0.12 + 0.05 per outfit), a cloth-like sheet whose
