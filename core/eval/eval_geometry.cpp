@@ -14,6 +14,7 @@
 #include "core/fit/visibility.h"
 #include "core/garment/dataset_io.h"
 #include "core/geom/cloud_surface.h"
+#include "core/io/mask.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
 
@@ -143,6 +144,7 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
     double ours = 0, base = 0;
     double ours_sharp = 0;                          // the prediction projected onto its local planes
     double thick_ours = 0, thick_sharp = 0, thick_true = 0;  // cloud thickness (cloud_surface.h), m
+    double iou = 0, true_iou = 0;  // per outfit: the fit's mask IoU, and the true garment's (the metric's ceiling)
     int samples = 0, outfits = 0;
   };
   double sharpen_seconds = 0;
@@ -207,6 +209,14 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
     Mask mask_o = resize_mask(mask, So, So);
     PosedBody posedf = body.pose(pf);
     DepthMap depth = rasterize_depth(posedf.vertices, body_faces, cam_o);
+    // The IoU's own ceiling: the true garment's points on the true body, seen by the true camera,
+    // splatted and scored as the fit's are.
+    const Camera cam_true = cam.transformed(double(So) / S, 0, 0, So, So);
+    const DepthMap depth_true = rasterize_depth(posed0.vertices, body_faces, cam_true);
+    const double true_iou =
+        mask_iou(splat_points_mask(s0.points, visible_points(s0.points, depth_true, cam_true, oopt.visibility_tolerance),
+                                   cam_true, oopt.splat_radius_px * So / 256.0),
+                 mask_o);
     OutfitFitResult of;
     OffsetBaseline base;
     {
@@ -241,15 +251,17 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
       a->thick_ours += th_ours;
       a->thick_sharp += th_sharp;
       a->thick_true += th_true;
+      a->iou += of.mask_iou;
+      a->true_iou += true_iou;
       a->samples += n;
       a->outfits += 1;
     }
     outfits.push_back({{"id", od.id}, {"class", od.garment_class}, {"chamfer_m2", ours / n},
-                       {"baseline_chamfer_m2", bl / n}, {"mask_iou", of.mask_iou},
+                       {"baseline_chamfer_m2", bl / n}, {"mask_iou", of.mask_iou}, {"true_points_mask_iou", true_iou},
                        {"outside_mask", of.outside_mask}, {"thickness_m", th_ours / n},
                        {"true_thickness_m", th_true / n}, {"poses", n}});
     log_info("eval-geometry: ", od.id, " (", od.garment_class, ") chamfer ", ours / n, " m^2, baseline ", bl / n,
-             " m^2, IoU ", of.mask_iou);
+             " m^2, IoU ", of.mask_iou, " (the true garment's ", true_iou, ")");
   }
   if (all.samples == 0) throw_error(o.data, "no outfit with at least two samples to evaluate");
   nlohmann::json classes = nlohmann::json::object();
@@ -257,6 +269,7 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
     classes[name] = {{"chamfer_m2", c.ours / c.samples}, {"baseline_chamfer_m2", c.base / c.samples},
                      {"sharpened_chamfer_m2", c.ours_sharp / c.samples}, {"thickness_m", c.thick_ours / c.samples},
                      {"sharpened_thickness_m", c.thick_sharp / c.samples}, {"true_thickness_m", c.thick_true / c.samples},
+                     {"mask_iou", c.iou / c.outfits}, {"true_points_mask_iou", c.true_iou / c.outfits},
                      {"outfits", c.outfits}, {"samples", c.samples}};
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return {{"chamfer_m2", all.ours / all.samples},
@@ -265,6 +278,10 @@ nlohmann::json eval_geometry(const EvalGeometryOptions& o, JobContext* ctx) {
           {"thickness_m", all.thick_ours / all.samples},
           {"sharpened_thickness_m", all.thick_sharp / all.samples},
           {"true_thickness_m", all.thick_true / all.samples},
+          {"mask_iou", all.iou / all.outfits},
+          {"true_points_mask_iou", all.true_iou / all.outfits},
+          {"mask_iou_note", "the fit's visible points splatted vs the cloth mask, mean over outfits; true_points_mask_iou: "
+                            "the true garment on the true body scored the same way (the metric's ceiling)"},
           {"thickness", cat("median over points of the RMS distance of each point's ", o.thickness_neighbours,
                             " nearest points to their best-fit plane, mean over samples; sharpened: the prediction "
                             "moved by sharpen_strength of its distance to the quadric surface of its ", o.sharpen_neighbours,
