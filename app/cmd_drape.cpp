@@ -171,6 +171,9 @@ void add_drape_commands(Commands& c) {
     s->add_option("--body", o->body, "Body model (default: the bundled body)");
     s->add_option("--seed", o->seed, "make-garments --seed of the training set")->capture_default_str();
     s->add_option("--split", o->split, "make-garments --split of the training set")->capture_default_str();
+    s->add_option("--data", o->data,
+                  "The training set's folder: read its outfits' parameters instead of regenerating them (a set grown "
+                  "with --resume --class, or mixed configs)");
     s->add_option("--min-samples", o->min_samples, "Fewest outfits of a class that get a slider")->capture_default_str();
     s->add_option("--min-r2", o->min_r2_heldout, "Lowest held-out R^2 of a parameter on the codes that gets a slider")
         ->capture_default_str();

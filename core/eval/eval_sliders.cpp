@@ -10,6 +10,7 @@
 #include "core/drape/drape.h"
 #include "core/drape/model_file.h"
 #include "core/drape/outfit_sliders.h"
+#include "core/garment/dataset_io.h"
 #include "core/garment/generate.h"
 #include "core/garment/templates.h"
 #include "core/util/error.h"
@@ -199,6 +200,15 @@ nlohmann::json measure_json(const SliderMeasure& r) {
 
 }  // namespace
 
+nlohmann::json recorded_outfit_params(const std::string& data, const std::string& id) {
+  const OutfitData od = read_outfit(data, id, /*with_points=*/false, /*with_vertices=*/false);
+  nlohmann::json p = nlohmann::json::parse(od.params_json, nullptr, /*allow_exceptions=*/false);
+  if (!p.is_object()) throw_error(data + "/" + id + "/outfit.json", "field 'params': expected a JSON object");
+  p.erase("sequence");
+  p["class"] = od.garment_class;
+  return p;
+}
+
 nlohmann::json make_outfit_sliders(const MakeSlidersOptions& opt, JobContext* ctx) {
   if (opt.out.empty()) throw_error("make-sliders", "--out is required");
   const std::string model_path = opt.model.empty() ? default_drape_model_path() : opt.model;
@@ -221,7 +231,7 @@ nlohmann::json make_outfit_sliders(const MakeSlidersOptions& opt, JobContext* ct
   run_parallel_tasks(
       K, runtime_threads(),
       [&](int i) {
-        params[i] = gen.outfit_params(eff, index[i]);
+        params[i] = opt.data.empty() ? gen.outfit_params(eff, index[i]) : recorded_outfit_params(opt.data, model.outfit_ids[i]);
         const int k = ++done;
         if (ctx && k % 50 == 0) ctx->report(k, K, 0.0, "outfit parameters");
       },
@@ -230,9 +240,11 @@ nlohmann::json make_outfit_sliders(const MakeSlidersOptions& opt, JobContext* ct
   for (int i = 0; i < K; ++i) agree += params[i].value("class", std::string()) == model.outfit_classes[i];
   if (agree < K - K / 100)
     throw_error(model_path, std::to_string(K - agree) + " of " + std::to_string(K) +
-                                " regenerated outfits have another class than the model's: the training set was "
-                                "not made with --seed " + std::to_string(opt.seed) + " --split " + opt.split +
-                                " and this garment config");
+                                (opt.data.empty() ? " regenerated outfits have another class than the model's: the training set was "
+                                                    "not made with --seed " + std::to_string(opt.seed) + " --split " + opt.split +
+                                                    " and this garment config"
+                                                  : " outfits of " + opt.data + " have another class than the model's: "
+                                                    "it is not the model's training set"));
   const torch::Tensor c = model.codes.contiguous().to(torch::kFloat32);
   std::vector<float> codes(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
   OutfitSliders fitted =

@@ -17,6 +17,7 @@ struct MakeSlidersOptions {
   std::string body;             // empty: the default body
   uint64_t seed = 0;            // make-garments --seed of the training set
   std::string split = "train";  // make-garments --split of the training set
+  std::string data;             // the training set's folder: its outfits' recorded parameters, not regenerated ones
   std::string out;              // sliders JSON
   int min_samples = 20;
   double min_r2_heldout = 0.3;  // parameters the codes predict less well get no slider
@@ -24,12 +25,19 @@ struct MakeSlidersOptions {
   double validate_amount = 0.5; // at -amount and +amount
 };
 
-// Regenerates every training outfit's template parameters (no simulation), checks that their
+// Regenerates every training outfit's template parameters (no simulation; or reads them from the
+// training set's outfit.json files when `data` is given: a set grown with `make-garments --resume
+// --class` or another config), checks that their
 // classes are the model's (pd::Error when more than 1% differ: another seed or config), fits the
 // sliders, keeps those that - draped on the even half of each class's codes - move the feature
 // they name more than any other feature of the class (eval_outfit_sliders' measure), and writes
 // them. Returns a summary: the kept sliders' measures, the dropped ones, the class agreement.
 nlohmann::json make_outfit_sliders(const MakeSlidersOptions& opt, JobContext* ctx = nullptr);
+
+// The template parameters outfit `id` of the dataset folder `data` was made with, as
+// GarmentGenerator::outfit_params gives them (its outfit.json "params" without "sequence", with
+// "class").
+nlohmann::json recorded_outfit_params(const std::string& data, const std::string& id);
 
 struct EvalSlidersOptions {
   std::string model;    // empty: shipped

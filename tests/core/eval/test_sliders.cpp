@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include "core/eval/eval_sliders.h"
+#include "core/garment/generate.h"
+#include "core/util/error.h"
+#include "tests/temp_dir.h"
 #include "tests/test_util.h"
 
 namespace {
@@ -41,4 +44,26 @@ TEST(OutfitSlidersShipped, MeasuringRefusesBadOptionsAndUnknownClasses) {
   o.amount = 0.5;
   o.half = 2;
   EXPECT_TRUE(pd_test::has(pd_test::error_of([&] { pd::eval_outfit_sliders(o); }), "--half"));
+}
+
+// make-sliders --data reads the parameters make-garments recorded: for a freshly made set, the same
+// ones the generator draws again (what make-sliders uses without --data).
+TEST(OutfitSliders, RecordedParametersAreTheOnesTheGeneratorDraws) {
+  TempDir t("pd_sliders_params");
+  pd::MakeGarmentsOptions g;
+  g.outfits = 2;
+  g.poses = 1;
+  g.seed = 5;
+  g.threads = 1;
+  g.out = (t.dir / "train").string();
+  pd::make_garments(g);
+  const pd::GarmentGenerator gen("", "");
+  for (int i = 0; i < 2; ++i) {
+    const std::string id = i == 0 ? "00000" : "00001";
+    const nlohmann::json recorded = pd::recorded_outfit_params(g.out, id);
+    EXPECT_EQ(recorded, gen.outfit_params(pd::split_seed(5, "train"), i)) << id;
+    EXPECT_FALSE(recorded.contains("sequence"));
+    EXPECT_TRUE(recorded["pieces"].is_array());
+  }
+  EXPECT_THROW(pd::recorded_outfit_params(g.out, "00002"), pd::Error);
 }
