@@ -20,7 +20,7 @@ void NeuralWorker::load(const std::string& path, const std::string& body_path) {
   loading.path = path;
   loading.body_path = body_path;
   info_.publish(std::move(loading));
-  worker_.post_setup([this, path, body_path] {
+  drape_.post_setup([this, path, body_path] {
     NeuralLookInfo info;
     info.path = path;
     info.body_path = body_path;
@@ -47,36 +47,50 @@ void NeuralWorker::load(const std::string& path, const std::string& body_path) {
 }
 
 unsigned long NeuralWorker::request(const BodyParams& params, const Camera& camera, bool cloth, bool full) {
-  return worker_.post([this, params, camera, cloth, full](unsigned long id) {
-    const std::shared_ptr<const NeuralLook> l = look();
+  using clock = std::chrono::steady_clock;
+  return drape_.post([this, params, camera, cloth, full](unsigned long id) {
+    const clock::time_point t0 = clock::now();
     NeuralResult r;
     r.request_id = id;
     r.camera = camera;
     r.full = full;
-    const auto t0 = std::chrono::steady_clock::now();
+    const std::shared_ptr<const NeuralLook> l = look();
+    NeuralLook::Posed posed;
     try {
       if (!l) throw_error("neural render", "no appearance loaded");
-      const NeuralLook::Frame f = l->render(params, camera);
-      r.rgba = neural_rgba(f, cloth);
-      r.drape_ms = f.drape_ms;
-      r.render_ms = f.render_ms;
+      posed = l->pose(params);
+      r.drape_ms = posed.drape_ms;
     } catch (const std::exception& e) {
-      r.rgba = {};
       r.error = e.what();
+      results_.publish(std::move(r));
+      return;
     }
-    r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    results_.publish(std::move(r));
+    // The render stage keeps the look it was posed by: a load meanwhile replaces look_, not it.
+    render_.post([this, l, posed, cloth, t0, r](unsigned long) mutable {
+      try {
+        const NeuralLook::Frame f = l->render(posed, r.camera);
+        r.rgba = neural_rgba(f, cloth);
+        r.render_ms = f.render_ms;
+      } catch (const std::exception& e) {
+        r.rgba = {};
+        r.error = e.what();
+      }
+      r.ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+      results_.publish(std::move(r));
+    });
   });
 }
+
+bool NeuralWorker::accepts() const { return !drape_.busy() && !render_.waiting(); }
 
 std::shared_ptr<const NeuralLook> NeuralWorker::look() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return look_;
 }
-bool NeuralWorker::busy() const { return worker_.busy(); }
-unsigned long NeuralWorker::completed() const { return worker_.completed(); }
-unsigned long NeuralWorker::superseded() const { return worker_.superseded(); }
-double NeuralWorker::renders_per_second(double window_s) const { return worker_.per_second(window_s); }
+bool NeuralWorker::busy() const { return drape_.busy() || render_.busy(); }
+unsigned long NeuralWorker::completed() const { return render_.completed(); }
+unsigned long NeuralWorker::superseded() const { return drape_.superseded() + render_.superseded(); }
+double NeuralWorker::renders_per_second(double window_s) const { return render_.per_second(window_s); }
 
 // ------------------------------------------------------------------ resolution
 void NeuralResolution::observe(int long_side, double render_ms) {
@@ -151,7 +165,7 @@ void update_neural(AppState& s, const Camera& view, double now_s) {
       n.last_ms = r.ms;
       n.last_render_ms = r.render_ms;
       n.last_drape_ms = r.drape_ms;
-      if (!r.full) n.resolution.observe(std::max(r.camera.width, r.camera.height), r.ms);
+      if (!r.full) n.resolution.observe(std::max(r.camera.width, r.camera.height), r.render_ms);
     }
   }
   n.rate = n.worker.renders_per_second(1.0);
@@ -162,7 +176,7 @@ void update_neural(AppState& s, const Camera& view, double now_s) {
     n.changed_at_s = now_s;
   }
   const bool settled = now_s - n.changed_at_s >= n.resolution.settle_s;
-  if (n.worker.busy()) return;  // one render in flight at a time: the next one sees the latest view
+  if (!n.worker.accepts()) return;  // a request waits for nothing: the next one sees the latest view
   if (key != n.requested_key) {
     const int side = settled ? std::min(std::max(view.width, view.height), n.resolution.full_max_side) : n.resolution.side;
     n.last_request = n.worker.request(s.params, neural_camera(view, side), n.outfit_only, settled);

@@ -1,8 +1,10 @@
 // Live neural render in the viewport (ui/neural_view.cpp): the captured outfit of an
 // appearance file (core/appearance/neural_look.h, torch-free) rendered at the viewport
 // camera on the Pose & Shape step's pose and shape, drawn over the shaded body through the
-// scene's neural image layer. One worker thread (pd::LatestWorker) owns the look: the
-// latest request replaces a waiting one and results come through Snapshots. The render size
+// scene's neural image layer. Two worker threads (pd::LatestWorker), a pipeline: one poses
+// the body and drapes the outfit, the other rasterises and runs the renderer, so the next pose
+// drapes while the last one renders. In each the latest request replaces a waiting one, and
+// results come through Snapshots. The render size
 // adapts to hold the rate while the pose or the view moves, and a full-size render follows
 // once they stop.
 #pragma once
@@ -45,15 +47,19 @@ class NeuralWorker {
   NeuralWorker& operator=(const NeuralWorker&) = delete;
 
   void load(const std::string& appearance_path, const std::string& body_path);
-  // Renders `params` through `camera`; replaces a request still waiting. Returns its id (from 1).
+  // Renders `params` through `camera`; replaces a request still waiting at the drape stage.
+  // Returns its id (from 1).
   unsigned long request(const BodyParams& params, const Camera& camera, bool cloth_alpha, bool full);
+  // True when a request would start at once and not wait behind another: the drape stage is
+  // idle and nothing waits for the render stage (which may still be rendering the last one).
+  bool accepts() const;
 
   const Snapshot<NeuralResult>& results() const { return results_; }
   const Snapshot<NeuralLookInfo>& info() const { return info_; }
   std::shared_ptr<const NeuralLook> look() const;  // nullptr before a successful load
-  bool busy() const;
-  unsigned long completed() const;
-  unsigned long superseded() const;
+  bool busy() const;  // a load, drape or render is waiting or running
+  unsigned long completed() const;   // renders finished (failed ones included)
+  unsigned long superseded() const;  // requests replaced before they were draped or rendered
   double renders_per_second(double window_s = 1.0) const;
 
  private:
@@ -61,11 +67,14 @@ class NeuralWorker {
   std::shared_ptr<const NeuralLook> look_;
   Snapshot<NeuralResult> results_;
   Snapshot<NeuralLookInfo> info_;
-  LatestWorker worker_;  // last: its thread stops before the members above go
+  // Last, in this order: the drape stage posts to the render stage, so it stops first.
+  LatestWorker render_;  // rasteriser + renderer
+  LatestWorker drape_;   // loads, posing and draping
 };
 
 // The adaptive render size (torch-, GL- and ImGui-free). While the pose or view moves a
-// render gets `budget_ms` (the worker then keeps >= 1000 / budget_ms renders per second);
+// render's render stage gets `budget_ms` (the drape of the next pose overlaps it, so the
+// worker keeps >= 1000 / budget_ms renders per second while a drape takes less);
 // the long side follows the measured cost (about proportional to the pixel count) between
 // `min_side` and `max_side`, in steps of 16 pixels; once nothing moved for `settle_s` one
 // sharp render at the viewport's size (up to `full_max_side`) follows.
@@ -74,7 +83,7 @@ struct NeuralResolution {
   int min_side = 128, max_side = 512, full_max_side = 1024;
   double settle_s = 0.35;
   int side = 256;                 // current interactive long side
-  void observe(int long_side, double render_ms);  // a finished interactive render
+  void observe(int long_side, double render_ms);  // a finished interactive render's render stage
 };
 
 struct NeuralView {

@@ -28,6 +28,12 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
+struct NeuralLook::PosedScene {
+  const void* owner = nullptr;  // the Impl that posed it
+  BodyParams params;
+  NeuralScene scene;
+};
+
 struct NeuralLook::Impl {
   std::string path;
   std::unique_ptr<AppearanceRenderer> renderer;
@@ -35,10 +41,9 @@ struct NeuralLook::Impl {
   // torch LBS to 1e-4): the same network as AppearanceRenderer::scene without a second, torch,
   // posing of the body - the live view re-drapes on every slider move.
   Draper draper;
-  mutable std::mutex mutex;
-  mutable bool have_scene = false;
-  mutable BodyParams scene_params;
-  mutable NeuralScene scene;
+  mutable std::mutex pose_mutex;    // the draper and the last pose
+  mutable std::mutex render_mutex;  // the renderer's forward
+  mutable std::shared_ptr<const PosedScene> last;
 };
 
 NeuralLook::NeuralLook() : impl_(std::make_unique<Impl>()) {}
@@ -51,11 +56,11 @@ void NeuralLook::load(const std::string& appearance_path, const std::string& bod
   auto r = std::make_unique<AppearanceRenderer>(appearance_path, body_path, drape_model);
   Draper d;
   if (r->appearance().point_descriptors.defined()) d.load(drape_model, body_path);
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::scoped_lock lock(impl_->pose_mutex, impl_->render_mutex);
   impl_->renderer = std::move(r);
   impl_->draper = std::move(d);
   impl_->path = appearance_path;
-  impl_->have_scene = false;
+  impl_->last.reset();
 }
 
 bool NeuralLook::loaded() const { return impl_ && impl_->renderer != nullptr; }
@@ -76,32 +81,45 @@ int NeuralLook::descriptor_channels() const {
 }
 
 NeuralLook::Frame NeuralLook::render(const BodyParams& params, const Camera& camera) const {
+  return render(pose(params), camera);
+}
+
+NeuralLook::Posed NeuralLook::pose(const BodyParams& params) const {
   if (!loaded()) throw_error("neural render", "no appearance loaded");
+  std::lock_guard<std::mutex> lock(impl_->pose_mutex);
+  const std::shared_ptr<const PosedScene>& last = impl_->last;
+  if (last && last->params.pose == params.pose && last->params.betas == params.betas && last->params.trans == params.trans)
+    return {last, 0.0};
+  torch::NoGradGuard ng;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Body& body = impl_->renderer->body();
+  PosedBody posed = body.pose(params);
+  auto ps = std::make_shared<PosedScene>();
+  ps->owner = impl_.get();
+  ps->params = params;
+  if (impl_->draper.loaded()) {
+    ps->scene.points = impl_->draper.drape(impl_->renderer->appearance().code, body.drape_points(posed),
+                                           {params.pose[0], params.pose[1], params.pose[2]});
+  }
+  ps->scene.body_vertices = std::move(posed.vertices);
+  impl_->last = ps;
+  return {std::move(ps), ms_since(t0)};
+}
+
+NeuralLook::Frame NeuralLook::render(const Posed& posed, const Camera& camera) const {
+  if (!loaded()) throw_error("neural render", "no appearance loaded");
+  if (!posed.scene || posed.scene->owner != impl_.get())
+    throw_error("neural render", "the pose was made by another appearance (pose it again)");
   if (camera.width < 8 || camera.height < 8 || camera.width > 4096 || camera.height > 4096)
     throw_error("neural render", "image size " + std::to_string(camera.width) + "x" + std::to_string(camera.height) +
                                      " outside 8..4096 pixels");
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<std::mutex> lock(impl_->render_mutex);
   torch::NoGradGuard ng;
   Frame f;
-  auto t0 = std::chrono::steady_clock::now();
-  const bool same = impl_->have_scene && impl_->scene_params.pose == params.pose &&
-                    impl_->scene_params.betas == params.betas && impl_->scene_params.trans == params.trans;
-  if (!same) {
-    const Body& body = impl_->renderer->body();
-    PosedBody posed = body.pose(params);
-    NeuralScene sc;
-    if (impl_->draper.loaded())
-      sc.points = impl_->draper.drape(impl_->renderer->appearance().code, body.drape_points(posed),
-                                      {params.pose[0], params.pose[1], params.pose[2]});
-    sc.body_vertices = std::move(posed.vertices);
-    impl_->scene = std::move(sc);
-    impl_->scene_params = params;
-    impl_->have_scene = true;
-    f.drape_ms = ms_since(t0);
-  }
-  t0 = std::chrono::steady_clock::now();
+  f.drape_ms = posed.drape_ms;
+  const auto t0 = std::chrono::steady_clock::now();
   const Appearance& a = impl_->renderer->appearance();
-  NeuralImages im = render_at_captured_scale(a, impl_->renderer->body().faces(), impl_->scene, camera);
+  NeuralImages im = render_at_captured_scale(a, impl_->renderer->body().faces(), posed.scene->scene, camera);
   if (!torch::isfinite(im.rgb).all().item<bool>() || !torch::isfinite(im.mask).all().item<bool>())
     throw_error("neural render", "the renderer produced non-finite values");
   f.rgb = to_image(im.rgb);

@@ -32,13 +32,26 @@ class NeuralLook {
 
   // One neural frame at the camera's size. rgb: the renderer's colour (not composited);
   // person / cloth: the mask heads as 8-bit alpha (1 channel; cloth empty when the renderer
-  // has no cloth head). Thread-safe (calls are serialised). pd::Error on non-finite output.
+  // has no cloth head). pd::Error on non-finite output.
   struct Frame {
     ImageU8 rgb, person, cloth;
     double drape_ms = 0;   // re-draping the outfit (0 when the body parameters were unchanged)
     double render_ms = 0;  // rasteriser + renderer
   };
   Frame render(const BodyParams& params, const Camera& camera) const;
+
+  // The frame's two stages, for a caller that overlaps them (the live view drapes the next
+  // pose while the last one renders). pose(): the body posed and the outfit re-draped (the
+  // last result again for unchanged parameters); render(posed, camera): rasteriser and
+  // renderer. Each stage is serialised on its own, so one thread may pose while another
+  // renders; a Posed renders only through the look that made it (pd::Error otherwise).
+  struct PosedScene;  // the posed body and the draped points (neural_look.cpp)
+  struct Posed {
+    std::shared_ptr<const PosedScene> scene;
+    double drape_ms = 0;  // 0 when the last pose was reused
+  };
+  Posed pose(const BodyParams& params) const;
+  Frame render(const Posed& posed, const Camera& camera) const;  // frame.drape_ms = posed.drape_ms
 
  private:
   struct Impl;

@@ -48,6 +48,11 @@ bool LatestWorker::busy() const {
   return working_ || pending_ || setup_;
 }
 
+bool LatestWorker::waiting() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return pending_ || setup_;
+}
+
 unsigned long LatestWorker::completed() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return completed_;

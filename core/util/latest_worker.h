@@ -31,6 +31,7 @@ class LatestWorker {
   unsigned long post(std::function<void(unsigned long id)> task);
 
   bool busy() const;                 // a task is waiting or running
+  bool waiting() const;              // a task is waiting (another may be running)
   unsigned long completed() const;   // posted tasks run to their end (throwing ones included)
   unsigned long superseded() const;  // posted tasks replaced before they ran
   // Posted tasks finished during the last `window_s` seconds, per second.

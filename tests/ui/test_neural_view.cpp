@@ -1,11 +1,13 @@
 // The GL-free parts of the live neural render and the Render step: the adaptive render size,
-// the scaled camera a request renders through, and the worker <-> UI frame hand-over (answered,
-// failed, cancelled).
+// the scaled camera a request renders through, the two-stage render worker, and the worker <->
+// UI frame hand-over (answered, failed, cancelled).
 #include <gtest/gtest.h>
 
 #include <thread>
 
+#include "core/body/body.h"
 #include "core/util/error.h"
+#include "tests/temp_dir.h"
 #include "ui/neural_view.h"
 #include "ui/render_run.h"
 
@@ -46,6 +48,54 @@ TEST(NeuralCamera, ScalesTheViewToTheLongSideAndProjectsThePointsToTheSamePlace)
   const pd::Camera tall = neural_camera(pd::Camera::front_view(300, 600), 128);
   EXPECT_EQ(tall.width, 64);
   EXPECT_EQ(tall.height, 128);
+}
+
+TEST(NeuralWorker, EveryRequestIsRenderedOrReplacedAndTheLatestIsAlwaysRendered) {
+  TempDir tmp("pd_neural_worker");
+  const std::string path = tmp.dir.string() + "/look.pt";
+  pd::write_prior_appearance(path, 3);
+  NeuralWorker w;
+  w.load(path, "");
+  for (int i = 0; i < 60000 && w.busy(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  unsigned long gen = 0;
+  NeuralLookInfo info;
+  ASSERT_TRUE(w.info().take_if_newer(gen, info));
+  ASSERT_EQ(info.status, NeuralLookInfo::Status::Ready) << info.error;
+  EXPECT_TRUE(w.accepts());
+  const pd::Camera cam = pd::Camera::front_view(80, 64, 150.0, 4.0);
+  // Faster than the work: each request a new pose, so each drapes again.
+  unsigned long last = 0;
+  const int requests = 6;
+  for (int k = 0; k < requests; ++k) {
+    pd::BodyParams p = pd::pose_preset("a-pose");
+    p.pose[16 * 3 + 2] += 0.1f * float(k);
+    last = w.request(p, cam, /*cloth_alpha=*/true, false);
+    if (k == 0) EXPECT_FALSE(w.accepts());  // the drape stage is busy
+  }
+  for (int i = 0; i < 120000 && w.busy(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_FALSE(w.busy());
+  EXPECT_TRUE(w.accepts());
+  EXPECT_EQ(last, unsigned(requests));
+  EXPECT_EQ(w.completed() + w.superseded(), unsigned(requests));
+  EXPECT_GE(w.completed(), 1u);  // the latest at least (the first may be replaced before it starts)
+  unsigned long rgen = 0;
+  NeuralResult r;
+  ASSERT_TRUE(w.results().take_if_newer(rgen, r));
+  EXPECT_EQ(r.request_id, last);
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.rgba.width, 80);
+  EXPECT_EQ(r.rgba.height, 64);
+  EXPECT_EQ(r.rgba.channels, 4);
+  EXPECT_GT(r.drape_ms, 0.0);
+  EXPECT_GT(r.render_ms, 0.0);
+  EXPECT_GE(r.ms, r.render_ms);
+  // The same pose through another camera: no re-drape.
+  w.request(pd::pose_preset("a-pose"), cam, true, true);
+  w.request(pd::pose_preset("a-pose"), cam.resized(40, 32), true, true);
+  for (int i = 0; i < 60000 && w.busy(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(w.results().take_if_newer(rgen, r));
+  EXPECT_EQ(r.rgba.width, 40);
+  EXPECT_TRUE(r.full);
 }
 
 TEST(FrameExchange, TheWorkerGetsThePictureTheUiThreadDraws) {

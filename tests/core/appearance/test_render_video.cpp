@@ -8,6 +8,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "core/appearance/neural_look.h"
 #include "core/appearance/render_video.h"
@@ -80,6 +81,37 @@ TEST(NeuralLook, RendersAtTheCameraSizeAndReDrapesOnlyWhenTheBodyChanges) {
   EXPECT_TRUE(has(error_of([&] { look.render(a, framing(4, 4, 0)); }), "outside 8..4096"));
   EXPECT_TRUE(has(error_of([&] { pd::NeuralLook().load((fs::temp_directory_path() / "missing_look.pt").string()); }),
                   "missing_look.pt"));
+}
+
+TEST(NeuralLook, ItsTwoStagesRunOnTwoThreadsAndAPoseRendersOnlyThroughItsOwnLook) {
+  pd::NeuralLook look, other;
+  look.load(prior_look());
+  other.load(prior_look());
+  const pd::Camera cam = framing(96, 64, 0);
+  const pd::NeuralLook::Frame whole = look.render(pd::pose_preset("walk"), cam);
+  // pose(): a new body drapes, the same body again reuses the scene.
+  const pd::NeuralLook::Posed a = look.pose(pd::pose_preset("a-pose"));
+  EXPECT_GT(a.drape_ms, 0.0);
+  const pd::NeuralLook::Posed again = look.pose(pd::pose_preset("a-pose"));
+  EXPECT_EQ(again.drape_ms, 0.0);
+  EXPECT_EQ(again.scene, a.scene);
+  // One thread renders the a-pose while this one drapes the walk: the same pictures as one
+  // thread doing both (the staged frame equals render(params, camera)).
+  pd::NeuralLook::Frame fa;
+  std::thread renderer([&] { fa = look.render(a, cam); });
+  const pd::NeuralLook::Posed walk = look.pose(pd::pose_preset("walk"));
+  renderer.join();
+  EXPECT_GT(walk.drape_ms, 0.0);
+  const pd::NeuralLook::Frame fw = look.render(walk, cam);
+  EXPECT_EQ(fw.rgb.data, whole.rgb.data);
+  EXPECT_EQ(fw.person.data, whole.person.data);
+  EXPECT_EQ(fa.drape_ms, a.drape_ms);
+  EXPECT_EQ(fa.rgb.data, look.render(pd::pose_preset("a-pose"), cam).rgb.data);
+  EXPECT_NE(fa.person.data, fw.person.data);  // the walk is another silhouette
+  // A pose of another look, or none, is refused by name.
+  EXPECT_TRUE(has(error_of([&] { other.render(a, cam); }), "another appearance"));
+  EXPECT_TRUE(has(error_of([&] { look.render(pd::NeuralLook::Posed{}, cam); }), "another appearance"));
+  EXPECT_TRUE(has(error_of([&] { pd::NeuralLook().pose(pd::pose_preset("a-pose")); }), "no appearance"));
 }
 
 TEST(RenderVideo, WritesStillsAndVideosFrameByFrameAndACancelLeavesNothing) {

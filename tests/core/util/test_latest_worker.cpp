@@ -37,6 +37,8 @@ TEST(LatestWorker, ATaskPostedWhileAnotherWaitsReplacesIt) {
   });
   for (int i = 0; i < 1000 && !started; ++i) std::this_thread::sleep_for(1ms);
   ASSERT_TRUE(started);
+  EXPECT_TRUE(w.busy());
+  EXPECT_FALSE(w.waiting());  // running, nothing behind it
   unsigned long last = 0;
   for (int k = 0; k < 5; ++k)
     last = w.post([&](unsigned long id) {
@@ -44,8 +46,10 @@ TEST(LatestWorker, ATaskPostedWhileAnotherWaitsReplacesIt) {
       ran.push_back(id);
     });
   EXPECT_TRUE(w.busy());
+  EXPECT_TRUE(w.waiting());
   release.set_value();
   wait_idle(w);
+  EXPECT_FALSE(w.waiting());
   ASSERT_EQ(ran.size(), 2u);  // the running one and the latest; four replaced
   EXPECT_EQ(ran[0], 1u);
   EXPECT_EQ(ran[1], last);
