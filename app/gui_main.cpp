@@ -206,6 +206,7 @@ std::function<int()> add_gui_commands(Commands& c) {
   auto nv_look = std::make_shared<std::string>();
   auto nv_side = std::make_shared<int>(256);
   auto nv_cap = std::make_shared<double>(60.0);
+  auto nv_serial = std::make_shared<bool>(false);
   CLI::App* neural = c.bench.add_subcommand(
       "neural-view", "Live neural renders/s and frames/s while a pose slider moves in Pose & Shape (needs a display)");
   neural->add_option("--size", nv->size, "Window size WIDTHxHEIGHT");
@@ -214,11 +215,12 @@ std::function<int()> add_gui_commands(Commands& c) {
   neural->add_option("--appearance", *nv_look, "Appearance file (default: a look made from the shipped renderer prior)");
   neural->add_option("--side", *nv_side, "Fixed render long side in pixels (0: adaptive)")->capture_default_str();
   neural->add_option("--fps-cap", *nv_cap, "Pace the frames at this rate (0 = unpaced)")->capture_default_str();
+  neural->add_flag("--serial", *nv_serial, "One request at a time through drape and render (no overlap): the comparison");
   neural->add_flag("--json", nv->json, "Print one JSON object (default: a summary line)");
-  neural->callback([nv, nv_look, nv_side, nv_cap] {
+  neural->callback([nv, nv_look, nv_side, nv_cap, nv_serial] {
     int w = 0, h = 0;
     parse_size("bench neural-view: --size", nv->size, w, h);
-    const std::string j = ui::bench_neural_view_json(w, h, nv->frames, nv->warmup, *nv_look, *nv_side, *nv_cap);
+    const std::string j = ui::bench_neural_view_json(w, h, nv->frames, nv->warmup, *nv_look, *nv_side, *nv_cap, *nv_serial);
     if (nv->json) {
       std::printf("%s\n", j.c_str());
     } else {

@@ -229,7 +229,7 @@ std::string bench_fit_live_json(int width, int height, double fps_cap, const std
 }
 
 std::string bench_neural_view_json(int width, int height, int frames, int warmup, const std::string& appearance, int side,
-                                   double fps_cap) {
+                                   double fps_cap, bool serial) {
   GuiOptions opt = bench_options("bench neural-view", width, height, 100000, 0);  // ends after the timed frames
   std::string look = appearance;
   if (look.empty()) {
@@ -240,6 +240,7 @@ std::string bench_neural_view_json(int width, int height, int frames, int warmup
     s.current_step = Step::PoseShape;  // its sliders are drawn
     s.view.show_body = true;
     s.neural.outfit_only = true;
+    s.neural.pipelined = !serial;
     if (side > 0) s.neural.resolution.min_side = s.neural.resolution.max_side = s.neural.resolution.side = side;
     open_appearance(s, look);
   };
@@ -247,6 +248,8 @@ std::string bench_neural_view_json(int width, int height, int frames, int warmup
   clk::time_point frame_start{}, t0{}, t1{};
   std::vector<double> frame_ms, render_ms, drape_ms, total_ms;
   std::vector<int> sides;
+  std::vector<double> render_pixels;
+  std::string render_size;  // the last timed render's
   unsigned long completed0 = 0, completed1 = 0, seen_version = 0;
   int timed = -1;  // frames since the first neural image
   std::string error;
@@ -266,6 +269,8 @@ std::string bench_neural_view_json(int width, int height, int frames, int warmup
           drape_ms.push_back(n.last_drape_ms);
           total_ms.push_back(n.last_ms);
           sides.push_back(std::max(n.image_camera.width, n.image_camera.height));
+          render_pixels.push_back(double(n.image_camera.width) * n.image_camera.height);
+          render_size = std::to_string(n.image_camera.width) + "x" + std::to_string(n.image_camera.height);
         }
       }
       if (timed == warmup + frames) {
@@ -305,7 +310,10 @@ std::string bench_neural_view_json(int width, int height, int frames, int warmup
                    {"neural_renders", completed1 - completed0},
                    {"neural_renders_per_s", seconds > 0 ? (completed1 - completed0) / seconds : 0.0},
                    {"render_long_side_median", median(side_d)},
+                   {"render_pixels_median", median(render_pixels)},
+                   {"last_render_size", render_size},
                    {"fixed_side", side},
+                   {"pipelined", !serial},
                    {"median_neural_ms", median(total_ms)},
                    {"median_drape_ms", median(drape_ms)},
                    {"median_render_ms", median(render_ms)},

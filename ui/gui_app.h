@@ -97,9 +97,11 @@ std::string bench_fit_live_json(int width = 1280, int height = 720, double fps_c
 // = a look made from the shipped renderer prior, same cost) in the Pose & Shape step, the left
 // shoulder slider moved every frame (as a user dragging it: every frame re-drapes and re-renders).
 // `side` > 0 fixes the render's long side (no adaptation), 0 lets it adapt. Timed from the first
-// neural image on. Returns one JSON object: the frame statistics, neural renders finished per
-// second, their size and milliseconds (drape, render).
+// neural image on. `serial`: one request at a time through both stages (no drape overlapping a
+// render), the comparison for the pipeline. Returns one JSON object: the frame statistics, neural
+// renders finished per second, their size and milliseconds (drape, render).
 std::string bench_neural_view_json(int width = 1280, int height = 720, int frames = 300, int warmup = 30,
-                                   const std::string& appearance = "", int side = 256, double fps_cap = 60.0);
+                                   const std::string& appearance = "", int side = 256, double fps_cap = 60.0,
+                                   bool serial = false);
 
 }  // namespace pd::ui

@@ -176,7 +176,8 @@ void update_neural(AppState& s, const Camera& view, double now_s) {
     n.changed_at_s = now_s;
   }
   const bool settled = now_s - n.changed_at_s >= n.resolution.settle_s;
-  if (!n.worker.accepts()) return;  // a request waits for nothing: the next one sees the latest view
+  // A request waits for nothing, so the next one sees the latest view.
+  if (n.pipelined ? !n.worker.accepts() : n.worker.busy()) return;
   if (key != n.requested_key) {
     const int side = settled ? std::min(std::max(view.width, view.height), n.resolution.full_max_side) : n.resolution.side;
     n.last_request = n.worker.request(s.params, neural_camera(view, side), n.outfit_only, settled);

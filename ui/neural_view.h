@@ -91,6 +91,7 @@ struct NeuralView {
   bool enabled = true;          // neural render on (else the outfit points) once a look is loaded
   bool outfit_only = true;      // alpha = the cloth mask (outfit over the shaded body); else the whole person
   bool use_captured_shape = false;  // load: set the shape sliders to the captured body's betas
+  bool pipelined = true;  // a new pose drapes while the last renders (false: one request through both stages at a time)
   NeuralResolution resolution;
   NeuralLookInfo info;
   unsigned long info_generation = 0, result_generation = 0;
