@@ -8,22 +8,13 @@
 #include <nlohmann/json.hpp>
 
 #include "core/eval/eval_geometry.h"
-#include "core/garment/generate.h"
+#include "tests/garment_set.h"
 #include "tests/temp_dir.h"
 
 TEST(EvalGeometry, OneOutfitReportsItsChamferThicknessAndTheIouCeiling) {
   TempDir t("pd_eval_geometry");
-  pd::MakeGarmentsOptions g;
-  g.outfits = 1;
-  g.poses = 2;
-  g.seed = 3;
-  g.split = "holdout";
-  g.threads = 1;
-  g.out = (t.dir / "holdout").string();
-  pd::make_garments(g);
-
   pd::EvalGeometryOptions o;
-  o.data = g.out;
+  o.data = make_tiny_garment_set((t.dir / "holdout").string(), 1, 2, 3, "holdout");
   o.max_poses = 1;
   const nlohmann::json j = pd::eval_geometry(o);
   ASSERT_EQ(j["outfits"].get<int>(), 1) << j.dump(1);

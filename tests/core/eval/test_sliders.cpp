@@ -6,6 +6,7 @@
 #include "core/eval/eval_sliders.h"
 #include "core/garment/generate.h"
 #include "core/util/error.h"
+#include "tests/garment_set.h"
 #include "tests/temp_dir.h"
 #include "tests/test_util.h"
 
@@ -50,20 +51,14 @@ TEST(OutfitSlidersShipped, MeasuringRefusesBadOptionsAndUnknownClasses) {
 // ones the generator draws again (what make-sliders uses without --data).
 TEST(OutfitSliders, RecordedParametersAreTheOnesTheGeneratorDraws) {
   TempDir t("pd_sliders_params");
-  pd::MakeGarmentsOptions g;
-  g.outfits = 2;
-  g.poses = 1;
-  g.seed = 5;
-  g.threads = 1;
-  g.out = (t.dir / "train").string();
-  pd::make_garments(g);
+  const std::string data = make_tiny_garment_set((t.dir / "train").string(), 2, 1, 5);
   const pd::GarmentGenerator gen("", "");
   for (int i = 0; i < 2; ++i) {
     const std::string id = i == 0 ? "00000" : "00001";
-    const nlohmann::json recorded = pd::recorded_outfit_params(g.out, id);
+    const nlohmann::json recorded = pd::recorded_outfit_params(data, id);
     EXPECT_EQ(recorded, gen.outfit_params(pd::split_seed(5, "train"), i)) << id;
     EXPECT_FALSE(recorded.contains("sequence"));
     EXPECT_TRUE(recorded["pieces"].is_array());
   }
-  EXPECT_THROW(pd::recorded_outfit_params(g.out, "00002"), pd::Error);
+  EXPECT_THROW(pd::recorded_outfit_params(data, "00002"), pd::Error);
 }
