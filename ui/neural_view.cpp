@@ -61,8 +61,10 @@ unsigned long NeuralWorker::request(const BodyParams& params, const Camera& came
       posed = l->pose(params);
       r.drape_ms = posed.drape_ms;
     } catch (const std::exception& e) {
+      // Through the render stage too, so that results come out in request order (an older
+      // render still running cannot overwrite this error after it).
       r.error = e.what();
-      results_.publish(std::move(r));
+      render_.post([this, r](unsigned long) mutable { results_.publish(std::move(r)); });
       return;
     }
     // The render stage keeps the look it was posed by: a load meanwhile replaces look_, not it.

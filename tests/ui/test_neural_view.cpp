@@ -96,6 +96,16 @@ TEST(NeuralWorker, EveryRequestIsRenderedOrReplacedAndTheLatestIsAlwaysRendered)
   ASSERT_TRUE(w.results().take_if_newer(rgen, r));
   EXPECT_EQ(r.rgba.width, 40);
   EXPECT_TRUE(r.full);
+  // No look: the request's answer is the error, through the same hand-over.
+  NeuralWorker none;
+  const unsigned long id = none.request(pd::pose_preset("a-pose"), cam, true, false);
+  for (int i = 0; i < 60000 && none.busy(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  unsigned long ngen = 0;
+  ASSERT_TRUE(none.results().take_if_newer(ngen, r));
+  EXPECT_EQ(r.request_id, id);
+  EXPECT_NE(r.error.find("no appearance"), std::string::npos) << r.error;
+  EXPECT_TRUE(r.rgba.empty());
+  EXPECT_EQ(none.completed(), 1u);
 }
 
 TEST(FrameExchange, TheWorkerGetsThePictureTheUiThreadDraws) {
