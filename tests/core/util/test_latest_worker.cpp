@@ -128,3 +128,40 @@ TEST(LatestWorker, DestroyingDropsWaitingTasks) {
   releaser.join();
   EXPECT_EQ(runs.load(), 1);
 }
+
+// The live neural render's pipeline (ui/neural_view.h): the first worker's task posts to the
+// second. The latest request comes out of the second, and destroying both with work in flight
+// (the first before the second, as NeuralWorker declares them) neither hangs nor loses memory.
+TEST(LatestWorker, ChainedWorkersDeliverTheLatestAndStopInOrderWithWorkInFlight) {
+  for (int round = 0; round < 2; ++round) {
+    std::mutex m;
+    std::vector<unsigned long> delivered;
+    unsigned long last = 0;
+    {
+      pd::LatestWorker second;
+      pd::LatestWorker first;
+      for (int k = 0; k < 50; ++k) {
+        last = first.post([&](unsigned long id) {
+          std::this_thread::sleep_for(100us);
+          second.post([&, id](unsigned long) {
+            std::this_thread::sleep_for(200us);
+            std::lock_guard<std::mutex> lock(m);
+            delivered.push_back(id);
+          });
+        });
+      }
+      if (round == 0) {
+        wait_idle(first);
+        wait_idle(second);
+        std::lock_guard<std::mutex> lock(m);
+        ASSERT_FALSE(delivered.empty());
+        EXPECT_EQ(delivered.back(), last);  // the latest always comes out
+        for (size_t i = 1; i < delivered.size(); ++i) EXPECT_LT(delivered[i - 1], delivered[i]);  // in order
+        EXPECT_EQ(first.completed() + first.superseded(), 50u);
+      }
+      // round 1: destroyed at once, tasks still waiting and running.
+    }
+    std::lock_guard<std::mutex> lock(m);
+    for (size_t i = 1; i < delivered.size(); ++i) EXPECT_LT(delivered[i - 1], delivered[i]);
+  }
+}
