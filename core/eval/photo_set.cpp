@@ -5,10 +5,12 @@
 #include <set>
 #include <sstream>
 
+#include "core/appearance/session_capture.h"
 #include "core/body/body.h"
 #include "core/fit/fit_pipeline.h"
 #include "core/fit/limb_torso.h"
 #include "core/io/image.h"
+#include "core/io/mask.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "core/util/job.h"
@@ -84,7 +86,7 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
   }
   if (!o.overlays.empty()) fs::create_directories(o.overlays);
   nlohmann::json rows = nlohmann::json::array();
-  std::vector<double> iou, outside, kp_crop, kp_image, secs, limb_torso;
+  std::vector<double> iou, outside, kp_crop, kp_image, secs, limb_torso, body_person;
   std::string worst;
   double worst_iou = 2;
   int failed = 0;
@@ -112,7 +114,18 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
       row["crop_px"] = s.camera.width;
       row["seconds"] = s.seconds;
       // Arms through the torso (core/fit/limb_torso.h): the deepest arm point inside its core.
-      row["limb_torso_m"] = limb_torso_penetration_m(Body(s.body_path), s.body);
+      const Body body(s.body_path);
+      row["limb_torso_m"] = limb_torso_penetration_m(body, s.body);
+      if (!p.person_mask.empty()) {
+        // The fitted body's silhouette against the person mask, in the fit's crop (a diagnostic,
+        // also when the fit was not given the mask): how well the body alone covers the person.
+        MaskOptions po;
+        po.format = MaskFormat::Binary;
+        const Mask person = crop_mask(load_cloth_mask(p.person_mask, po, s.image_width, s.image_height), s.crop);
+        const double b = mask_iou(body_silhouette(body, s.body, s.camera), person);
+        row["body_person_iou"] = b;
+        body_person.push_back(b);
+      }
       limb_torso.push_back(row["limb_torso_m"].get<double>());
       kp_crop.push_back(s.reproj_px_crop);
       kp_image.push_back(s.reproj_px);
@@ -146,6 +159,7 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
   out["min_mask_iou"] = iou.empty() ? 0.0 : *std::min_element(iou.begin(), iou.end());
   out["worst_photo"] = worst;
   out["mean_outside_mask"] = mean_of(outside);
+  out["mean_body_person_iou"] = mean_of(body_person);  // photos with a person mask
   out["mean_keypoint_error_crop_px"] = mean_of(kp_crop);
   out["max_keypoint_error_crop_px"] = kp_crop.empty() ? 0.0 : *std::max_element(kp_crop.begin(), kp_crop.end());
   out["mean_keypoint_error_image_px"] = mean_of(kp_image);

@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/eval/photo_set.h"
+#include "core/io/image.h"
+#include "core/io/mask.h"
 #include "core/util/error.h"
 #include "core/util/files.h"
 #include "tests/temp_dir.h"
@@ -26,13 +28,22 @@ TEST(PhotoSet, FitsEachPhotoAndReportsAFailingOneWithoutStopping) {
   TempDir t("pd_photo_set");
   const std::string s = pd::asset_path("samples");
   std::filesystem::copy_file(s + "/sample_keypoints.json", t.dir / "kp.json");
+  // A person mask covering the whole photo: the body's silhouette against it is its share of the crop.
+  const pd::ImageU8 photo = pd::load_image(s + "/sample.png");
+  pd::Mask everything;
+  everything.width = photo.width;
+  everything.height = photo.height;
+  everything.data.assign(size_t(photo.width) * photo.height, 1);
+  pd::save_mask((t.dir / "all_person.png").string(), everything);
   write_set(t.dir, {{{"name", "sample"}, {"image", s + "/sample.png"}, {"keypoints", "kp.json"},
                      {"cloth_mask", s + "/sample_mask.png"}, {"view", "front"}},
-                    {{"name", "body_only"}, {"image", s + "/sample.png"}, {"keypoints", "kp.json"}},
+                    {{"name", "body_only"}, {"image", s + "/sample.png"}, {"keypoints", "kp.json"},
+                     {"person_mask", "all_person.png"}},
                     {{"name", "no_keypoints"}, {"image", s + "/sample.png"}, {"keypoints", "missing.json"}}});
   pd::PhotoSetOptions o;
   o.set_dir = t.dir.string();
   o.overlays = (t.dir / "overlays").string();
+  o.person_masks = false;  // the body fits as without one; the mask is only scored against
   const nlohmann::json r = pd::bench_photo_set(o);
   ASSERT_EQ(r.at("per_photo").size(), 3u);
   EXPECT_EQ(r.at("failed"), 1);
@@ -47,6 +58,13 @@ TEST(PhotoSet, FitsEachPhotoAndReportsAFailingOneWithoutStopping) {
   const auto& body = r.at("per_photo")[1];
   EXPECT_FALSE(body.contains("mask_iou"));
   EXPECT_LT(body.at("keypoint_error_crop_px").get<double>(), 8.0);
+  // The body inside a mask of everything: IoU = its silhouette's share of the 512 px crop, well
+  // above nothing and well below all (the sample's body is ~10-25% of its crop).
+  EXPECT_FALSE(sample.contains("body_person_iou"));  // no person mask
+  const double bp = body.at("body_person_iou").get<double>();
+  EXPECT_GT(bp, 0.03);
+  EXPECT_LT(bp, 0.5);
+  EXPECT_DOUBLE_EQ(r.at("mean_body_person_iou").get<double>(), bp);
   const auto& failed = r.at("per_photo")[2];
   EXPECT_NE(failed.at("error").get<std::string>().find("missing.json"), std::string::npos) << failed.dump();
   EXPECT_EQ(r.at("photos_with_masks"), 1);
