@@ -86,7 +86,7 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
   }
   if (!o.overlays.empty()) fs::create_directories(o.overlays);
   nlohmann::json rows = nlohmann::json::array();
-  std::vector<double> iou, outside, kp_crop, kp_image, secs, limb_torso, body_person;
+  std::vector<double> iou, outside, kp_crop, kp_image, secs, limb_torso, body_person, body_outside;
   std::string worst;
   double worst_iou = 2;
   int failed = 0;
@@ -118,13 +118,20 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
       row["limb_torso_m"] = limb_torso_penetration_m(body, s.body);
       if (!p.person_mask.empty()) {
         // The fitted body's silhouette against the person mask, in the fit's crop (a diagnostic,
-        // also when the fit was not given the mask): how well the body alone covers the person.
+        // also when the fit was not given the mask): how well the body alone covers the person,
+        // and the share of its pixels outside the person (a body fitted off the person).
         MaskOptions po;
         po.format = MaskFormat::Binary;
         const Mask person = crop_mask(load_cloth_mask(p.person_mask, po, s.image_width, s.image_height), s.crop);
-        const double b = mask_iou(body_silhouette(body, s.body, s.camera), person);
+        const Mask sil = body_silhouette(body, s.body, s.camera);
+        const double b = mask_iou(sil, person);
+        size_t in_body = 0, outside_person = 0;
+        for (size_t k = 0; k < sil.data.size(); ++k)
+          if (sil.data[k]) ++in_body, outside_person += person.data[k] == 0;
         row["body_person_iou"] = b;
+        row["body_outside_person"] = in_body ? double(outside_person) / double(in_body) : 0.0;
         body_person.push_back(b);
+        body_outside.push_back(row["body_outside_person"].get<double>());
       }
       limb_torso.push_back(row["limb_torso_m"].get<double>());
       kp_crop.push_back(s.reproj_px_crop);
@@ -160,6 +167,7 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
   out["worst_photo"] = worst;
   out["mean_outside_mask"] = mean_of(outside);
   out["mean_body_person_iou"] = mean_of(body_person);  // photos with a person mask
+  out["mean_body_outside_person"] = mean_of(body_outside);
   out["mean_keypoint_error_crop_px"] = mean_of(kp_crop);
   out["max_keypoint_error_crop_px"] = kp_crop.empty() ? 0.0 : *std::max_element(kp_crop.begin(), kp_crop.end());
   out["mean_keypoint_error_image_px"] = mean_of(kp_image);

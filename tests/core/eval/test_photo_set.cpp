@@ -65,6 +65,7 @@ TEST(PhotoSet, FitsEachPhotoAndReportsAFailingOneWithoutStopping) {
   EXPECT_GT(bp, 0.03);
   EXPECT_LT(bp, 0.5);
   EXPECT_DOUBLE_EQ(r.at("mean_body_person_iou").get<double>(), bp);
+  EXPECT_EQ(body.at("body_outside_person").get<double>(), 0.0);  // nothing is outside everything
   const auto& failed = r.at("per_photo")[2];
   EXPECT_NE(failed.at("error").get<std::string>().find("missing.json"), std::string::npos) << failed.dump();
   EXPECT_EQ(r.at("photos_with_masks"), 1);
