@@ -238,13 +238,13 @@ nlohmann::json make_outfit_sliders(const MakeSlidersOptions& opt, JobContext* ct
       ctx);
   int agree = 0;
   for (int i = 0; i < K; ++i) agree += params[i].value("class", std::string()) == model.outfit_classes[i];
-  if (agree < K - K / 100)
-    throw_error(model_path, std::to_string(K - agree) + " of " + std::to_string(K) +
-                                (opt.data.empty() ? " regenerated outfits have another class than the model's: the training set was "
-                                                    "not made with --seed " + std::to_string(opt.seed) + " --split " + opt.split +
-                                                    " and this garment config"
-                                                  : " outfits of " + opt.data + " have another class than the model's: "
-                                                    "it is not the model's training set"));
+  if (agree < K - K / 100) {
+    const std::string which =
+        opt.data.empty() ? " regenerated outfits have another class than the model's: the training set was not made with "
+                           "--seed " + std::to_string(opt.seed) + " --split " + opt.split + " and this garment config"
+                         : " outfits of " + opt.data + " have another class than the model's: it is not the model's training set";
+    throw_error(model_path, std::to_string(K - agree) + " of " + std::to_string(K) + which);
+  }
   const torch::Tensor c = model.codes.contiguous().to(torch::kFloat32);
   std::vector<float> codes(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
   OutfitSliders fitted =

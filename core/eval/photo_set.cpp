@@ -108,7 +108,8 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
     nlohmann::json row = {{"name", p.name}, {"view", p.view}, {"has_mask", r.fit_outfit},
                           {"person_mask", !r.person_mask.empty()}};
     try {
-      const FitSession s = run_fit(r);
+      const FitInputs in = load_fit_inputs(r);
+      const FitSession s = run_fit(r, in);
       row["keypoint_error_crop_px"] = s.reproj_px_crop;
       row["keypoint_error_image_px"] = s.reproj_px;
       row["crop_px"] = s.camera.width;
@@ -120,18 +121,18 @@ nlohmann::json bench_photo_set(const PhotoSetOptions& o, JobContext* ctx) {
         // The fitted body's silhouette against the person mask, in the fit's crop (a diagnostic,
         // also when the fit was not given the mask): how well the body alone covers the person,
         // and the share of its pixels outside the person (a body fitted off the person).
-        MaskOptions po;
-        po.format = MaskFormat::Binary;
-        const Mask person = crop_mask(load_cloth_mask(p.person_mask, po, s.image_width, s.image_height), s.crop);
+        Mask person = in.person_mask;  // loaded for the fit when it uses it
+        if (person.data.empty()) {
+          MaskOptions po;
+          po.format = MaskFormat::Binary;
+          person = load_cloth_mask(p.person_mask, po, s.image_width, s.image_height);
+        }
+        person = crop_mask(person, s.crop);
         const Mask sil = body_silhouette(body, s.body, s.camera);
-        const double b = mask_iou(sil, person);
-        size_t in_body = 0, outside_person = 0;
-        for (size_t k = 0; k < sil.data.size(); ++k)
-          if (sil.data[k]) ++in_body, outside_person += person.data[k] == 0;
-        row["body_person_iou"] = b;
-        row["body_outside_person"] = in_body ? double(outside_person) / double(in_body) : 0.0;
-        body_person.push_back(b);
-        body_outside.push_back(row["body_outside_person"].get<double>());
+        body_person.push_back(mask_iou(sil, person));
+        body_outside.push_back(mask_outside_fraction(sil, person));
+        row["body_person_iou"] = body_person.back();
+        row["body_outside_person"] = body_outside.back();
       }
       limb_torso.push_back(row["limb_torso_m"].get<double>());
       kp_crop.push_back(s.reproj_px_crop);
